@@ -1,0 +1,47 @@
+"""synchrosim: simulate and design cone (baulk-ring) synchronizers.
+
+Quickstart::
+
+    import synchrosim
+    r = synchrosim.simulate_shift(1, 2, engine_rpm=9000, delta_rpm=500, fork_force_n=1500)
+    print(r.status, r.t_sync)        # synced 0.0336495...
+    r.plot()
+
+Layout: ``physics`` (pure equations), ``params`` (validated parameter sets),
+``model`` (assembles Eqs. 1-2), ``solvers`` (closed form, ODE), ``result``,
+``api`` (entry points), ``cli`` (command line).
+"""
+
+from __future__ import annotations
+
+__version__ = "0.1.0"
+
+_LAZY = {
+    "simulate_shift": ("api", "simulate_shift"),
+    "solve_batch": ("api", "solve_batch"),
+    "load_params": ("params", "load_params"),
+    "load_lathe": ("params", "load_lathe"),
+    "ParameterSet": ("params", "ParameterSet"),
+    "ShiftResult": ("result", "ShiftResult"),
+    "ShiftEnergies": ("result", "ShiftEnergies"),
+    "SynchrosimError": ("errors", "SynchrosimError"),
+    "ParameterError": ("errors", "ParameterError"),
+    "InputError": ("errors", "InputError"),
+}
+
+__all__ = sorted(_LAZY) + ["__version__"]
+
+
+def __getattr__(name):
+    if name in _LAZY:
+        import importlib
+
+        module, attr = _LAZY[name]
+        value = getattr(importlib.import_module(f".{module}", __name__), attr)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module 'synchrosim' has no attribute {name!r}")
+
+
+def __dir__():
+    return __all__

@@ -1,0 +1,406 @@
+"""The public entry points: :func:`simulate_shift` and :func:`solve_batch`.
+
+Inputs cross this boundary in the units engineers quote (rpm, N, mm) with
+the unit in the name; everything inside is SI.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+
+import numpy as np
+
+from .errors import InputError, check_scalar, describe_range
+from .model import RPM, shift_coefficients
+from .params import ParameterSet, load_params
+from .result import ShiftResult, energies_from
+
+__all__ = ["simulate_shift", "solve_batch", "INPUT_COLUMNS", "OUTPUT_COLUMNS"]
+
+#: Scenario columns of a batch (and keyword arguments of simulate_shift).
+INPUT_COLUMNS = ("shift_from", "shift_to", "engine_rpm", "delta_rpm", "fork_force_n", "mu_cone",
+                 "cone_diameter_mm", "n_cones")
+REQUIRED_COLUMNS = ("shift_from", "shift_to")
+#: Result columns a batch adds after the input columns.
+OUTPUT_COLUMNS = ("status", "t_sync_s", "omega_gear_end_rad_s", "omega_hub_end_rad_s",
+                  "energy_dissipated_j", "cone_friction_energy_j", "fork_loss_energy_j",
+                  "specific_power_w_mm2", "cone_specific_power_w_mm2", "engine_drag_energy_j",
+                  "car_drag_energy_j", "t_end_s", "engine_rpm_end", "error")
+
+# name -> (lo, lo_open, unit, integer); upper bounds of gears come from the gearbox
+_RULES = {
+    "shift_from": (1, False, "", True),
+    "shift_to": (1, False, "", True),
+    "engine_rpm": (0.0, True, "rpm", False),
+    "delta_rpm": (0.0, False, "rpm", False),
+    "fork_force_n": (0.0, False, "N", False),
+    "mu_cone": (0.0, True, "", False),
+    "cone_diameter_mm": (0.0, True, "mm", False),
+    "n_cones": (1, False, "", True),
+}
+
+
+def _defaults(params: ParameterSet) -> dict:
+    sc, syn = params.scenario, params.synchronizer
+    return {
+        "shift_from": sc.shift_from, "shift_to": sc.shift_to,
+        "engine_rpm": sc.engine_speed / RPM, "delta_rpm": sc.speed_deficit / RPM,
+        "fork_force_n": sc.fork_force, "mu_cone": syn.mu_cone,
+        "cone_diameter_mm": syn.cone_diameter * 1e3, "n_cones": syn.n_cones,
+    }
+
+
+def _validate(cols: dict, params: ParameterSet, messages: np.ndarray) -> np.ndarray:
+    """Mark invalid rows; write the first problem of each into ``messages``. Returns the mask."""
+    n_gears = params.gearbox.n_gears
+    bad_any = messages != ""
+    for name, (lo, lo_open, unit, integer) in _RULES.items():
+        v = cols[name]
+        hi = n_gears if name in ("shift_from", "shift_to") else None
+        with np.errstate(invalid="ignore"):
+            bad = ~np.isfinite(v) | ((v <= lo) if lo_open else (v < lo))
+            if hi is not None:
+                bad |= v > hi
+            if integer:
+                bad |= np.isfinite(v) & (v != np.round(v))
+        new = bad & ~bad_any
+        if new.any():
+            rng = describe_range(lo, hi, lo_open, False, unit)
+            for i in np.flatnonzero(new):
+                what = "a whole number in " if integer else ""
+                messages[i] = f"{name} = {_fmt(v[i])} is outside the allowed range {what}{rng}"
+            bad_any |= new
+    same = ~bad_any & (cols["shift_from"] == cols["shift_to"])
+    for i in np.flatnonzero(same):
+        messages[i] = (f"shift_from = shift_to = {_fmt(cols['shift_to'][i])}: a shift needs two "
+                       f"different gears in [1, {n_gears}]")
+    bad_any |= same
+    # a downshift must not ask the gear to start at or below zero speed
+    ok = ~bad_any
+    if ok.any():
+        ratios = np.asarray(params.gearbox.ratios)
+        f = np.where(ok, cols["shift_from"], 1).astype(np.int64) - 1
+        t = np.where(ok, cols["shift_to"], 2).astype(np.int64) - 1
+        target_rpm = cols["engine_rpm"] * ratios[t] / ratios[f]
+        down = ok & (t < f) & (cols["delta_rpm"] >= target_rpm)
+        for i in np.flatnonzero(down):
+            messages[i] = (f"delta_rpm = {_fmt(cols['delta_rpm'][i])} rpm is outside the allowed range "
+                           f"[0, {target_rpm[i]:.6g}) rpm: a downshift's deficit must be below its "
+                           f"target engine speed")
+        bad_any |= down
+    return bad_any
+
+
+def _fmt(x) -> str:
+    x = float(x)
+    return repr(x) if not math.isfinite(x) else f"{x:g}"
+
+
+def _solve_columns(cols: dict, horizon_s: float, params: ParameterSet, invalid: np.ndarray):
+    """Run the closed-form kernel on validated SI-converted columns."""
+    from .solvers.closed_form import solve_constant_force
+
+    d = _defaults(params)
+    safe = {k: np.where(invalid, d[k], v) if invalid.any() else v for k, v in cols.items()}
+    c = shift_coefficients(params, safe["shift_from"], safe["shift_to"], safe["engine_rpm"] * RPM,
+                           safe["delta_rpm"] * RPM, safe["mu_cone"], safe["cone_diameter_mm"] * 1e-3,
+                           safe["n_cones"])
+    force = safe["fork_force_n"]
+    raw = solve_constant_force(
+        c.omega_gear0, c.omega_hub0, c.gear_drag_linear, c.gear_drag_constant, c.gear_inertia,
+        c.sync_torque_per_force * force, c.hub_inertia, c.hub_drag_quadratic, c.hub_drag_linear,
+        c.hub_drag_constant, c.fork_torque_per_force * force, horizon_s, invalid=invalid)
+    return c, raw
+
+
+def _as_column(name, value, n, default):
+    """A numeric column of length n from a user value (scalar or array)."""
+    if value is None:
+        return np.full(n, float(default))
+    arr = np.asarray(value)
+    if arr.ndim == 0:
+        arr = np.full(n, arr)
+    return arr
+
+
+def simulate_shift(shift_from=None, shift_to=None, *, engine_rpm=None, delta_rpm=None, fork_force_n=None,
+                   mu_cone=None, cone_diameter_mm=None, n_cones=None, horizon_s=10.0, params=None,
+                   traces=True, n_points=400, solver="auto"):
+    """Simulate one shift (thesis Eqs. 1-2, Appendix C) and say what happened.
+
+    Parameters
+    ----------
+    shift_from, shift_to : int, optional
+        Gears (1-based); the parameter set's scenario by default.
+    engine_rpm : float, optional
+        Engine speed at the start of the shift. [rpm]
+    delta_rpm : float, optional
+        Engine speed still to synchronize when the fork engages. [rpm]
+    fork_force_n : float, callable or (times_s, forces_n), optional
+        Constant fork force [N]; or a function of time [s] -> [N]; or a table
+        of times [s] and forces [N] (linear between points, last value held).
+        A time-varying force is solved by the ODE solver.
+    mu_cone : float, optional
+        Cone friction coefficient. [-]
+    cone_diameter_mm : float, optional
+        Mean cone diameter. [mm]
+    n_cones : int, optional
+        Number of cones. [-]
+    horizon_s : float
+        Longest time simulated. [s]
+    params : str, path or ParameterSet, optional
+        Parameter set (default: the thesis's, ``antonini2016``).
+    traces : bool
+        Compute speed traces (``n_points`` samples to the end of the run).
+    solver : {"auto", "closed_form", "ode"}
+        ``auto`` uses the exact closed form for a constant force.
+
+    Returns
+    -------
+    ShiftResult
+
+    Examples
+    --------
+    The thesis's Fig. 5-4 (upshift 1->2, 9000 rpm, 500 rpm, 1500 N):
+
+    >>> r = simulate_shift(1, 2, engine_rpm=9000, delta_rpm=500, fork_force_n=1500)
+    >>> r.status, round(r.t_sync, 7)
+    ('synced', 0.0336495)
+    """
+    params = load_params(params)
+    horizon_s = check_scalar("horizon_s", horizon_s, lo=0.0, lo_open=True, unit="s")
+    if solver not in ("auto", "closed_form", "ode"):
+        raise InputError(f"solver = {solver!r}; choose one of: auto, closed_form, ode")
+    d = _defaults(params)
+    given = {"shift_from": shift_from, "shift_to": shift_to, "engine_rpm": engine_rpm,
+             "delta_rpm": delta_rpm, "mu_cone": mu_cone, "cone_diameter_mm": cone_diameter_mm,
+             "n_cones": n_cones}
+    force_fn, breakpoints, constant_force = _force_input(fork_force_n, d["fork_force_n"])
+    values = {}
+    for k, v in given.items():
+        v = d[k] if v is None else v
+        if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)):
+            raise InputError(f"{k} = {v!r} is not a number")
+        values[k] = float(v)
+    values["fork_force_n"] = constant_force if constant_force is not None else 0.0
+    cols = {k: np.array([v]) for k, v in values.items()}
+    messages = np.array([""], dtype=object)
+    if _validate(cols, params, messages)[0]:
+        raise InputError(messages[0])
+    inputs = {k: (int(values[k]) if k in ("shift_from", "shift_to", "n_cones") else values[k])
+              for k in INPUT_COLUMNS}
+    if constant_force is None:
+        inputs["fork_force_n"] = "time-varying"
+    area = params.synchronizer.friction_area
+    use_ode = solver == "ode" or constant_force is None
+    if not use_ode:
+        c, raw = _solve_columns(cols, horizon_s, params, np.zeros(1, dtype=bool))
+        one = {k: (v[0].item() if isinstance(v, np.ndarray) else v) for k, v in raw.items()}
+        from .solvers.closed_form import REASON_TEXT, STATUS_NAMES, speed_traces
+
+        status = STATUS_NAMES[one["status"]]
+        reason = REASON_TEXT[one["reason"]]
+        t_sync = one["t_sync"] if status == "synced" else None
+        time = wg = wh = ff = None
+        if traces:
+            time = np.linspace(0.0, one["t_end"], n_points) if one["t_end"] > 0 else np.zeros(1)
+            f = values["fork_force_n"]
+            wg, wh = speed_traces(time, c.omega_gear0[0], c.omega_hub0[0], c.gear_drag_linear[0],
+                                  c.gear_drag_constant[0], c.gear_inertia[0], c.sync_torque_per_force[0] * f,
+                                  c.hub_inertia, c.hub_drag_quadratic, c.hub_drag_linear,
+                                  c.hub_drag_constant, c.fork_torque_per_force * f)
+            ff = np.full_like(time, f)
+        solver_name = "closed_form"
+    else:
+        from .solvers.closed_form import REASON_TEXT
+        from .solvers.ode import solve_time_varying
+
+        c = shift_coefficients(params, cols["shift_from"], cols["shift_to"], cols["engine_rpm"] * RPM,
+                               cols["delta_rpm"] * RPM, cols["mu_cone"], cols["cone_diameter_mm"] * 1e-3,
+                               cols["n_cones"])
+        if force_fn is None:
+            f0 = values["fork_force_n"]
+            force_fn = lambda t: f0  # noqa: E731
+        res = solve_time_varying(
+            force_fn, breakpoints, omega_gear0=c.omega_gear0[0], omega_hub0=c.omega_hub0[0],
+            gear_inertia=c.gear_inertia[0], gear_drag_linear=c.gear_drag_linear[0],
+            gear_drag_constant=c.gear_drag_constant[0], hub_inertia=c.hub_inertia,
+            hub_drag_quadratic=c.hub_drag_quadratic, hub_drag_linear=c.hub_drag_linear,
+            hub_drag_constant=c.hub_drag_constant, sync_torque_per_force=c.sync_torque_per_force[0],
+            fork_torque_per_force=c.fork_torque_per_force, horizon=horizon_s, n_points=n_points)
+        one = dict(res)
+        one["engine_kinetic_change"] = 0.5 * c.gear_inertia[0] * (res["omega_gear_end"] ** 2 - c.omega_gear0[0] ** 2)
+        one["car_kinetic_change"] = 0.5 * c.hub_inertia * (res["omega_hub_end"] ** 2 - c.omega_hub0[0] ** 2)
+        status = res["status"]
+        reason = REASON_TEXT[res["reason"]]
+        if status == "not_synced_within_horizon":
+            reason = "the speeds had not met at the horizon"
+        t_sync = res["t_sync"] if status == "synced" else None
+        time = wg = wh = ff = None
+        if traces:
+            time, wg, wh = res["time"], res["omega_gear"], res["omega_hub"]
+            ff = np.array([force_fn(t) for t in time], dtype=float)
+        solver_name = "ode"
+    energies = energies_from(one, area, t_sync)
+    rpm_end = one["omega_gear_end"] * float(c.ratio_to[0]) / RPM
+    return ShiftResult(status=status, reason=reason, t_sync=t_sync, t_end=float(one["t_end"]),
+                       omega_gear_end=float(one["omega_gear_end"]), omega_hub_end=float(one["omega_hub_end"]),
+                       engine_rpm_end=float(rpm_end), energies=energies, inputs=inputs, params=params,
+                       solver=solver_name, time=time, omega_gear=wg, omega_hub=wh, fork_force=ff)
+
+
+def _force_input(value, default):
+    """Return (force function or None, breakpoints, constant force or None)."""
+    if value is None:
+        value = default
+    if callable(value):
+        def fn(t, _f=value):
+            f = float(_f(t))
+            if not math.isfinite(f) or f < 0:
+                raise InputError(f"fork force function returned {f!r} N at t = {t:g} s; allowed range >= 0 N")
+            return f
+        return fn, [], None
+    if isinstance(value, (tuple, list)) and len(value) == 2 and np.ndim(value[0]) == 1:
+        times = np.asarray(value[0], dtype=float)
+        forces = np.asarray(value[1], dtype=float)
+        if times.shape != forces.shape:
+            raise InputError(f"fork force table: {times.size} times but {forces.size} forces; they must match")
+        if times.size < 1:
+            raise InputError("fork force table is empty")
+        if not (np.all(np.isfinite(times)) and np.all(np.isfinite(forces))):
+            raise InputError("fork force table contains NaN or infinite values")
+        if np.any(np.diff(times) <= 0):
+            raise InputError("fork force table: times_s must be strictly increasing")
+        if np.any(forces < 0):
+            raise InputError(f"fork force table: force {forces.min():g} N is outside the allowed range >= 0 N")
+        return (lambda t: float(np.interp(t, times, forces))), list(times), None
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise InputError(f"fork_force_n = {value!r}: expected a number [N], a function of time or a "
+                         f"(times_s, forces_n) table")
+    return None, [], float(value)
+
+
+def _columns_from_cases(cases):
+    """Split a DataFrame or mapping into {name: 1-D array}, checking lengths."""
+    import pandas as pd
+
+    if isinstance(cases, pd.DataFrame):
+        data = {str(k): cases[k].to_numpy() for k in cases.columns}
+    elif isinstance(cases, Mapping):
+        data = {str(k): np.asarray(v) for k, v in cases.items()}
+    else:
+        raise InputError(f"cases must be a pandas DataFrame or a mapping of column arrays, "
+                         f"got {type(cases).__name__}")
+    lengths = {k: (1 if v.ndim == 0 else len(v)) for k, v in data.items()}
+    for k, v in data.items():
+        if v.ndim > 1:
+            raise InputError(f"column '{k}' must be one-dimensional, got shape {v.shape}")
+    sizes = {n for n in lengths.values() if n != 1} or {1}
+    if len(sizes) > 1:
+        detail = ", ".join(f"{k}: {n}" for k, n in lengths.items())
+        raise InputError(f"case columns have different lengths ({detail}); they must match")
+    n = sizes.pop()
+    return data, n
+
+
+def _numeric(name, arr, messages):
+    """Float version of a column; non-numeric cells get a message."""
+    if arr.dtype.kind in "fiu":
+        return arr.astype(np.float64, copy=False)
+    if arr.dtype.kind == "b":
+        out = np.full(arr.shape, np.nan)
+        for i in range(len(arr)):
+            if messages[i] == "":
+                messages[i] = f"{name} = {arr[i]!r} is not a number"
+        return out
+    import pandas as pd
+
+    out = pd.to_numeric(pd.Series(arr), errors="coerce").to_numpy(dtype=np.float64, na_value=np.nan)
+    raw = pd.Series(arr)
+    bad = np.isnan(out) & raw.notna().to_numpy() & (raw.astype(str).str.strip() != "").to_numpy()
+    for i in np.flatnonzero(bad):
+        if messages[i] == "":
+            messages[i] = f"{name} = {arr[i]!r} is not a number"
+    return out
+
+
+def solve_batch(cases, *, horizon_s=10.0, params=None):
+    """Solve many constant-force shifts at once; one output row per case.
+
+    Parameters
+    ----------
+    cases : pandas.DataFrame or mapping of arrays
+        Columns ``shift_from`` and ``shift_to`` (required) and optionally
+        ``engine_rpm`` [rpm], ``delta_rpm`` [rpm], ``fork_force_n`` [N],
+        ``mu_cone`` [-], ``cone_diameter_mm`` [mm], ``n_cones`` [-]. A missing
+        column takes the parameter set's value; other columns pass through.
+    horizon_s : float
+        Longest time simulated. [s]
+    params : str, path or ParameterSet, optional
+
+    Returns
+    -------
+    pandas.DataFrame
+        The input columns, then :data:`OUTPUT_COLUMNS`. A row with bad values
+        has status ``invalid`` and a message in ``error``; the others are solved.
+
+    Examples
+    --------
+    >>> df = solve_batch({"shift_from": [1, 2], "shift_to": [2, 1], "engine_rpm": [9000, 2000],
+    ...                   "delta_rpm": [100, 100], "fork_force_n": [2000, 2000]})
+    >>> [round(t * 1e3, 2) for t in df["t_sync_s"]]
+    [5.82, 32.73]
+    """
+    import pandas as pd
+
+    params = load_params(params)
+    horizon_s = check_scalar("horizon_s", horizon_s, lo=0.0, lo_open=True, unit="s")
+    data, n = _columns_from_cases(cases)
+    missing = [c for c in REQUIRED_COLUMNS if c not in data]
+    if missing:
+        raise InputError(f"cases lack the required column(s) {', '.join(missing)}; "
+                         f"optional columns: {', '.join(INPUT_COLUMNS[2:])}")
+    messages = np.full(n, "", dtype=object)
+    d = _defaults(params)
+    cols = {}
+    for name in INPUT_COLUMNS:
+        if name in data:
+            arr = data[name]
+            if arr.ndim == 0:
+                arr = np.full(n, arr)
+            cols[name] = _numeric(name, arr, messages)
+        else:
+            cols[name] = np.full(n, float(d[name]))
+    invalid = _validate(cols, params, messages)
+    c, raw = _solve_columns(cols, horizon_s, params, invalid)
+
+    t_sync = raw["t_sync"]
+    e_dis = (-raw["engine_kinetic_change"] - raw["engine_drag_energy"]) - (
+        raw["car_kinetic_change"] + raw["car_drag_energy"])
+    area = params.synchronizer.friction_area
+    with np.errstate(divide="ignore", invalid="ignore"):
+        denom = np.where(t_sync > 0, t_sync, np.nan) * (area * 1e6 if area else np.nan)
+        sp = e_dis / denom
+        cone_sp = raw["cone_friction_energy"] / denom
+    out = {}
+    for k, v in data.items():
+        out[k] = np.full(n, v) if v.ndim == 0 else v
+    status = raw["status"]
+    from .solvers.closed_form import STATUS_NAMES
+
+    out["status"] = pd.Categorical.from_codes(status, categories=list(STATUS_NAMES))
+    out["t_sync_s"] = t_sync
+    out["omega_gear_end_rad_s"] = raw["omega_gear_end"]
+    out["omega_hub_end_rad_s"] = raw["omega_hub_end"]
+    out["energy_dissipated_j"] = e_dis
+    out["cone_friction_energy_j"] = raw["cone_friction_energy"]
+    out["fork_loss_energy_j"] = raw["fork_loss_energy"]
+    out["specific_power_w_mm2"] = sp
+    out["cone_specific_power_w_mm2"] = cone_sp
+    out["engine_drag_energy_j"] = raw["engine_drag_energy"]
+    out["car_drag_energy_j"] = raw["car_drag_energy"]
+    out["t_end_s"] = raw["t_end"]
+    out["engine_rpm_end"] = raw["omega_gear_end"] * c.ratio_to / RPM
+    out["error"] = messages
+    return pd.DataFrame(out, copy=False)

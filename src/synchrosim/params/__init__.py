@@ -1,0 +1,7 @@
+"""Parameter sets: the thesis's vehicle, gearbox, synchronizers and lathe rig."""
+
+from .sets import (DEFAULT_SET, Gearbox, LatheParameters, ParameterSet, RigConfiguration, Scenario,
+                   Synchronizer, Vehicle, builtin_sets, load_lathe, load_params)
+
+__all__ = ["DEFAULT_SET", "Gearbox", "LatheParameters", "ParameterSet", "RigConfiguration", "Scenario",
+           "Synchronizer", "Vehicle", "builtin_sets", "load_lathe", "load_params"]

@@ -1,0 +1,360 @@
+"""Parameter sets: frozen, validated data named after their source.
+
+A parameter file is TOML with the sections of :data:`schema.SECTIONS`. Values
+may carry units ("84.1 mm"); bare numbers are SI. A file may start from a
+built-in set with ``base = "antonini2016"`` and override only some keys.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import math
+import tomllib
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+from typing import Optional
+
+from ..errors import ParameterError, describe_range, nearest_key
+from . import schema
+from .units import from_si, to_si
+
+__all__ = ["Vehicle", "Gearbox", "Synchronizer", "Scenario", "ParameterSet", "RigConfiguration",
+           "LatheParameters", "load_params", "load_lathe", "builtin_sets", "DEFAULT_SET"]
+
+DEFAULT_SET = "antonini2016"
+DEFAULT_LATHE_SET = "antonini2016_lathe"
+
+
+@dataclass(frozen=True)
+class Vehicle:
+    """Car and engine, with Table 3's reflected terms. All SI."""
+
+    mass: float
+    wheel_radius: float
+    final_drive_ratio: float
+    rolling_resistance_constant: float
+    rolling_resistance_slope: float
+    drag_area: float
+    air_density: float
+    gravity: float
+    engine_inertia: float
+    engine_coulomb_drag: float
+    engine_viscous_drag: float
+    engine_drag_reflection: str
+    car_terms: str
+    car_reflected_inertia: float
+    car_drag_quadratic: float
+    car_drag_linear: float
+    car_drag_constant: float
+    tire_slip_wheel_torque: Optional[float] = None
+
+    def hub_terms(self):
+        """(J_h [kg m^2], k2 [N m s^2], k1 [N m s], k0 [N m]) used on the hub side."""
+        if self.car_terms == "published":
+            return (self.car_reflected_inertia, self.car_drag_quadratic, self.car_drag_linear,
+                    self.car_drag_constant)
+        from ..physics import reflected_car_drag_coefficients, reflected_car_inertia
+
+        j = reflected_car_inertia(self.mass, self.wheel_radius, self.final_drive_ratio)
+        k2, k1, k0 = reflected_car_drag_coefficients(
+            self.mass, self.wheel_radius, self.final_drive_ratio, self.rolling_resistance_constant,
+            self.rolling_resistance_slope, self.drag_area, self.air_density, self.gravity)
+        return float(j), float(k2), float(k1), float(k0)
+
+
+@dataclass(frozen=True)
+class Gearbox:
+    """Gear ratios r_ET (engine to transmission output), 1st gear first."""
+
+    ratios: tuple
+    skip_shifts: tuple = ()
+
+    @property
+    def n_gears(self) -> int:
+        return len(self.ratios)
+
+    def ratio(self, gear: int) -> float:
+        return self.ratios[gear - 1]
+
+
+@dataclass(frozen=True)
+class Synchronizer:
+    """Cone synchronizer geometry and friction. All SI."""
+
+    n_cones: int
+    cone_diameter: float
+    cone_angle: float
+    sleeve_diameter: float
+    mu_cone: float
+    mu_fork: float
+    flank_angle: Optional[float] = None
+    mu_flank: Optional[float] = None
+    generatrix_half_length: float = 0.0
+    friction_area: Optional[float] = None
+    ring_stress_per_force: Optional[float] = None
+    ring_yield_strength: Optional[float] = None
+
+    @property
+    def cone_radius(self) -> float:
+        return self.cone_diameter / 2.0
+
+    @property
+    def sleeve_radius(self) -> float:
+        return self.sleeve_diameter / 2.0
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A default shift: gears, engine speed, speed deficit, fork force. All SI."""
+
+    shift_from: int
+    shift_to: int
+    engine_speed: float
+    speed_deficit: float
+    fork_force: float
+
+
+@dataclass(frozen=True)
+class ParameterSet:
+    """Everything a shift simulation needs, named after its source."""
+
+    name: str
+    vehicle: Vehicle
+    gearbox: Gearbox
+    synchronizer: Synchronizer
+    scenario: Scenario
+    source: dict = field(default_factory=dict, compare=False)
+
+    def replace(self, **sections) -> "ParameterSet":
+        """Copy with whole sections replaced, or keys changed: ``replace(synchronizer={"mu_cone": 0.12})``."""
+        changes = {}
+        for key, value in sections.items():
+            current = getattr(self, key)
+            if isinstance(value, dict):
+                value = dataclasses.replace(current, **value)
+            changes[key] = value
+        return dataclasses.replace(self, **changes)
+
+
+@dataclass(frozen=True)
+class RigConfiguration:
+    """Lathe spindle dynamics (Table 1). All SI."""
+
+    inertia: float
+    viscous_drag: float
+    coulomb_torque: float
+    inertia_ci95: Optional[float] = None
+    viscous_drag_ci95: Optional[float] = None
+    coulomb_torque_ci95: Optional[float] = None
+
+
+@dataclass(frozen=True)
+class LatheParameters:
+    """The lathe test rig: geometry, two configurations, two synchronizers."""
+
+    name: str
+    spindle_diameter: float
+    sensor_ratio: float
+    configurations: dict
+    synchronizers: dict
+    source: dict = field(default_factory=dict, compare=False)
+
+
+# --------------------------------------------------------------------------- parsing
+
+def _check_range(name: str, value: float, f: schema.Field, raw) -> None:
+    shown = from_si(value, f.si_unit, f.display_unit) if f.display_unit else value
+    rng = describe_range(f.lo, f.hi, f.lo_open, f.hi_open, f.display_unit)
+    bad = not math.isfinite(value)
+    if not bad and f.lo is not None:
+        bad = shown <= f.lo if f.lo_open else shown < f.lo - 1e-12 * abs(f.lo)
+    if not bad and f.hi is not None:
+        bad = shown >= f.hi if f.hi_open else shown > f.hi
+    if bad:
+        raise ParameterError(f"{name} = {raw!r} is outside the allowed range {rng}")
+
+
+def _parse_field(name: str, raw, f: schema.Field):
+    if f.kind == "choice":
+        if raw not in f.choices:
+            raise ParameterError(f"{name} = {raw!r} is not allowed; choose one of: {', '.join(f.choices)}")
+        return raw
+    if f.kind == "ratios":
+        if not isinstance(raw, list) or len(raw) < 2:
+            raise ParameterError(f"{name} must be a list of at least 2 gear ratios, got {raw!r}")
+        out = []
+        for i, r in enumerate(raw, 1):
+            v = to_si(r, "", f"{name}[{i}]")
+            if not (math.isfinite(v) and v > 0):
+                raise ParameterError(f"{name}[{i}] = {r!r} is outside the allowed range > 0")
+            out.append(v)
+        return tuple(out)
+    if f.kind == "pairs":
+        if not isinstance(raw, list) or not all(isinstance(p, list) and len(p) == 2 for p in raw):
+            raise ParameterError(f"{name} must be a list of [from, to] gear pairs, got {raw!r}")
+        return tuple((int(a), int(b)) for a, b in raw)
+    value = to_si(raw, f.si_unit, name)
+    _check_range(name, value, f, raw)
+    if f.kind == "int":
+        if value != int(value):
+            raise ParameterError(f"{name} = {raw!r} must be a whole number")
+        return int(value)
+    return value
+
+
+def _parse_section(section: str, data, fields: dict, *, partial=False) -> dict:
+    if not isinstance(data, dict):
+        raise ParameterError(f"[{section}] must be a table of key = value pairs")
+    out = {}
+    for key, raw in data.items():
+        if key not in fields:
+            raise ParameterError(f"unknown key '{section}.{key}': {nearest_key(key, fields)}")
+        out[key] = _parse_field(f"{section}.{key}", raw, fields[key])
+    if not partial:
+        missing = [k for k, f in fields.items() if f.required and k not in out]
+        if missing:
+            raise ParameterError(f"[{section}] is missing required key(s): {', '.join(missing)}")
+    return out
+
+
+def _read_toml(path: Path, text: Optional[str] = None) -> dict:
+    try:
+        if text is None:
+            text = path.read_text(encoding="utf-8")
+        return tomllib.loads(text)
+    except FileNotFoundError:
+        raise ParameterError(f"parameter file '{path}' does not exist") from None
+    except OSError as e:
+        raise ParameterError(f"cannot read parameter file '{path}': {e.strerror}") from None
+    except UnicodeDecodeError:
+        raise ParameterError(f"parameter file '{path}' is not UTF-8 text") from None
+    except tomllib.TOMLDecodeError as e:
+        raise ParameterError(f"parameter file '{path}' is not valid TOML: {e}") from None
+
+
+def builtin_sets() -> list:
+    """Names of the parameter sets shipped with synchrosim."""
+    return sorted(p.name[:-5] for p in resources.files(__package__).joinpath("data").iterdir()
+                  if p.name.endswith(".toml"))
+
+
+def _builtin_text(name: str) -> str:
+    if name not in builtin_sets():
+        raise ParameterError(f"no built-in parameter set '{name}': {nearest_key(name, builtin_sets())}")
+    return resources.files(__package__).joinpath("data", name + ".toml").read_text(encoding="utf-8")
+
+
+def _resolve(source) -> tuple:
+    """Return (name, raw dict) for a built-in name or a file path."""
+    if isinstance(source, Path) or (isinstance(source, str) and (source.endswith(".toml") or "/" in source)):
+        path = Path(source)
+        return path.stem, _read_toml(path)
+    return source, _read_toml(Path(f"<built-in {source}>"), _builtin_text(source))
+
+
+def _merged_raw(source, sections: dict, depth=0) -> tuple:
+    name, raw = _resolve(source)
+    if not isinstance(raw, dict):
+        raise ParameterError(f"parameter set '{name}' must be a TOML table")
+    allowed = set(sections) | {"source", "base"}
+    for key in raw:
+        if key not in allowed:
+            raise ParameterError(f"unknown section '{key}' in parameter set '{name}': "
+                                 f"{nearest_key(key, allowed)}")
+    base = raw.get("base")
+    merged = {}
+    if base is not None:
+        if depth > 5:
+            raise ParameterError(f"parameter set '{name}': 'base' chain is too deep")
+        _, merged = _merged_raw(base, sections, depth + 1)
+    for key, value in raw.items():
+        if key == "base":
+            continue
+        if isinstance(value, dict):
+            merged.setdefault(key, {})
+            merged[key] = {**merged[key], **value}
+        else:
+            merged[key] = value
+    return name, merged
+
+
+def _source_info(raw: dict, name: str) -> dict:
+    src = raw.get("source", {})
+    if not isinstance(src, dict):
+        raise ParameterError("[source] must be a table")
+    for key in src:
+        if key not in schema.SOURCE_KEYS:
+            raise ParameterError(f"unknown key 'source.{key}': {nearest_key(key, schema.SOURCE_KEYS)}")
+    return {"name": name, **src}
+
+
+def _build_synchronizer(values: dict) -> Synchronizer:
+    return Synchronizer(**values)
+
+
+@functools.lru_cache(maxsize=32)
+def _load_builtin(name: str) -> ParameterSet:
+    return _load(name)
+
+
+def _load(source) -> ParameterSet:
+    name, raw = _merged_raw(source, schema.SECTIONS)
+    info = _source_info(raw, name)
+    parsed = {sec: _parse_section(sec, raw.get(sec, {}), fields) for sec, fields in schema.SECTIONS.items()}
+    gearbox = Gearbox(**parsed["gearbox"])
+    scenario = Scenario(**parsed["scenario"])
+    n = gearbox.n_gears
+    for key in ("shift_from", "shift_to"):
+        g = getattr(scenario, key)
+        if not 1 <= g <= n:
+            raise ParameterError(f"scenario.{key} = {g} is outside the gearbox: allowed range [1, {n}]")
+    if scenario.shift_from == scenario.shift_to:
+        raise ParameterError(f"scenario.shift_from = scenario.shift_to = {scenario.shift_to}: a shift needs two different gears")
+    for a, b in gearbox.skip_shifts:
+        if not (1 <= a <= n and 1 <= b <= n) or a == b:
+            raise ParameterError(f"gearbox.skip_shifts contains [{a}, {b}]: gears must be different and in [1, {n}]")
+    return ParameterSet(name=name, vehicle=Vehicle(**parsed["vehicle"]), gearbox=gearbox,
+                        synchronizer=_build_synchronizer(parsed["synchronizer"]), scenario=scenario,
+                        source=info)
+
+
+def load_params(source=None) -> ParameterSet:
+    """Load and validate a shift parameter set.
+
+    Parameters
+    ----------
+    source : str, pathlib.Path, ParameterSet or None
+        A built-in set name (default ``"antonini2016"``), a path to a TOML
+        file in the same format, or an already loaded set (returned as is).
+
+    Raises
+    ------
+    ParameterError
+        For an unknown key (naming the nearest valid key), a value outside its
+        range (naming the range), a unit that does not convert, or a missing key.
+    """
+    if isinstance(source, ParameterSet):
+        return source
+    if source is None:
+        source = DEFAULT_SET
+    if isinstance(source, str) and source in builtin_sets():
+        return _load_builtin(source)
+    return _load(source)
+
+
+def load_lathe(source=None) -> LatheParameters:
+    """Load the lathe test-rig parameter set (thesis Tables 1-2, Appendix A)."""
+    name, raw = _merged_raw(source or DEFAULT_LATHE_SET, schema.LATHE_SECTIONS)
+    info = _source_info(raw, name)
+    parsed = {sec: _parse_section(sec, raw.get(sec, {}), fields)
+              for sec, fields in schema.LATHE_SECTIONS.items()}
+    return LatheParameters(
+        name=name, spindle_diameter=parsed["rig"]["spindle_diameter"],
+        sensor_ratio=parsed["rig"]["sensor_ratio"],
+        configurations={"low": RigConfiguration(**parsed["rig_low"]),
+                        "high": RigConfiguration(**parsed["rig_high"])},
+        synchronizers={1: _build_synchronizer(parsed["synchronizer_1"]),
+                       2: _build_synchronizer(parsed["synchronizer_2"])},
+        source=info)

@@ -1,0 +1,67 @@
+"""Reading values with units ("84.1 mm", "6.55 deg") into SI numbers."""
+
+from __future__ import annotations
+
+import functools
+import math
+
+from ..errors import ParameterError
+
+__all__ = ["to_si", "from_si"]
+
+
+@functools.lru_cache(maxsize=1)
+def _registry():
+    import pint  # lazy: ~0.3 s
+
+    ureg = pint.UnitRegistry()
+    return ureg
+
+
+@functools.lru_cache(maxsize=4096)
+def _factor(unit: str, si_unit: str) -> float:
+    """Multiplier taking a value in ``unit`` to ``si_unit``."""
+    ureg = _registry()
+    return float(ureg.Quantity(1.0, unit or "dimensionless").to(si_unit or "dimensionless").magnitude)
+
+
+def to_si(value, si_unit: str, name: str) -> float:
+    """Convert a number or a "number unit" string to a float in ``si_unit``.
+
+    A bare number is taken to be in ``si_unit`` already.
+    """
+    if isinstance(value, bool):
+        raise ParameterError(f"{name} = {value!r} is not a number")
+    if isinstance(value, (int, float)):
+        return float(value)
+    if not isinstance(value, str):
+        raise ParameterError(f"{name} = {value!r} is not a number or a 'number unit' string")
+    text = value.strip()
+    parts = text.split(None, 1)
+    try:
+        number = float(parts[0])
+    except (ValueError, IndexError):
+        raise ParameterError(f"{name} = {value!r}: expected a number followed by a unit, "
+                             f"e.g. '1.5 {si_unit or ''}'".rstrip("'") + "'") from None
+    if len(parts) == 1:
+        return number
+    unit = parts[1].strip()
+    import pint
+
+    try:
+        factor = _factor(unit, si_unit)
+    except pint.errors.DimensionalityError:
+        raise ParameterError(f"{name} = {value!r}: unit '{unit}' cannot be converted to "
+                             f"'{si_unit or 'dimensionless'}'") from None
+    except Exception:
+        raise ParameterError(f"{name} = {value!r}: unknown unit '{unit}'") from None
+    return number * factor
+
+
+def from_si(value: float, si_unit: str, display_unit: str) -> float:
+    """Express an SI value in ``display_unit``."""
+    if si_unit == display_unit or not display_unit:
+        return value
+    if display_unit == "deg" and si_unit == "rad":
+        return math.degrees(value)
+    return value / _factor(display_unit, si_unit)

@@ -1,0 +1,47 @@
+"""Physics of the cone synchronizer and the vehicle, as pure vectorized functions.
+
+Every function takes and returns SI quantities (numpy arrays or scalars) and
+names the thesis equation it implements. Nothing here validates or reads
+parameter files: that happens at the boundary (:mod:`synchrosim.params`,
+:mod:`synchrosim.api`).
+
+Reference: A. Antonini, *Characterization of Synchronizer Performance for a
+Clutchless Transmission*, B.Sc. thesis, MIT, 2016.
+"""
+
+from .synchronizer import (
+    synchronization_torque,
+    synchronization_torque_per_force,
+    self_locking_margin,
+    is_self_locking,
+    index_torque,
+    blocking_safety_margin,
+    fork_torque,
+    full_engagement_margin,
+    minimum_engagement_force,
+)
+from .vehicle import (
+    reflected_car_inertia,
+    rolling_resistance_coefficient,
+    rolling_resistance_force,
+    air_drag_force,
+    reflected_car_drag,
+    reflected_car_drag_coefficients,
+    reflected_engine_inertia,
+    reflected_engine_drag,
+    reflected_engine_drag_coefficients,
+    engine_coast_down,
+    engine_coast_down_constants,
+)
+from .fits import fit_rolling_resistance, fit_engine_drag
+
+__all__ = [
+    "synchronization_torque", "synchronization_torque_per_force", "self_locking_margin",
+    "is_self_locking", "index_torque", "blocking_safety_margin", "fork_torque",
+    "full_engagement_margin", "minimum_engagement_force",
+    "reflected_car_inertia", "rolling_resistance_coefficient", "rolling_resistance_force",
+    "air_drag_force", "reflected_car_drag", "reflected_car_drag_coefficients",
+    "reflected_engine_inertia", "reflected_engine_drag", "reflected_engine_drag_coefficients",
+    "engine_coast_down", "engine_coast_down_constants",
+    "fit_rolling_resistance", "fit_engine_drag",
+]

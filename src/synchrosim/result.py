@@ -1,0 +1,242 @@
+"""The result of one shift simulation: what happened, when, and the energies."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Optional
+
+import numpy as np
+
+__all__ = ["ShiftEnergies", "ShiftResult", "STATUSES"]
+
+STATUSES = ("synced", "not_synced_within_horizon", "never_synchronizes")
+
+
+@dataclass(frozen=True)
+class ShiftEnergies:
+    """Energies of a shift from t = 0 to the end of the run (Eqs. 17-20). [J], [W/mm^2]
+
+    Attributes
+    ----------
+    energy_dissipated : float
+        Eq. (20), E_dis = (-dE_k,E - E_D,E) - (dE_k,C + E_D,C): cone heat plus
+        fork loss (SEED_NOTES 5). [J]
+    cone_friction_energy : float
+        Integral of tau_s |w_g - w_h| dt: the heat of the friction cones. [J]
+    fork_loss_energy : float
+        Integral of tau_f w_h dt: fork/sleeve friction. [J]
+    engine_drag_energy : float
+        Eq. (18), E_D,E = integral of tau_D,g w_g dt. [J]
+    car_drag_energy : float
+        Eq. (19), E_D,C = integral of tau_D,h w_h dt. [J]
+    engine_kinetic_change, car_kinetic_change : float
+        dE_k,E and dE_k,C. [J]
+    specific_power : float
+        E_dis / (A t_sync), NaN unless synced in t > 0 with a known area. [W/mm^2]
+    cone_specific_power : float
+        Cone friction energy / (A t_sync). [W/mm^2]
+    """
+
+    energy_dissipated: float
+    cone_friction_energy: float
+    fork_loss_energy: float
+    engine_drag_energy: float
+    car_drag_energy: float
+    engine_kinetic_change: float
+    car_kinetic_change: float
+    specific_power: float = math.nan
+    cone_specific_power: float = math.nan
+
+
+@dataclass(frozen=True)
+class ShiftResult:
+    """What a shift simulation found.
+
+    Attributes
+    ----------
+    status : str
+        ``synced``, ``not_synced_within_horizon`` or ``never_synchronizes``.
+    reason : str
+        A sentence on why the run ended.
+    t_sync : float or None
+        Synchronization time, only when synced (never the horizon). [s]
+    t_end : float
+        End of the run: t_sync, the horizon, or the instant a speed reached zero. [s]
+    omega_gear_end, omega_hub_end : float
+        Gear and hub speeds at t_end. [rad/s]
+    engine_rpm_end : float
+        Engine speed at t_end, w_g r_to. [rpm]
+    energies : ShiftEnergies
+    time, omega_gear, omega_hub : numpy.ndarray or None
+        Speed traces on request. [s], [rad/s], [rad/s]
+    fork_force : numpy.ndarray or None
+        Fork force at ``time``. [N]
+    inputs : dict
+        The scenario as given, in boundary units (rpm, N, mm).
+    params : ParameterSet
+        The parameter set used.
+    solver : str
+        ``closed_form`` or ``ode``.
+    """
+
+    status: str
+    reason: str
+    t_sync: Optional[float]
+    t_end: float
+    omega_gear_end: float
+    omega_hub_end: float
+    engine_rpm_end: float
+    energies: ShiftEnergies
+    inputs: dict
+    params: object = field(repr=False)
+    solver: str = "closed_form"
+    time: Optional[np.ndarray] = field(default=None, repr=False)
+    omega_gear: Optional[np.ndarray] = field(default=None, repr=False)
+    omega_hub: Optional[np.ndarray] = field(default=None, repr=False)
+    fork_force: Optional[np.ndarray] = field(default=None, repr=False)
+
+    @property
+    def synced(self) -> bool:
+        return self.status == "synced"
+
+    def to_dict(self) -> dict:
+        """JSON-ready summary (no traces), units in the key names."""
+        e = self.energies
+
+        def num(x):
+            return None if x is None or (isinstance(x, float) and not math.isfinite(x)) else float(x)
+
+        return {
+            "status": self.status,
+            "reason": self.reason,
+            "solver": self.solver,
+            "inputs": self.inputs,
+            "parameter_set": getattr(self.params, "name", None),
+            "t_sync_s": num(self.t_sync),
+            "t_end_s": num(self.t_end),
+            "omega_gear_end_rad_s": num(self.omega_gear_end),
+            "omega_hub_end_rad_s": num(self.omega_hub_end),
+            "engine_rpm_end": num(self.engine_rpm_end),
+            "energy_dissipated_j": num(e.energy_dissipated),
+            "cone_friction_energy_j": num(e.cone_friction_energy),
+            "fork_loss_energy_j": num(e.fork_loss_energy),
+            "engine_drag_energy_j": num(e.engine_drag_energy),
+            "car_drag_energy_j": num(e.car_drag_energy),
+            "engine_kinetic_change_j": num(e.engine_kinetic_change),
+            "car_kinetic_change_j": num(e.car_kinetic_change),
+            "specific_power_w_mm2": num(e.specific_power),
+            "cone_specific_power_w_mm2": num(e.cone_specific_power),
+        }
+
+    def to_pandas(self):
+        """Speed traces as a DataFrame: time_s, omega_gear_rad_s, omega_hub_rad_s, fork_force_n."""
+        import pandas as pd
+
+        if self.time is None:
+            raise ValueError("this result has no traces: simulate with traces=True")
+        return pd.DataFrame({
+            "time_s": self.time,
+            "omega_gear_rad_s": self.omega_gear,
+            "omega_hub_rad_s": self.omega_hub,
+            "fork_force_n": self.fork_force,
+        })
+
+    def summary(self) -> str:
+        """A readable table of the result."""
+        inp = self.inputs
+        kind = "upshift" if inp["shift_to"] > inp["shift_from"] else "downshift"
+        lines = [f"{kind} {inp['shift_from']} -> {inp['shift_to']}, engine {inp['engine_rpm']:g} rpm, "
+                 f"deficit {inp['delta_rpm']:g} rpm, fork force {_force_text(inp)}",
+                 f"parameter set: {getattr(self.params, 'name', '?')}   solver: {self.solver}", ""]
+        e = self.energies
+
+        def row(label, value, unit, fmt="{:.6g}"):
+            text = "-" if value is None or (isinstance(value, float) and not math.isfinite(value)) \
+                else fmt.format(value)
+            lines.append(f"  {label:<34}{text:>14} {unit}")
+
+        lines.append(f"  {'status':<34}{self.status:>14}")
+        lines.append(f"  {'':<34}{self.reason}")
+        row("synchronization time", None if self.t_sync is None else self.t_sync * 1e3, "ms")
+        row("end of run", self.t_end * 1e3, "ms")
+        row("gear speed at end", self.omega_gear_end, "rad/s")
+        row("hub speed at end", self.omega_hub_end, "rad/s")
+        row("engine speed at end", self.engine_rpm_end, "rpm", "{:.1f}")
+        row("energy dissipated (Eq. 20)", e.energy_dissipated, "J")
+        row("  cone friction", e.cone_friction_energy, "J")
+        row("  fork loss", e.fork_loss_energy, "J")
+        row("engine drag energy (Eq. 18)", e.engine_drag_energy, "J")
+        row("car drag energy (Eq. 19)", e.car_drag_energy, "J")
+        row("specific power E_dis/(A t)", e.specific_power, "W/mm^2", "{:.4g}")
+        row("cone specific power", e.cone_specific_power, "W/mm^2", "{:.4g}")
+        return "\n".join(lines)
+
+    def __str__(self) -> str:
+        return self.summary()
+
+    def plot(self, ax=None, path=None):
+        """Plot both speed traces against time, as the thesis's Fig. 5-4.
+
+        Returns the matplotlib Axes; with ``path`` the figure is also written
+        there (atomically).
+        """
+        if self.time is None:
+            raise ValueError("this result has no traces: simulate with traces=True")
+        import matplotlib
+
+        if ax is None and path is not None:
+            matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        own = ax is None
+        if own:
+            fig, ax = plt.subplots(figsize=(7.0, 4.2), constrained_layout=True)
+        else:
+            fig = ax.figure
+        t_ms = self.time * 1e3
+        ax.plot(t_ms, self.omega_gear, "--", color="tab:blue", label="Engine side of synchro. (gear)")
+        ax.plot(t_ms, self.omega_hub, "-.", color="tab:red", label="Wheels side of synchro. (hub)")
+        if self.synced:
+            ax.axvline(self.t_sync * 1e3, color="0.5", lw=0.8)
+            ax.annotate(f"t_sync = {self.t_sync * 1e3:.2f} ms", (self.t_sync * 1e3, self.omega_hub_end),
+                        textcoords="offset points", xytext=(-10, 12), ha="right", fontsize=9)
+        inp = self.inputs
+        kind = "Upshift" if inp["shift_to"] > inp["shift_from"] else "Downshift"
+        ax.set_title(f"{kind} {inp['shift_from']}\u2192{inp['shift_to']}: {inp['engine_rpm']:g} rpm, "
+                     f"deficit {inp['delta_rpm']:g} rpm, {_force_text(inp)}  [{self.status}]", fontsize=10)
+        ax.set_xlabel("Time [ms]")
+        ax.set_ylabel("Angular velocity [rad/s]")
+        ax.grid(True, alpha=0.3)
+        ax.legend(loc="best", fontsize=9)
+        if path is not None:
+            from .io import atomic_savefig
+
+            atomic_savefig(fig, path)
+            if own:
+                plt.close(fig)
+        return ax
+
+
+def _force_text(inp) -> str:
+    f = inp.get("fork_force_n")
+    return f"{f:g} N" if isinstance(f, (int, float)) else "time-varying force"
+
+
+def energies_from(raw: dict, area_m2, t_sync) -> ShiftEnergies:
+    """Build :class:`ShiftEnergies` (scalars) from solver outputs."""
+    e_dis = (-raw["engine_kinetic_change"] - raw["engine_drag_energy"]) - (
+        raw["car_kinetic_change"] + raw["car_drag_energy"])
+    sp = cone_sp = math.nan
+    if t_sync is not None and t_sync > 0 and area_m2:
+        area_mm2 = area_m2 * 1e6
+        sp = e_dis / (area_mm2 * t_sync)
+        cone_sp = raw["cone_friction_energy"] / (area_mm2 * t_sync)
+    return ShiftEnergies(
+        energy_dissipated=float(e_dis), cone_friction_energy=float(raw["cone_friction_energy"]),
+        fork_loss_energy=float(raw["fork_loss_energy"]), engine_drag_energy=float(raw["engine_drag_energy"]),
+        car_drag_energy=float(raw["car_drag_energy"]), engine_kinetic_change=float(raw["engine_kinetic_change"]),
+        car_kinetic_change=float(raw["car_kinetic_change"]), specific_power=float(sp),
+        cone_specific_power=float(cone_sp))
+
+
