@@ -444,7 +444,7 @@ def solve_constant_force(wg0, wh0, a_g, b_g, j_g, ts, j_h, k2, k1, k0, tf, horiz
     """
     arrays = [np.asarray(x, dtype=np.float64) for x in
               (wg0, wh0, a_g, b_g, j_g, ts, j_h, k2, k1, k0, tf, horizon)]
-    n = int(np.broadcast_shapes(*[a.shape for a in arrays]) and np.prod(np.broadcast_shapes(*[a.shape for a in arrays])))
+    n = int(np.prod(np.broadcast_shapes(*[a.shape for a in arrays])))
     args = [np.ascontiguousarray(a.ravel()) if a.size == n else np.full(n, a.ravel()[0]) for a in arrays]
     status = np.zeros(n, dtype=np.int8)
     if invalid is not None:

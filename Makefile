@@ -1,0 +1,32 @@
+# synchrosim: `make demo` runs the main job, `make test` runs the tests.
+# Both create (or reuse) a virtual environment in .venv with pinned dependencies.
+
+PYTHON ?= $(shell command -v python3.11 || command -v python3)
+VENV   ?= .venv
+PY     := $(VENV)/bin/python
+STAMP  := $(VENV)/.synchrosim-installed
+OUT    ?= out
+
+.PHONY: demo test bench venv clean
+
+venv: $(STAMP)
+
+$(STAMP): requirements.lock pyproject.toml
+	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --disable-pip-version-check -r requirements.lock
+	$(PY) -m pip install --quiet --disable-pip-version-check --no-deps --no-build-isolation -e .
+	@touch $(STAMP)
+
+demo: $(STAMP)
+	$(VENV)/bin/synchrosim shift --from 1 --to 2 --engine-rpm 9000 --delta-rpm 500 --force 1500 \
+		--plot $(OUT)/fig5_4.png
+	@echo "demo: wrote $(OUT)/fig5_4.png"
+
+test: $(STAMP)
+	$(PY) -m pytest -q -n 2
+
+bench: $(STAMP)
+	$(PY) benchmarks/bench_batch.py
+
+clean:
+	rm -rf $(VENV) $(OUT) build src/*.egg-info

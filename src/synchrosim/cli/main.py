@@ -1,0 +1,185 @@
+"""The ``synchrosim`` command line.
+
+Only argparse is imported at start-up; numpy, numba, pandas, matplotlib and
+pint load inside the command that needs them, so ``synchrosim --help``
+answers at once. A user's mistake prints one line and exits with code 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+__all__ = ["main", "build_parser"]
+
+EXIT_USAGE = 2
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):  # argparse's own usage errors: exit 2, no traceback
+        self.print_usage(sys.stderr)
+        self.exit(EXIT_USAGE, f"{self.prog}: error: {message}\n")
+
+
+def _add_scenario_options(p):
+    p.add_argument("--from", dest="shift_from", type=int, metavar="GEAR",
+                   help="gear engaged before the shift (default: parameter set)")
+    p.add_argument("--to", dest="shift_to", type=int, metavar="GEAR", help="target gear")
+    p.add_argument("--engine-rpm", type=float, metavar="RPM",
+                   help="engine speed at the start of the shift [rpm]")
+    p.add_argument("--delta-rpm", type=float, metavar="RPM",
+                   help="engine speed still to synchronize when the fork engages [rpm]")
+    p.add_argument("--force", type=float, metavar="N", help="constant fork force [N]")
+    p.add_argument("--force-table", metavar="CSV",
+                   help="time-varying fork force: CSV with columns time_s, force_n (linear between rows)")
+    p.add_argument("--mu", type=float, metavar="MU", help="cone friction coefficient [-]")
+    p.add_argument("--cone-diameter", type=float, metavar="MM", help="mean cone diameter [mm]")
+    p.add_argument("--cones", type=int, metavar="N", help="number of friction cones [-]")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    from .. import __version__
+
+    parser = _Parser(
+        prog="synchrosim",
+        description="Simulate and design cone (baulk-ring) synchronizers. Physics and parameters "
+                    "from Antonini (MIT, 2016); units are named on every option.")
+    parser.add_argument("--version", action="version", version=f"synchrosim {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+
+    p = sub.add_parser("shift", help="simulate one shift and print what happened",
+                       description="Simulate one shift (thesis Eqs. 1-2, Appendix C). Defaults come from "
+                                   "the parameter set (the thesis's Fig. 5-4 case).")
+    _add_scenario_options(p)
+    p.add_argument("--horizon", type=float, default=10.0, metavar="S",
+                   help="longest time simulated [s] (default 10)")
+    p.add_argument("--params", metavar="FILE", help="parameter file (TOML) or built-in set name")
+    p.add_argument("--json", action="store_true", help="print the result as JSON")
+    p.add_argument("--plot", metavar="FILE.png", help="write both speed traces (as thesis Fig. 5-4)")
+    p.set_defaults(func=_cmd_shift)
+
+    p = sub.add_parser("batch", help="solve a CSV of constant-force shifts",
+                       description="Solve every row of CASES.csv. Required columns: shift_from, shift_to. "
+                                   "Optional: engine_rpm [rpm], delta_rpm [rpm], fork_force_n [N], mu_cone [-], "
+                                   "cone_diameter_mm [mm], n_cones [-]; a missing column takes the parameter "
+                                   "set's value. A row with bad values gets status 'invalid' and a message "
+                                   "in the 'error' column.")
+    p.add_argument("cases", metavar="CASES.csv")
+    p.add_argument("-o", "--output", required=True, metavar="RESULTS.csv", help="output CSV (written atomically)")
+    p.add_argument("--horizon", type=float, default=10.0, metavar="S", help="longest time simulated [s]")
+    p.add_argument("--params", metavar="FILE", help="parameter file (TOML) or built-in set name")
+    p.set_defaults(func=_cmd_batch)
+
+    p = sub.add_parser("params", help="print a parameter set with units",
+                       description="Print a parameter set (validated) with its units and source.")
+    p.add_argument("name", nargs="?", default=None, metavar="FILE|NAME",
+                   help="parameter file or built-in set (default antonini2016)")
+    p.add_argument("--list", action="store_true", help="list the built-in parameter sets")
+    p.set_defaults(func=_cmd_params)
+    return parser
+
+
+def _read_force_table(path):
+    import pandas as pd
+
+    from ..errors import InputError
+
+    try:
+        df = pd.read_csv(path)
+    except FileNotFoundError:
+        raise InputError(f"force table '{path}' does not exist") from None
+    except Exception as e:  # pandas raises many kinds for unreadable files
+        raise InputError(f"cannot read force table '{path}': {e}") from None
+    missing = [c for c in ("time_s", "force_n") if c not in df.columns]
+    if missing:
+        raise InputError(f"force table '{path}' lacks column(s) {', '.join(missing)}; "
+                         f"it has: {', '.join(map(str, df.columns))}")
+    try:
+        return df["time_s"].astype(float).to_numpy(), df["force_n"].astype(float).to_numpy()
+    except ValueError as e:
+        raise InputError(f"force table '{path}' has a non-numeric value: {e}") from None
+
+
+def _cmd_shift(args) -> int:
+    from ..api import simulate_shift
+    from ..errors import InputError
+
+    if args.force is not None and args.force_table is not None:
+        raise InputError("give either --force or --force-table, not both")
+    force = _read_force_table(args.force_table) if args.force_table else args.force
+    result = simulate_shift(args.shift_from, args.shift_to, engine_rpm=args.engine_rpm,
+                            delta_rpm=args.delta_rpm, fork_force_n=force, mu_cone=args.mu,
+                            cone_diameter_mm=args.cone_diameter, n_cones=args.cones,
+                            horizon_s=args.horizon, params=args.params, traces=bool(args.plot))
+    if args.plot:
+        result.plot(path=args.plot)
+    if args.json:
+        print(json.dumps(result.to_dict(), indent=2))
+    else:
+        print(result.summary())
+        if args.plot:
+            print(f"\nplot written to {args.plot}")
+    return 0
+
+
+def _cmd_batch(args) -> int:
+    import pandas as pd
+
+    from ..api import solve_batch
+    from ..errors import InputError
+    from ..io import atomic_to_csv
+
+    try:
+        cases = pd.read_csv(args.cases)
+    except FileNotFoundError:
+        raise InputError(f"cases file '{args.cases}' does not exist") from None
+    except pd.errors.EmptyDataError:
+        raise InputError(f"cases file '{args.cases}' is empty") from None
+    except (pd.errors.ParserError, UnicodeDecodeError, OSError) as e:
+        raise InputError(f"cannot read cases file '{args.cases}': {str(e).strip()}") from None
+    out = solve_batch(cases, horizon_s=args.horizon, params=args.params)
+    atomic_to_csv(out, args.output)
+    counts = out["status"].value_counts()
+    parts = [f"{int(counts.get(k, 0))} {k}" for k in
+             ("synced", "not_synced_within_horizon", "never_synchronizes", "invalid")]
+    print(f"solved {len(out)} case(s): " + ", ".join(parts) + f" -> {args.output}")
+    bad = out.index[out["status"] == "invalid"]
+    for i in bad[:5]:
+        print(f"  row {i + 1}: {out.at[i, 'error']}", file=sys.stderr)
+    if len(bad) > 5:
+        print(f"  ... and {len(bad) - 5} more invalid row(s); see the 'error' column", file=sys.stderr)
+    return 0
+
+
+def _cmd_params(args) -> int:
+    from ..params import builtin_sets
+    from ..params.report import describe
+
+    if args.list:
+        print("\n".join(builtin_sets()))
+        return 0
+    print(describe(args.name))
+    return 0
+
+
+def main(argv=None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if not getattr(args, "command", None):
+        parser.print_help()
+        return EXIT_USAGE
+    from ..errors import SynchrosimError
+
+    try:
+        return args.func(args)
+    except SynchrosimError as e:
+        print(f"synchrosim: error: {e}", file=sys.stderr)
+        return EXIT_USAGE
+    except KeyboardInterrupt:
+        print("synchrosim: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())
