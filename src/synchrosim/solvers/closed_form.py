@@ -54,8 +54,6 @@ REASON_TEXT = (
 )
 
 _INF = math.inf
-_NGRID = 64          # scan points for a non-monotone gap
-_GRID_DECADES = 9.0  # the scan grid spans 1e-9..1 of the interval, geometrically
 
 
 # --------------------------------------------------------------------------- series helpers
@@ -103,16 +101,22 @@ def _x_minus_sin_over_x3(x):
 
 @njit(cache=True)
 def _phi(s2, t):
-    """Phi(t) of the module docstring."""
+    """Phi(t) of the module docstring.
+
+    For sigma t < 0.02 the Taylor series of tanh(x)/x (tan(x)/x) to x^8 is
+    used: its truncation error is below 1e-19.
+    """
+    if s2 == 0.0:
+        return t
+    y = s2 * t * t          # x^2 for tanh (s2 > 0); -x^2 for tan (s2 < 0)
+    if abs(y) < 4e-4:
+        # tanh(x)/x = 1 - x^2/3 + 2x^4/15 - 17x^6/315 + 62x^8/2835; tan: same with y = -x^2
+        return t * (1.0 + y * (-1.0 / 3.0 + y * (2.0 / 15.0 + y * (-17.0 / 315.0 + y * (62.0 / 2835.0)))))
     if s2 > 0.0:
         sg = math.sqrt(s2)
-        x = sg * t
-        return t if x < 1e-8 else math.tanh(x) / sg
-    if s2 < 0.0:
-        nu = math.sqrt(-s2)
-        x = nu * t
-        return t if x < 1e-8 else math.tan(x) / nu
-    return t
+        return math.tanh(sg * t) / sg
+    nu = math.sqrt(-s2)
+    return math.tan(nu * t) / nu
 
 
 @njit(cache=True)
@@ -187,34 +191,38 @@ def _limit_speed(omega0, alpha, beta, gamma, q0, s2):
 
 
 @njit(cache=True)
-def _rate(beta, s2):
-    """Slowest decay rate of a side's transient, or 0 if it has none. [1/s]"""
-    if s2 > 0.0:
-        return 2.0 * math.sqrt(s2)
-    return 0.0
-
-
-# --------------------------------------------------------------------------- the gap
-
-@njit(cache=True)
 def _gap(t, g0, qg, pg, s2g, qh, ph, s2h):
     return g0 + _delta_speed(qg, pg, s2g, t) - _delta_speed(qh, ph, s2h, t)
 
 
 @njit(cache=True)
-def _gap_rate(t, wg0, wh0, ag, bg, cg, qg, pg, s2g, ah, bh, ch, qh, ph, s2h):
-    wg = wg0 + _delta_speed(qg, pg, s2g, t)
-    wh = wh0 + _delta_speed(qh, ph, s2h, t)
-    return -((ag * wg + bg) * wg + cg) + ((ah * wh + bh) * wh + ch)
+def _gap_derivatives(t, g0, wg0, wh0, ag, bg, cg, qg, pg, s2g, ah, bh, ch, qh, ph, s2h):
+    """g(t), g'(t) and g''(t); w' = -q(w) and w'' = q'(w) q(w) on each side."""
+    dg = _delta_speed(qg, pg, s2g, t)
+    dh = _delta_speed(qh, ph, s2h, t)
+    wg = wg0 + dg
+    wh = wh0 + dh
+    q_g = (ag * wg + bg) * wg + cg
+    q_h = (ah * wh + bh) * wh + ch
+    return (g0 + dg - dh, q_h - q_g,
+            (2.0 * ag * wg + bg) * q_g - (2.0 * ah * wh + bh) * q_h)
 
 
 @njit(cache=True)
-def _refine(a, b, ga, t, g0, wg0, wh0, ag, bg, cg, qg, pg, s2g, ah, bh, ch, qh, ph, s2h):
-    """First root of the gap in [a, b] (sign change), safeguarded Newton."""
+def _refine(a, b, ga, b_checked, t, g0, wg0, wh0, ag, bg, cg, qg, pg, s2g, ah, bh, ch, qh, ph, s2h):
+    """The root of the gap in [a, b] by safeguarded Halley iteration; -1 if none.
+
+    If ``b_checked`` is False the sign change at b is not yet known: it is
+    tested only when an iterate would leave the bracket (for a monotone gap a
+    converged iterate inside [a, b] is its only root). Halley's step converges
+    cubically, so once a step inside the bracket is below 1e-6 of t the next
+    error is of order 1e-18 t and that step is accepted. Steps that leave the
+    bracket are replaced by bisection.
+    """
     if not (a < t < b):
         t = 0.5 * (a + b)
     for _ in range(200):
-        gt = _gap(t, g0, qg, pg, s2g, qh, ph, s2h)
+        gt, d, dd = _gap_derivatives(t, g0, wg0, wh0, ag, bg, cg, qg, pg, s2g, ah, bh, ch, qh, ph, s2h)
         if gt == 0.0:
             return t
         if (gt > 0.0) == (ga > 0.0):
@@ -222,57 +230,125 @@ def _refine(a, b, ga, t, g0, wg0, wh0, ag, bg, cg, qg, pg, s2g, ah, bh, ch, qh, 
             ga = gt
         else:
             b = t
-        d = _gap_rate(t, wg0, wh0, ag, bg, cg, qg, pg, s2g, ah, bh, ch, qh, ph, s2h)
-        tn = t - gt / d if d != 0.0 else 0.5 * (a + b)
-        if not (a < tn < b):
+            b_checked = True
+        den = 2.0 * d * d - gt * dd
+        tn = t - 2.0 * gt * d / den if den != 0.0 else -1.0
+        if a < tn < b:
+            if abs(tn - t) <= 1e-6 * tn:
+                return tn
+        else:
+            if not b_checked:
+                if _gap(b, g0, qg, pg, s2g, qh, ph, s2h) * ga > 0.0:
+                    return -1.0
+                b_checked = True
             tn = 0.5 * (a + b)
-        if abs(tn - t) <= 2e-16 * abs(tn) or b - a <= 4e-16 * b:
+        if b - a <= 4e-16 * b:
             return tn
         t = tn
     return t
 
 
 @njit(cache=True)
-def _scan(lo, hi, g0, wg0, wh0, ag, bg, cg, qg, pg, s2g, ah, bh, ch, qh, ph, s2h):
-    """Scan [lo, hi] for the first sign change of the gap relative to g0.
+def _taylor_guess(g0, wg0, wh0, ag, bg, cg, qg, ah, bh, ch, qh):
+    """Root of the 2nd-order Taylor expansion of the gap at t = 0 (w'' = q'(w) q(w))."""
+    g1 = -qg + qh
+    g2 = (2.0 * ag * wg0 + bg) * qg - (2.0 * ah * wh0 + bh) * qh
+    disc = g1 * g1 - 2.0 * g2 * g0
+    if g1 == 0.0:
+        return -1.0
+    if disc < 0.0 or g2 == 0.0:
+        return -g0 / g1
+    # the root nearest t = 0, in cancellation-free form
+    r = -2.0 * g0 / (g1 + math.copysign(math.sqrt(disc), g1))
+    return r if r > 0.0 else -g0 / g1
 
-    Returns (a, b, ga) of the first bracket, or (-1, -1, 0) if none. Between
-    grid points, a local extremum of the gap that turns towards zero is located
-    (bisection on the gap rate) and tested, so a double crossing inside one
-    cell is not missed.
+
+@njit(cache=True)
+def _point(t, wg0, wh0, ag, bg, cg, qg, pg, s2g, ah, bh, ch, qh, ph, s2h, lim_g, lim_h):
+    """Speeds and their rates at t (t = inf gives the limits). [rad/s], [rad/s^2]"""
+    if t == _INF:
+        return lim_g, lim_h, 0.0, 0.0
+    wg = wg0 + _delta_speed(qg, pg, s2g, t)
+    wh = wh0 + _delta_speed(qh, ph, s2h, t)
+    return wg, wh, -((ag * wg + bg) * wg + cg), -((ah * wh + bh) * wh + ch)
+
+
+@njit(cache=True)
+def _first_bracket(lo, hi, g0, wg0, wh0, ag, bg, cg, qg, pg, s2g, ah, bh, ch, qh, ph, s2h, lim_g, lim_h):
+    """Bracket the first crossing of the gap in [lo, hi] (hi may be inf).
+
+    Branch and bound with enclosures from end-point values: each speed is
+    monotone in time and so is its rate (w' = -q(w) with q' > 0 for w > 0),
+    so on [a, b] every speed and every rate lies between its end values. An
+    interval whose gap enclosure excludes zero holds no crossing; one whose
+    gap-rate enclosure excludes zero holds at most one, present if the end
+    values differ in sign. Other intervals are halved, leftmost first, so the
+    first bracket returned holds the first crossing. Returns (a, b, g(a)) or
+    (-1, -1, 0) if the gap keeps its sign on [lo, hi].
     """
-    span = hi - lo
-    t_prev = lo
-    g_prev = _gap(lo, g0, qg, pg, s2g, qh, ph, s2h)
-    d_prev = _gap_rate(lo, wg0, wh0, ag, bg, cg, qg, pg, s2g, ah, bh, ch, qh, ph, s2h)
     sgn = 1.0 if g0 > 0.0 else -1.0
-    if g_prev * sgn <= 0.0:
-        return lo, lo, g_prev
-    for j in range(_NGRID):
-        t = lo + span * 10.0 ** (-_GRID_DECADES + _GRID_DECADES * j / (_NGRID - 1))
-        if t <= t_prev:
+    n_max = 128
+    st_t = np.empty((n_max, 2))
+    st_v = np.empty((n_max, 8))
+    wga, wha, rga, rha = _point(lo, wg0, wh0, ag, bg, cg, qg, pg, s2g, ah, bh, ch, qh, ph, s2h, lim_g, lim_h)
+    if (wga - wha) * sgn <= 0.0:
+        return lo, lo, wga - wha
+    wgb, whb, rgb, rhb = _point(hi, wg0, wh0, ag, bg, cg, qg, pg, s2g, ah, bh, ch, qh, ph, s2h, lim_g, lim_h)
+    top = 0
+    st_t[0, 0] = lo
+    st_t[0, 1] = hi
+    st_v[0, 0] = wga
+    st_v[0, 1] = wha
+    st_v[0, 2] = rga
+    st_v[0, 3] = rha
+    st_v[0, 4] = wgb
+    st_v[0, 5] = whb
+    st_v[0, 6] = rgb
+    st_v[0, 7] = rhb
+    top = 1
+    while top > 0:
+        top -= 1
+        a = st_t[top, 0]
+        b = st_t[top, 1]
+        wga, wha, rga, rha = st_v[top, 0], st_v[top, 1], st_v[top, 2], st_v[top, 3]
+        wgb, whb, rgb, rhb = st_v[top, 4], st_v[top, 5], st_v[top, 6], st_v[top, 7]
+        ga = wga - wha
+        gb = wgb - whb
+        g_low = min(wga, wgb) - max(wha, whb)
+        g_high = max(wga, wgb) - min(wha, whb)
+        if (sgn > 0.0 and g_low > 0.0) or (sgn < 0.0 and g_high < 0.0):
             continue
-        g = _gap(t, g0, qg, pg, s2g, qh, ph, s2h)
-        d = _gap_rate(t, wg0, wh0, ag, bg, cg, qg, pg, s2g, ah, bh, ch, qh, ph, s2h)
-        if g * sgn <= 0.0:
-            return t_prev, t, g_prev
-        if d_prev * sgn < 0.0 and d * sgn > 0.0:
-            # the gap turns back inside this cell: test its extremum
-            a, b = t_prev, t
-            for _ in range(100):
-                m = 0.5 * (a + b)
-                dm = _gap_rate(m, wg0, wh0, ag, bg, cg, qg, pg, s2g, ah, bh, ch, qh, ph, s2h)
-                if dm * sgn < 0.0:
-                    a = m
-                else:
-                    b = m
-                if b - a <= 4e-16 * b:
-                    break
-            m = 0.5 * (a + b)
-            gm = _gap(m, g0, qg, pg, s2g, qh, ph, s2h)
-            if gm * sgn <= 0.0:
-                return t_prev, m, g_prev
-        t_prev, g_prev, d_prev = t, g, d
+        d_low = min(rga, rgb) - max(rha, rhb)
+        d_high = max(rga, rgb) - min(rha, rhb)
+        if d_low > 0.0 or d_high < 0.0 or (b < _INF and b - a <= 1e-13 * b) or top >= n_max - 2:
+            if gb * sgn <= 0.0:
+                return a, b, ga
+            continue
+        m = 0.5 * (a + b) if b < _INF else max(2.0 * a, a + 1.0)
+        wgm, whm, rgm, rhm = _point(m, wg0, wh0, ag, bg, cg, qg, pg, s2g, ah, bh, ch, qh, ph, s2h, lim_g, lim_h)
+        # right half first, so the left half is examined next
+        st_t[top, 0] = m
+        st_t[top, 1] = b
+        st_v[top, 0] = wgm
+        st_v[top, 1] = whm
+        st_v[top, 2] = rgm
+        st_v[top, 3] = rhm
+        st_v[top, 4] = wgb
+        st_v[top, 5] = whb
+        st_v[top, 6] = rgb
+        st_v[top, 7] = rhb
+        top += 1
+        st_t[top, 0] = a
+        st_t[top, 1] = m
+        st_v[top, 0] = wga
+        st_v[top, 1] = wha
+        st_v[top, 2] = rga
+        st_v[top, 3] = rha
+        st_v[top, 4] = wgm
+        st_v[top, 5] = whm
+        st_v[top, 6] = rgm
+        st_v[top, 7] = rhm
+        top += 1
     return -1.0, -1.0, 0.0
 
 
@@ -308,20 +384,16 @@ def _solve_one(wg0, wh0, a_g, b_g, j_g, ts, j_h, k2, k1, k0, tf, horizon):
     monotone = rate_g * rate_h <= 0.0
 
     found = False
-    a = 0.0
-    b = 0.0
-    ga = g0
-    t_guess = 0.0
     if monotone:
         dgap = rate_g - rate_h
         if dgap * sgn >= 0.0:
             reason = 4
         else:
-            g1 = _gap(t1, g0, qg, pg, s2g, qh, ph, s2h)
-            if g1 * sgn <= 0.0:
+            t_try = _refine(0.0, t1, g0, False, _taylor_guess(g0, wg0, wh0, ag, bg, cg, qg, ah, bh, ch, qh),
+                            g0, wg0, wh0, ag, bg, cg, qg, pg, s2g, ah, bh, ch, qh, ph, s2h)
+            if t_try >= 0.0:
                 found = True
-                a, b, ga = 0.0, t1, g0
-                t_guess = -g0 / dgap
+                t_sync = t_try
             elif t1 >= tdom:
                 reason = stall_reason
             else:
@@ -337,40 +409,25 @@ def _solve_one(wg0, wh0, a_g, b_g, j_g, ts, j_h, k2, k1, k0, tf, horizon):
                 if later:
                     status = NOT_WITHIN_HORIZON
     else:
-        a, b, ga = _scan(0.0, t1, g0, wg0, wh0, ag, bg, cg, qg, pg, s2g, ah, bh, ch, qh, ph, s2h)
+        lim_g = _limit_speed(wg0, ag, bg, cg, qg, s2g)
+        lim_h = _limit_speed(wh0, ah, bh, ch, qh, s2h)
+        a, b, ga = _first_bracket(0.0, t1, g0, wg0, wh0, ag, bg, cg, qg, pg, s2g, ah, bh, ch, qh, ph, s2h,
+                                  lim_g, lim_h)
         if b >= 0.0:
             found = True
-            t_guess = 0.5 * (a + b)
+            t_sync = a if b == a else _refine(a, b, ga, True, 0.5 * (a + b), g0, wg0, wh0, ag, bg, cg,
+                                              qg, pg, s2g, ah, bh, ch, qh, ph, s2h)
         elif t1 >= tdom:
             reason = stall_reason
         else:
-            rg = _rate(bg, s2g)
-            rh = _rate(bh, s2h)
-            if tdom < _INF:
-                t2 = tdom
-            else:
-                rmin = min(rg, rh) if min(rg, rh) > 0.0 else max(rg, rh)
-                t2 = horizon + (80.0 / rmin if rmin > 0.0 else 1e6)
-            a2, b2, _g = _scan(horizon, t2, g0, wg0, wh0, ag, bg, cg, qg, pg, s2g,
-                               ah, bh, ch, qh, ph, s2h)
-            later = b2 >= 0.0
-            if not later and tdom == _INF:
-                g_far = _gap(t2, g0, qg, pg, s2g, qh, ph, s2h)
-                g_inf = (_limit_speed(wg0, ag, bg, cg, qg, s2g)
-                         - _limit_speed(wh0, ah, bh, ch, qh, s2h))
-                later = g_inf * sgn < 0.0 or g_far * sgn <= 0.0
-            if later:
+            a2, b2, _g = _first_bracket(horizon, tdom, g0, wg0, wh0, ag, bg, cg, qg, pg, s2g,
+                                        ah, bh, ch, qh, ph, s2h, lim_g, lim_h)
+            if b2 >= 0.0:
                 status = NOT_WITHIN_HORIZON
                 reason = 1
             else:
                 reason = stall_reason if tdom < _INF else 5
-
     if found:
-        if b == a:
-            t_sync = a
-        else:
-            t_sync = _refine(a, b, ga, t_guess, g0, wg0, wh0, ag, bg, cg, qg, pg, s2g,
-                             ah, bh, ch, qh, ph, s2h)
         status = SYNCED
         reason = 0
         t_end = t_sync
