@@ -38,7 +38,11 @@ def describe(source=None) -> str:
 def nomenclature_markdown() -> str:
     """The nomenclature table (symbol, key, unit, meaning) for the docs."""
     rows = ["| section | key | symbol | unit in files | meaning |", "|---|---|---|---|---|"]
+    seen = set()
     for section, fields in {**schema.SECTIONS, **schema.LATHE_SECTIONS}.items():
+        if id(fields) in seen:      # synchronizer_2 / rig_high repeat synchronizer_1 / rig_low
+            continue
+        seen.add(id(fields))
         for key, f in fields.items():
             rows.append(f"| {section} | `{key}` | {f.symbol} | {f.display_unit or '-'} | {f.doc} |")
     return "\n".join(rows)
