@@ -325,6 +325,45 @@ def _numeric(name, arr, messages):
     return out
 
 
+def solve_arrays(cols: dict, *, horizon_s: float, params: ParameterSet, messages=None) -> dict:
+    """Solve numeric scenario columns; return result arrays keyed like :data:`OUTPUT_COLUMNS`.
+
+    ``cols`` maps every name of :data:`INPUT_COLUMNS` to a float array of one
+    length. Rows that fail validation get status code 3 (invalid) and their
+    message in ``messages`` (an object array, filled in place). ``status`` is
+    returned as int8 codes into ``closed_form.STATUS_NAMES``.
+    """
+    n = len(cols["shift_from"])
+    if messages is None:
+        messages = np.full(n, "", dtype=object)
+    invalid = _validate(cols, params, messages)
+    c, raw = _solve_columns(cols, horizon_s, params, invalid)
+    t_sync = raw["t_sync"]
+    e_dis = (-raw["engine_kinetic_change"] - raw["engine_drag_energy"]) - (
+        raw["car_kinetic_change"] + raw["car_drag_energy"])
+    area = params.synchronizer.friction_area
+    with np.errstate(divide="ignore", invalid="ignore"):
+        denom = np.where(t_sync > 0, t_sync, np.nan) * (area * 1e6 if area else np.nan)
+        sp = e_dis / denom
+        cone_sp = raw["cone_friction_energy"] / denom
+    return {
+        "status": raw["status"],
+        "t_sync_s": t_sync,
+        "omega_gear_end_rad_s": raw["omega_gear_end"],
+        "omega_hub_end_rad_s": raw["omega_hub_end"],
+        "energy_dissipated_j": e_dis,
+        "cone_friction_energy_j": raw["cone_friction_energy"],
+        "fork_loss_energy_j": raw["fork_loss_energy"],
+        "specific_power_w_mm2": sp,
+        "cone_specific_power_w_mm2": cone_sp,
+        "engine_drag_energy_j": raw["engine_drag_energy"],
+        "car_drag_energy_j": raw["car_drag_energy"],
+        "t_end_s": raw["t_end"],
+        "engine_rpm_end": raw["omega_gear_end"] * c.ratio_to / RPM,
+        "error": messages,
+    }
+
+
 def solve_batch(cases, *, horizon_s=10.0, params=None):
     """Solve many constant-force shifts at once; one output row per case.
 
@@ -372,35 +411,13 @@ def solve_batch(cases, *, horizon_s=10.0, params=None):
             cols[name] = _numeric(name, arr, messages)
         else:
             cols[name] = np.full(n, float(d[name]))
-    invalid = _validate(cols, params, messages)
-    c, raw = _solve_columns(cols, horizon_s, params, invalid)
-
-    t_sync = raw["t_sync"]
-    e_dis = (-raw["engine_kinetic_change"] - raw["engine_drag_energy"]) - (
-        raw["car_kinetic_change"] + raw["car_drag_energy"])
-    area = params.synchronizer.friction_area
-    with np.errstate(divide="ignore", invalid="ignore"):
-        denom = np.where(t_sync > 0, t_sync, np.nan) * (area * 1e6 if area else np.nan)
-        sp = e_dis / denom
-        cone_sp = raw["cone_friction_energy"] / denom
+    results = solve_arrays(cols, horizon_s=horizon_s, params=params, messages=messages)
     out = {}
     for k, v in data.items():
         out[k] = np.full(n, v) if v.ndim == 0 else v
-    status = raw["status"]
     from .solvers.closed_form import STATUS_NAMES
 
-    out["status"] = pd.Categorical.from_codes(status, categories=list(STATUS_NAMES))
-    out["t_sync_s"] = t_sync
-    out["omega_gear_end_rad_s"] = raw["omega_gear_end"]
-    out["omega_hub_end_rad_s"] = raw["omega_hub_end"]
-    out["energy_dissipated_j"] = e_dis
-    out["cone_friction_energy_j"] = raw["cone_friction_energy"]
-    out["fork_loss_energy_j"] = raw["fork_loss_energy"]
-    out["specific_power_w_mm2"] = sp
-    out["cone_specific_power_w_mm2"] = cone_sp
-    out["engine_drag_energy_j"] = raw["engine_drag_energy"]
-    out["car_drag_energy_j"] = raw["car_drag_energy"]
-    out["t_end_s"] = raw["t_end"]
-    out["engine_rpm_end"] = raw["omega_gear_end"] * c.ratio_to / RPM
+    out["status"] = pd.Categorical.from_codes(results.pop("status"), categories=list(STATUS_NAMES))
+    out.update(results)
     out["error"] = messages
     return pd.DataFrame(out, copy=False)

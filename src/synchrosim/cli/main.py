@@ -71,6 +71,26 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--params", metavar="FILE", help="parameter file (TOML) or built-in set name")
     p.set_defaults(func=_cmd_batch)
 
+    p = sub.add_parser("sweep", help="solve a grid of shifts over any inputs",
+                       description="Vary scenario inputs (engine_rpm [rpm], delta_rpm [rpm], fork_force_n [N], "
+                                   "mu_cone, cone_diameter_mm [mm], n_cones, shift_to) or synchronizer/vehicle "
+                                   "parameters (e.g. cone_angle [deg], engine_inertia [kg*m^2], in the units of "
+                                   "the parameter files) over a grid, START:STOP:COUNT or a,b,c. An interrupted "
+                                   "sweep resumes when run again with the same arguments.")
+    _add_scenario_options(p)
+    p.add_argument("--vary", action="append", default=[], metavar="NAME=RANGE", required=True,
+                   help="input to vary, e.g. fork_force_n=0:3000:7 (repeat for more dimensions)")
+    p.add_argument("-o", "--output", required=True, metavar="FILE.nc|FILE.csv",
+                   help="results: NetCDF (.nc) or tidy CSV (.csv), written atomically")
+    p.add_argument("--plot", metavar="FILE.png", help="plot t_sync over the sweep (1-D or 2-D)")
+    p.add_argument("--plot-variable", default="t_sync_s", metavar="NAME",
+                   help="output to plot (default t_sync_s)")
+    p.add_argument("--horizon", type=float, default=10.0, metavar="S", help="longest time simulated [s]")
+    p.add_argument("--params", metavar="FILE", help="parameter file (TOML) or built-in set name")
+    p.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+    p.add_argument("--restart", action="store_true", help="discard a partial earlier run of this sweep")
+    p.set_defaults(func=_cmd_sweep)
+
     p = sub.add_parser("params", help="print a parameter set with units",
                        description="Print a parameter set (validated) with its units and source.")
     p.add_argument("name", nargs="?", default=None, metavar="FILE|NAME",
@@ -149,6 +169,67 @@ def _cmd_batch(args) -> int:
         print(f"  row {i + 1}: {out.at[i, 'error']}", file=sys.stderr)
     if len(bad) > 5:
         print(f"  ... and {len(bad) - 5} more invalid row(s); see the 'error' column", file=sys.stderr)
+    return 0
+
+
+def _cmd_sweep(args) -> int:
+    import shutil
+
+    import numpy as np
+    from pathlib import Path
+
+    from ..analyses.sweep import parse_range, sweep, write_sweep
+    from ..errors import InputError
+
+    if args.force_table:
+        raise InputError("sweep solves constant-force shifts: use --force, not --force-table")
+    out = Path(args.output)
+    if out.suffix not in (".nc", ".csv"):
+        raise InputError(f"--output '{out}': use a .nc or .csv file name")
+    base = {k: v for k, v in {
+        "shift_from": args.shift_from, "shift_to": args.shift_to, "engine_rpm": args.engine_rpm,
+        "delta_rpm": args.delta_rpm, "fork_force_n": args.force, "mu_cone": args.mu,
+        "cone_diameter_mm": args.cone_diameter, "n_cones": args.cones}.items() if v is not None}
+    vary = {}
+    for item in args.vary:
+        if "=" not in item:
+            raise InputError(f"--vary '{item}': expected NAME=START:STOP:COUNT or NAME=a,b,c")
+        name, text = item.split("=", 1)
+        name = name.strip()
+        if name in vary:
+            raise InputError(f"--vary {name} given twice")
+        vary[name] = parse_range(text, f"--vary {name}")
+        base.pop(name, None)
+    ckpt = out.with_name(out.name + ".partial")
+    if args.restart and ckpt.exists():
+        shutil.rmtree(ckpt)
+    if ckpt.exists():
+        print(f"resuming from {ckpt}", file=sys.stderr)
+    try:
+        ds = sweep(base, vary, params=args.params, horizon_s=args.horizon,
+                   progress=False if args.no_progress else None, checkpoint=ckpt)
+    except KeyboardInterrupt:
+        print(f"synchrosim: interrupted; finished chunks are kept in {ckpt}: run the same command to resume",
+              file=sys.stderr)
+        return 130
+    write_sweep(ds, out)
+    from ..solvers.closed_form import STATUS_NAMES
+
+    counts = np.bincount(ds["status"].values.ravel(), minlength=len(STATUS_NAMES))
+    print(f"swept {ds['status'].size} point(s) over {', '.join(vary)}: "
+          + ", ".join(f"{int(c)} {n}" for c, n in zip(counts, STATUS_NAMES)) + f" -> {out}")
+    if ds.attrs.get("n_invalid"):
+        print(f"  invalid points, e.g.: {ds.attrs['invalid_examples']}", file=sys.stderr)
+    if args.plot:
+        from ..analyses.plots import plot_sweep
+
+        if args.plot_variable not in ds:
+            raise InputError(f"--plot-variable '{args.plot_variable}' is not a sweep output")
+        if len(vary) > 2:
+            raise InputError("--plot draws 1-D or 2-D sweeps; this one has "
+                             f"{len(vary)} dimensions (the data file is written)")
+        plot_sweep(ds, args.plot_variable, path=args.plot)
+        print(f"plot written to {args.plot}")
     return 0
 
 

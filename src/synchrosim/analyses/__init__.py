@@ -1,0 +1,1 @@
+"""Studies built on the solvers: sweeps, design limits, the thesis report."""
