@@ -91,6 +91,19 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--restart", action="store_true", help="discard a partial earlier run of this sweep")
     p.set_defaults(func=_cmd_sweep)
 
+    p = sub.add_parser("check", help="design checks of every shift (PASS/WARN/FAIL)",
+                       description="Check every shift of the gearbox (adjacent up and down, plus the parameter "
+                                   "set's skip shifts): self-locking (Eq. 5), blocking safety, full engagement "
+                                   "(Eq. 7), tire slip, ring yield and specific power. Exit code 0 even when a "
+                                   "check fails, unless --strict.")
+    p.add_argument("--params", metavar="FILE", help="parameter file (TOML) or built-in set name")
+    p.add_argument("--force", type=float, metavar="N", help="fork force [N] (default: parameter set)")
+    p.add_argument("--mu", type=float, metavar="MU", help="cone friction coefficient [-]")
+    p.add_argument("--delta-rpm", type=float, metavar="RPM", help="speed deficit for the specific power [rpm]")
+    p.add_argument("--json", action="store_true", help="print {\"checks\": [...]} as JSON")
+    p.add_argument("--strict", action="store_true", help="exit with code 1 if any check fails")
+    p.set_defaults(func=_cmd_check)
+
     p = sub.add_parser("params", help="print a parameter set with units",
                        description="Print a parameter set (validated) with its units and source.")
     p.add_argument("name", nargs="?", default=None, metavar="FILE|NAME",
@@ -233,6 +246,24 @@ def _cmd_sweep(args) -> int:
     return 0
 
 
+def _cmd_check(args) -> int:
+    from ..analyses.limits import checks_table, checks_to_json, design_checks
+    from ..params import load_params
+
+    params = load_params(args.params)
+    checks = design_checks(params, fork_force_n=args.force, mu_cone=args.mu, delta_rpm=args.delta_rpm)
+    force = params.scenario.fork_force if args.force is None else args.force
+    mu = params.synchronizer.mu_cone if args.mu is None else args.mu
+    if args.json:
+        print(json.dumps(checks_to_json(checks, parameter_set=params.name, fork_force_n=force, mu_cone=mu),
+                         indent=2))
+    else:
+        print(f"design checks: parameter set {params.name}, fork force {force:g} N, mu_cone {mu:g}\n")
+        print(checks_table(checks))
+    failed = any(c.status == "FAIL" for c in checks)
+    return 1 if (args.strict and failed) else 0
+
+
 def _cmd_params(args) -> int:
     from ..params import builtin_sets
     from ..params.report import describe
@@ -260,6 +291,11 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         print("synchrosim: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # output piped into `head` and the like
+        import os
+
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0
 
 
 if __name__ == "__main__":  # pragma: no cover

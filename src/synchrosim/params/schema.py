@@ -84,6 +84,14 @@ SCENARIO = {
     "fork_force": Field("N", "N", "Constant fork force", **_nonneg),
 }
 
+DESIGN = {
+    "upshift_engine_speed": Field("rad/s", "rpm", "Engine speed at the start of an upshift in the design checks (thesis 5.2)", **_pos),
+    "downshift_engine_speed": Field("rad/s", "rpm", "Engine speed at the start of a downshift in the design checks (thesis 5.2)", **_pos),
+    "specific_power_literature_low": Field("W/mm^2", "W/mm^2", "Lowest specific power of the thesis's literature range (ref. [21])", **_nonneg),
+    "specific_power_literature_high": Field("W/mm^2", "W/mm^2", "Highest specific power of the literature range; above it the check warns", **_pos),
+    "specific_power_max": Field("W/mm^2", "W/mm^2", "Specific power above which the check fails", **_pos),
+}
+
 RIG = {
     "spindle_diameter": Field("m", "mm", "Spindle diameter the string is wound on (Appendix A)", **_pos),
     "sensor_ratio": Field("", "", "Rotary sensor to spindle diameter ratio (Appendix A)", **_pos),
@@ -104,6 +112,7 @@ SECTIONS = {
     "gearbox": GEARBOX,
     "synchronizer": SYNCHRONIZER,
     "scenario": SCENARIO,
+    "design": DESIGN,
 }
 
 #: Table 2 gives no flank angle: the lathe synchronizers' index torque is unknown.

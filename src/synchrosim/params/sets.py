@@ -20,7 +20,7 @@ from ..errors import ParameterError, describe_range, nearest_key
 from . import schema
 from .units import from_si, to_si
 
-__all__ = ["Vehicle", "Gearbox", "Synchronizer", "Scenario", "ParameterSet", "RigConfiguration",
+__all__ = ["Vehicle", "Gearbox", "Synchronizer", "Scenario", "Design", "ParameterSet", "RigConfiguration",
            "LatheParameters", "load_params", "load_lathe", "builtin_sets", "DEFAULT_SET"]
 
 DEFAULT_SET = "antonini2016"
@@ -117,6 +117,17 @@ class Scenario:
 
 
 @dataclass(frozen=True)
+class Design:
+    """Conditions and limits of the design checks. All SI."""
+
+    upshift_engine_speed: float
+    downshift_engine_speed: float
+    specific_power_literature_low: float
+    specific_power_literature_high: float
+    specific_power_max: float
+
+
+@dataclass(frozen=True)
 class ParameterSet:
     """Everything a shift simulation needs, named after its source."""
 
@@ -125,6 +136,7 @@ class ParameterSet:
     gearbox: Gearbox
     synchronizer: Synchronizer
     scenario: Scenario
+    design: Design
     source: dict = field(default_factory=dict, compare=False)
 
     def replace(self, **sections) -> "ParameterSet":
@@ -317,7 +329,7 @@ def _load(source) -> ParameterSet:
             raise ParameterError(f"gearbox.skip_shifts contains [{a}, {b}]: gears must be different and in [1, {n}]")
     return ParameterSet(name=name, vehicle=Vehicle(**parsed["vehicle"]), gearbox=gearbox,
                         synchronizer=_build_synchronizer(parsed["synchronizer"]), scenario=scenario,
-                        source=info)
+                        design=Design(**parsed["design"]), source=info)
 
 
 def load_params(source=None) -> ParameterSet:

@@ -34,6 +34,7 @@ from .vehicle import (
     engine_coast_down_constants,
 )
 from .fits import fit_rolling_resistance, fit_engine_drag
+from .limits import ring_stress, ring_yield_force, tire_slip_hub_torque
 
 __all__ = [
     "synchronization_torque", "synchronization_torque_per_force", "self_locking_margin",
@@ -44,4 +45,5 @@ __all__ = [
     "reflected_engine_inertia", "reflected_engine_drag", "reflected_engine_drag_coefficients",
     "engine_coast_down", "engine_coast_down_constants",
     "fit_rolling_resistance", "fit_engine_drag",
+    "ring_stress", "ring_yield_force", "tire_slip_hub_torque",
 ]
