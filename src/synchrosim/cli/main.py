@@ -104,6 +104,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--strict", action="store_true", help="exit with code 1 if any check fails")
     p.set_defaults(func=_cmd_check)
 
+    p = sub.add_parser("reproduce", help="regenerate the thesis's Section 5-6 results as a report",
+                       description="Regenerate every quantitative result of the thesis's Sections 5 and 6 "
+                                   "(Figs. 5-3 to 5-10, 6-2, 6-3, 6-6, Tables 3 and 4, case study 6.4) into DIR: "
+                                   "index.html, summary.json, figures/ (PNG, SVG) and data/ (CSV).")
+    p.add_argument("--out", required=True, metavar="DIR", help="output folder")
+    p.add_argument("--params", metavar="FILE", help="parameter file (TOML) or built-in set name")
+    p.set_defaults(func=_cmd_reproduce)
+
     p = sub.add_parser("params", help="print a parameter set with units",
                        description="Print a parameter set (validated) with its units and source.")
     p.add_argument("name", nargs="?", default=None, metavar="FILE|NAME",
@@ -262,6 +270,20 @@ def _cmd_check(args) -> int:
         print(checks_table(checks))
     failed = any(c.status == "FAIL" for c in checks)
     return 1 if (args.strict and failed) else 0
+
+
+def _cmd_reproduce(args) -> int:
+    from ..analyses.report import reproduce
+
+    summary = reproduce(args.out, params=args.params, progress=lambda m: print(m, file=sys.stderr))
+    print(f"report written to {args.out}/index.html in {summary['elapsed_s']:.1f} s")
+    f54 = summary["fig5_4"]
+    print(f"  Fig. 5-4: t_sync = {f54['t_sync_s'] * 1e3:.4f} ms (thesis: around 34 ms)")
+    cs = summary["case_study"]
+    print(f"  case study: upshift {cs['upshift']['t_sync_s'] * 1e3:.2f} ms, min force "
+          f"{cs['upshift']['min_engagement_force_n']:.0f} N; downshift {cs['downshift']['t_sync_s'] * 1e3:.2f} ms, "
+          f"min force {cs['downshift']['min_engagement_force_n']:.0f} N")
+    return 0
 
 
 def _cmd_params(args) -> int:
