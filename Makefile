@@ -18,9 +18,8 @@ $(STAMP): requirements.lock pyproject.toml
 	@touch $(STAMP)
 
 demo: $(STAMP)
-	$(VENV)/bin/synchrosim shift --from 1 --to 2 --engine-rpm 9000 --delta-rpm 500 --force 1500 \
-		--plot $(OUT)/fig5_4.png
-	@echo "demo: wrote $(OUT)/fig5_4.png"
+	$(VENV)/bin/synchrosim reproduce --out $(OUT)/report
+	@echo "demo: open $(OUT)/report/index.html"
 
 test: $(STAMP)
 	$(PY) -m pytest -q -n 2

@@ -19,6 +19,10 @@ __version__ = "0.1.0"
 _LAZY = {
     "simulate_shift": ("api", "simulate_shift"),
     "solve_batch": ("api", "solve_batch"),
+    "sweep": ("analyses.sweep", "sweep"),
+    "sweep_to_frame": ("analyses.sweep", "sweep_to_frame"),
+    "design_checks": ("analyses.limits", "design_checks"),
+    "reproduce": ("analyses.report", "reproduce"),
     "load_params": ("params", "load_params"),
     "load_lathe": ("params", "load_lathe"),
     "ParameterSet": ("params", "ParameterSet"),

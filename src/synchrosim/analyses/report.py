@@ -77,9 +77,14 @@ def _table(headers, rows) -> str:
 def _curves(ds, x, other, ax, scale=1e3, fmt="{:g}", unit="", log=False):
     plt = _plt()
     colors = plt.cm.viridis(np.linspace(0.0, 0.9, ds.sizes[other]))
+    xs = ds[x].values
+    keep = xs > 0 if log else np.ones(xs.size, dtype=bool)   # t = 0 at zero deficit has no log
     for c, val in zip(colors, ds[other].values):
         y = ds["t_sync_s"].sel({other: val}).values * scale
-        ax.plot(ds[x].values, y, "-", color=c, label=f"{fmt.format(val)}{unit}")
+        label = f"{fmt.format(val)}{unit}"
+        if np.all(np.isnan(y[keep])):
+            label += " (never syncs)"
+        ax.plot(xs[keep], y[keep], "-", color=c, label=label)
     if log:
         ax.set_yscale("log")
 
