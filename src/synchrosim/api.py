@@ -28,17 +28,25 @@ OUTPUT_COLUMNS = ("status", "t_sync_s", "omega_gear_end_rad_s", "omega_hub_end_r
                   "specific_power_w_mm2", "cone_specific_power_w_mm2", "engine_drag_energy_j",
                   "car_drag_energy_j", "t_end_s", "engine_rpm_end", "error")
 
-# name -> (lo, lo_open, unit, integer); upper bounds of gears come from the gearbox
+# name -> (lo, lo_open, hi, unit, integer); upper bounds of gears come from the gearbox
 _RULES = {
-    "shift_from": (1, False, "", True),
-    "shift_to": (1, False, "", True),
-    "engine_rpm": (0.0, True, "rpm", False),
-    "delta_rpm": (0.0, False, "rpm", False),
-    "fork_force_n": (0.0, False, "N", False),
-    "mu_cone": (0.0, True, "", False),
-    "cone_diameter_mm": (0.0, True, "mm", False),
-    "n_cones": (1, False, "", True),
+    "shift_from": (1, False, None, "", True),
+    "shift_to": (1, False, None, "", True),
+    "engine_rpm": (0.0, True, None, "rpm", False),
+    "delta_rpm": (0.0, False, None, "rpm", False),
+    "fork_force_n": (0.0, False, None, "N", False),
+    "mu_cone": (0.0, True, None, "", False),
+    "cone_diameter_mm": (0.0, True, None, "mm", False),
+    "n_cones": (1, False, 8, "", True),
 }
+
+
+def _rule_range(name, n_gears) -> str:
+    lo, lo_open, hi, unit, integer = _RULES[name]
+    if name in ("shift_from", "shift_to"):
+        hi = n_gears
+    rng = describe_range(lo, hi, lo_open, False, unit)
+    return rng + (" (a whole number)" if integer else "")
 
 
 def _defaults(params: ParameterSet) -> dict:
@@ -55,9 +63,10 @@ def _validate(cols: dict, params: ParameterSet, messages: np.ndarray) -> np.ndar
     """Mark invalid rows; write the first problem of each into ``messages``. Returns the mask."""
     n_gears = params.gearbox.n_gears
     bad_any = messages != ""
-    for name, (lo, lo_open, unit, integer) in _RULES.items():
+    for name, (lo, lo_open, hi, unit, integer) in _RULES.items():
         v = cols[name]
-        hi = n_gears if name in ("shift_from", "shift_to") else None
+        if name in ("shift_from", "shift_to"):
+            hi = n_gears
         with np.errstate(invalid="ignore"):
             bad = ~np.isfinite(v) | ((v <= lo) if lo_open else (v < lo))
             if hi is not None:
@@ -66,10 +75,13 @@ def _validate(cols: dict, params: ParameterSet, messages: np.ndarray) -> np.ndar
                 bad |= np.isfinite(v) & (v != np.round(v))
         new = bad & ~bad_any
         if new.any():
-            rng = describe_range(lo, hi, lo_open, False, unit)
+            rng = _rule_range(name, n_gears)
+            u = f" {unit}" if unit else ""
             for i in np.flatnonzero(new):
-                what = "a whole number in " if integer else ""
-                messages[i] = f"{name} = {_fmt(v[i])} is outside the allowed range {what}{rng}"
+                if np.isnan(v[i]):
+                    messages[i] = f"{name} is missing or NaN; allowed range {rng}"
+                else:
+                    messages[i] = f"{name} = {_fmt(v[i])}{u} is outside the allowed range {rng}"
             bad_any |= new
     same = ~bad_any & (cols["shift_from"] == cols["shift_to"])
     for i in np.flatnonzero(same):
@@ -301,10 +313,18 @@ def _columns_from_cases(cases):
         detail = ", ".join(f"{k}: {n}" for k, n in lengths.items())
         raise InputError(f"case columns have different lengths ({detail}); they must match")
     n = sizes.pop()
+    data = {k: (np.repeat(v, n) if v.ndim == 1 and len(v) == 1 and n != 1 else v) for k, v in data.items()}
     return data, n
 
 
-def _numeric(name, arr, messages):
+def _cell(value) -> str:
+    """A cell as the user wrote it (no numpy repr)."""
+    if isinstance(value, np.generic):
+        value = value.item()
+    return repr(value)
+
+
+def _numeric(name, arr, messages, n_gears):
     """Float version of a column; non-numeric cells get a message."""
     if arr.dtype.kind in "fiu":
         return arr.astype(np.float64, copy=False)
@@ -312,7 +332,7 @@ def _numeric(name, arr, messages):
         out = np.full(arr.shape, np.nan)
         for i in range(len(arr)):
             if messages[i] == "":
-                messages[i] = f"{name} = {arr[i]!r} is not a number"
+                messages[i] = f"{name} = {_cell(arr[i])} is not a number; allowed range {_rule_range(name, n_gears)}"
         return out
     import pandas as pd
 
@@ -321,7 +341,7 @@ def _numeric(name, arr, messages):
     bad = np.isnan(out) & raw.notna().to_numpy() & (raw.astype(str).str.strip() != "").to_numpy()
     for i in np.flatnonzero(bad):
         if messages[i] == "":
-            messages[i] = f"{name} = {arr[i]!r} is not a number"
+            messages[i] = f"{name} = {_cell(arr[i])} is not a number; allowed range {_rule_range(name, n_gears)}"
     return out
 
 
@@ -408,7 +428,7 @@ def solve_batch(cases, *, horizon_s=10.0, params=None):
             arr = data[name]
             if arr.ndim == 0:
                 arr = np.full(n, arr)
-            cols[name] = _numeric(name, arr, messages)
+            cols[name] = _numeric(name, arr, messages, params.gearbox.n_gears)
         else:
             cols[name] = np.full(n, float(d[name]))
     results = solve_arrays(cols, horizon_s=horizon_s, params=params, messages=messages)

@@ -16,6 +16,20 @@ __all__ = ["main", "build_parser"]
 EXIT_USAGE = 2
 
 
+#: Library parameter names and the options that set them, for error messages.
+_OPTIONS = {"shift_from": "--from", "shift_to": "--to", "engine_rpm": "--engine-rpm", "delta_rpm": "--delta-rpm",
+            "fork_force_n": "--force", "mu_cone": "--mu", "cone_diameter_mm": "--cone-diameter",
+            "n_cones": "--cones", "horizon_s": "--horizon"}
+
+
+def _with_option(message: str) -> str:
+    """Name the command-line option in a message that starts with a library parameter name."""
+    for name, option in _OPTIONS.items():
+        if message.startswith(name + " ") and option:
+            return f"{option} ({name}){message[len(name):]}"
+    return message
+
+
 class _Parser(argparse.ArgumentParser):
     def error(self, message):  # argparse's own usage errors: exit 2, no traceback
         self.print_usage(sys.stderr)
@@ -148,6 +162,10 @@ def _cmd_shift(args) -> int:
 
     if args.force is not None and args.force_table is not None:
         raise InputError("give either --force or --force-table, not both")
+    if args.plot:
+        from ..io import check_plot_path
+
+        check_plot_path(args.plot)
     force = _read_force_table(args.force_table) if args.force_table else args.force
     result = simulate_shift(args.shift_from, args.shift_to, engine_rpm=args.engine_rpm,
                             delta_rpm=args.delta_rpm, fork_force_n=force, mu_cone=args.mu,
@@ -221,6 +239,10 @@ def _cmd_sweep(args) -> int:
             raise InputError(f"--vary {name} given twice")
         vary[name] = parse_range(text, f"--vary {name}")
         base.pop(name, None)
+    if args.plot:
+        from ..io import check_plot_path
+
+        check_plot_path(args.plot)
     ckpt = out.with_name(out.name + ".partial")
     if args.restart and ckpt.exists():
         shutil.rmtree(ckpt)
@@ -308,7 +330,10 @@ def main(argv=None) -> int:
     try:
         return args.func(args)
     except SynchrosimError as e:
-        print(f"synchrosim: error: {e}", file=sys.stderr)
+        msg = str(e)
+        if args.command in ("shift", "sweep", "check"):
+            msg = _with_option(msg)
+        print(f"synchrosim: error: {msg}", file=sys.stderr)
         return EXIT_USAGE
     except KeyboardInterrupt:
         print("synchrosim: interrupted", file=sys.stderr)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 
 from . import schema
-from .sets import load_params
+from .sets import load_lathe, load_params
 from .units import from_si
 
 __all__ = ["describe", "nomenclature_markdown"]
@@ -19,19 +19,38 @@ def _show(value, f: schema.Field) -> str:
     return f"{shown:.6g} {f.display_unit}".rstrip()
 
 
+def _row(key, value, doc) -> str:
+    return f"  {key:<31} {value:<26} {doc}" if len(value) <= 26 else f"  {key:<31} {value}\n  {'':<31} {'':<26} {doc}"
+
+
 def describe(source=None) -> str:
-    """Text listing of a shift parameter set (section, key, value with unit, meaning)."""
-    ps = load_params(source)
-    lines = [f"parameter set: {ps.name}"]
-    for key in ("title", "citation"):
-        if key in ps.source:
-            lines.append(f"{key}: {ps.source[key]}")
-    for section, fields in schema.SECTIONS.items():
-        obj = getattr(ps, section)
+    """Text listing of a parameter set (section, key, value with unit, meaning).
+
+    Shift sets and lathe-rig sets (``antonini2016_lathe``) are both listed.
+    """
+    from .sets import _merged_raw
+
+    _, raw = _merged_raw(source or "antonini2016", {**schema.SECTIONS, **schema.LATHE_SECTIONS})
+    if any(k in schema.LATHE_SECTIONS for k in raw):
+        lathe = load_lathe(source)
+        lines = [f"parameter set: {lathe.name} (lathe test rig)"]
+        lines += [f"{k}: {lathe.source[k]}" for k in ("title", "citation") if k in lathe.source]
+        objs = {"rig": {"spindle_diameter": lathe.spindle_diameter, "sensor_ratio": lathe.sensor_ratio},
+                "rig_low": lathe.configurations["low"], "rig_high": lathe.configurations["high"],
+                "synchronizer_1": lathe.synchronizers[1], "synchronizer_2": lathe.synchronizers[2]}
+        sections = schema.LATHE_SECTIONS
+    else:
+        ps = load_params(source)
+        lines = [f"parameter set: {ps.name}"]
+        lines += [f"{k}: {ps.source[k]}" for k in ("title", "citation") if k in ps.source]
+        objs = {sec: getattr(ps, sec) for sec in schema.SECTIONS}
+        sections = schema.SECTIONS
+    for section, fields in sections.items():
+        obj = objs[section]
         lines.append(f"\n[{section}]")
         for key, f in fields.items():
-            value = getattr(obj, key)
-            lines.append(f"  {key:<30}{_show(value, f):<24}{f.doc}")
+            value = obj[key] if isinstance(obj, dict) else getattr(obj, key)
+            lines.append(_row(key, _show(value, f), f.doc))
     return "\n".join(lines)
 
 

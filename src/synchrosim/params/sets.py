@@ -10,6 +10,7 @@ from __future__ import annotations
 import dataclasses
 import functools
 import math
+import os
 import tomllib
 from dataclasses import dataclass, field
 from importlib import resources
@@ -140,14 +141,26 @@ class ParameterSet:
     source: dict = field(default_factory=dict, compare=False)
 
     def replace(self, **sections) -> "ParameterSet":
-        """Copy with whole sections replaced, or keys changed: ``replace(synchronizer={"mu_cone": 0.12})``."""
+        """Validated copy with keys changed (SI values), e.g. ``replace(synchronizer={"mu_cone": 0.12})``.
+
+        A section may also be replaced whole by an object of its type. Every
+        changed section is validated as a parameter file would be.
+        """
         changes = {}
         for key, value in sections.items():
+            if key not in schema.SECTIONS:
+                raise ParameterError(f"unknown section '{key}': {nearest_key(key, schema.SECTIONS)}")
             current = getattr(self, key)
             if isinstance(value, dict):
+                for k in value:
+                    if k not in schema.SECTIONS[key]:
+                        raise ParameterError(f"unknown key '{key}.{k}': {nearest_key(k, schema.SECTIONS[key])}")
                 value = dataclasses.replace(current, **value)
+            _validate_object(key, value)
             changes[key] = value
-        return dataclasses.replace(self, **changes)
+        new = dataclasses.replace(self, **changes)
+        _validate_set(new)
+        return new
 
 
 @dataclass(frozen=True)
@@ -185,7 +198,33 @@ def _check_range(name: str, value: float, f: schema.Field, raw) -> None:
     if not bad and f.hi is not None:
         bad = shown >= f.hi if f.hi_open else shown > f.hi
     if bad:
-        raise ParameterError(f"{name} = {raw!r} is outside the allowed range {rng}")
+        given = repr(raw)
+        if f.display_unit and not isinstance(raw, str) and f.display_unit != f.si_unit and math.isfinite(value):
+            # a bare number is SI: say what it means in the unit of the range
+            given += f" ({f.si_unit or 'SI'}, = {shown:.6g} {f.display_unit})"
+        raise ParameterError(f"{name} = {given} is outside the allowed range {rng}")
+
+
+def _validate_object(section: str, obj) -> None:
+    """Check every field of a section object (SI values) against the schema."""
+    for key, f in schema.SECTIONS[section].items():
+        value = getattr(obj, key)
+        if value is None:
+            if f.required:
+                raise ParameterError(f"{section}.{key} is required")
+            continue
+        if f.kind == "choice":
+            if value not in f.choices:
+                raise ParameterError(f"{section}.{key} = {value!r} is not allowed; choose one of: "
+                                     f"{', '.join(f.choices)}")
+        elif f.kind in ("float", "int"):
+            if isinstance(value, bool) or not isinstance(value, (int, float)):
+                raise ParameterError(f"{section}.{key} = {value!r} is not a number")
+            shown = from_si(float(value), f.si_unit, f.display_unit) if f.display_unit else float(value)
+            _check_range(f"{section}.{key}", float(value), f,
+                         f"{shown:g} {f.display_unit}".strip() if math.isfinite(shown) else value)
+            if f.kind == "int" and value != int(value):
+                raise ParameterError(f"{section}.{key} = {value!r} must be a whole number")
 
 
 def _parse_field(name: str, raw, f: schema.Field):
@@ -258,16 +297,26 @@ def _builtin_text(name: str) -> str:
     return resources.files(__package__).joinpath("data", name + ".toml").read_text(encoding="utf-8")
 
 
-def _resolve(source) -> tuple:
-    """Return (name, raw dict) for a built-in name or a file path."""
-    if isinstance(source, Path) or (isinstance(source, str) and (source.endswith(".toml") or "/" in source)):
-        path = Path(source)
-        return path.stem, _read_toml(path)
-    return source, _read_toml(Path(f"<built-in {source}>"), _builtin_text(source))
+def _resolve(source, relative_to: Optional[Path] = None) -> tuple:
+    """Return (name, raw dict, folder or None) for a built-in name or a file path.
+
+    A string is a built-in set if it names one; otherwise it is a path,
+    relative to ``relative_to`` (the folder of the file that names it as its
+    ``base``) when given.
+    """
+    if isinstance(source, str) and source in builtin_sets():
+        return source, _read_toml(Path(f"<built-in {source}>"), _builtin_text(source)), None
+    path = Path(source)
+    if relative_to is not None and not path.is_absolute():
+        path = relative_to / path
+    if not path.exists() and isinstance(source, str) and path.suffix == "" and os.sep not in source:
+        raise ParameterError(f"'{source}' is neither a built-in parameter set nor a file: "
+                             f"{nearest_key(source, builtin_sets())}")
+    return path.stem, _read_toml(path), path.parent
 
 
-def _merged_raw(source, sections: dict, depth=0) -> tuple:
-    name, raw = _resolve(source)
+def _merged_raw(source, sections: dict, depth=0, relative_to=None) -> tuple:
+    name, raw, folder = _resolve(source, relative_to)
     if not isinstance(raw, dict):
         raise ParameterError(f"parameter set '{name}' must be a TOML table")
     allowed = set(sections) | {"source", "base"}
@@ -280,7 +329,7 @@ def _merged_raw(source, sections: dict, depth=0) -> tuple:
     if base is not None:
         if depth > 5:
             raise ParameterError(f"parameter set '{name}': 'base' chain is too deep")
-        _, merged = _merged_raw(base, sections, depth + 1)
+        _, merged = _merged_raw(base, sections, depth + 1, folder)
     for key, value in raw.items():
         if key == "base":
             continue
@@ -315,21 +364,27 @@ def _load(source) -> ParameterSet:
     name, raw = _merged_raw(source, schema.SECTIONS)
     info = _source_info(raw, name)
     parsed = {sec: _parse_section(sec, raw.get(sec, {}), fields) for sec, fields in schema.SECTIONS.items()}
-    gearbox = Gearbox(**parsed["gearbox"])
-    scenario = Scenario(**parsed["scenario"])
+    ps = ParameterSet(name=name, vehicle=Vehicle(**parsed["vehicle"]), gearbox=Gearbox(**parsed["gearbox"]),
+                      synchronizer=_build_synchronizer(parsed["synchronizer"]),
+                      scenario=Scenario(**parsed["scenario"]), design=Design(**parsed["design"]), source=info)
+    _validate_set(ps)
+    return ps
+
+
+def _validate_set(ps: "ParameterSet") -> None:
+    """Checks that involve more than one section (gears against the gearbox)."""
+    gearbox, scenario = ps.gearbox, ps.scenario
     n = gearbox.n_gears
     for key in ("shift_from", "shift_to"):
         g = getattr(scenario, key)
         if not 1 <= g <= n:
             raise ParameterError(f"scenario.{key} = {g} is outside the gearbox: allowed range [1, {n}]")
     if scenario.shift_from == scenario.shift_to:
-        raise ParameterError(f"scenario.shift_from = scenario.shift_to = {scenario.shift_to}: a shift needs two different gears")
+        raise ParameterError(f"scenario.shift_from = scenario.shift_to = {scenario.shift_to}: "
+                             f"a shift needs two different gears")
     for a, b in gearbox.skip_shifts:
         if not (1 <= a <= n and 1 <= b <= n) or a == b:
             raise ParameterError(f"gearbox.skip_shifts contains [{a}, {b}]: gears must be different and in [1, {n}]")
-    return ParameterSet(name=name, vehicle=Vehicle(**parsed["vehicle"]), gearbox=gearbox,
-                        synchronizer=_build_synchronizer(parsed["synchronizer"]), scenario=scenario,
-                        design=Design(**parsed["design"]), source=info)
 
 
 def load_params(source=None) -> ParameterSet:

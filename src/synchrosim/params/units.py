@@ -41,8 +41,9 @@ def to_si(value, si_unit: str, name: str) -> float:
     try:
         number = float(parts[0])
     except (ValueError, IndexError):
-        raise ParameterError(f"{name} = {value!r}: expected a number followed by a unit, "
-                             f"e.g. '1.5 {si_unit or ''}'".rstrip("'") + "'") from None
+        example = f"1.5 {si_unit}" if si_unit else "1.5"
+        raise ParameterError(f"{name} = {value!r}: expected a number, optionally followed by a unit "
+                             f"(e.g. '{example}')") from None
     if len(parts) == 1:
         return number
     unit = parts[1].strip()

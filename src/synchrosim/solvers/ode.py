@@ -7,7 +7,9 @@ meet (synced), a speed reaches zero (engine stalled or car stopped: the drag
 laws hold for forward rotation only), or the horizon.
 
 A tabulated force is linear between its points and held at its last value;
-the integration restarts at every table point so that kinks cost no accuracy.
+the integration restarts at every table point (up to 200 of them) so that
+kinks cost no accuracy; a longer record is integrated in one pass with steps
+of at most two samples.
 """
 
 from __future__ import annotations
@@ -17,6 +19,9 @@ import math
 import numpy as np
 
 __all__ = ["solve_time_varying"]
+
+#: Up to this many table points the integration restarts at each of them.
+_MAX_RESTARTS = 200
 
 
 def _events():
@@ -69,14 +74,20 @@ def solve_time_varying(force, breakpoints, *, omega_gear0, omega_hub0, gear_iner
     atol_vec = np.array([atol * scale, atol * scale, atol, atol, atol, atol])
     if omega_gear0 == omega_hub0:
         return _pack("synced", 0, 0.0, 0.0, y0, y0, [np.array([0.0])], [y0[:, None]], [])
-    edges = sorted({0.0, float(horizon), *[float(b) for b in breakpoints if 0.0 < b < horizon]})
+    inner = sorted({float(b) for b in breakpoints if 0.0 < b < horizon})
+    max_step = np.inf
+    if len(inner) > _MAX_RESTARTS:
+        # a long record (e.g. measured at 1 kHz): one pass, steps no longer than two samples
+        max_step = 2.0 * float(np.median(np.diff(inner)))
+        inner = []
+    edges = [0.0, *inner, float(horizon)]
     events = _events()
     y = y0
     ts_list, ys_list, sols = [], [], []
     status, reason, t_sync, t_end = "not_synced_within_horizon", 1, math.nan, float(horizon)
     for t_a, t_b in zip(edges[:-1], edges[1:]):
         sol = solve_ivp(rhs, (t_a, t_b), y, method=method, rtol=rtol, atol=atol_vec,
-                        events=events, dense_output=True)
+                        events=events, dense_output=True, max_step=max_step)
         if sol.status == -1:
             raise RuntimeError(f"ODE integration failed at t = {sol.t[-1]:.6g} s: {sol.message}")
         sols.append(sol)
