@@ -79,7 +79,7 @@ def _validate(cols: dict, params: ParameterSet, messages: np.ndarray) -> np.ndar
             u = f" {unit}" if unit else ""
             for i in np.flatnonzero(new):
                 if np.isnan(v[i]):
-                    messages[i] = f"{name} is missing or NaN; allowed range {rng}"
+                    messages[i] = f"{name} = nan (missing or not a number); allowed range {rng}"
                 else:
                     messages[i] = f"{name} = {_fmt(v[i])}{u} is outside the allowed range {rng}"
             bad_any |= new
