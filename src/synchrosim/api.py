@@ -120,7 +120,7 @@ def _solve_columns(cols: dict, horizon_s: float, params: ParameterSet, invalid: 
                            safe["n_cones"])
     force = safe["fork_force_n"]
     raw = solve_constant_force(
-        c.omega_gear0, c.omega_hub0, c.gear_drag_linear, c.gear_drag_constant, c.gear_inertia,
+        c.gap0, c.omega_hub0, c.gear_drag_linear, c.gear_drag_constant, c.gear_inertia,
         c.sync_torque_per_force * force, c.hub_inertia, c.hub_drag_quadratic, c.hub_drag_linear,
         c.hub_drag_constant, c.fork_torque_per_force * force, horizon_s, invalid=invalid)
     return c, raw
@@ -188,7 +188,7 @@ def simulate_shift(shift_from=None, shift_to=None, *, engine_rpm=None, delta_rpm
     given = {"shift_from": shift_from, "shift_to": shift_to, "engine_rpm": engine_rpm,
              "delta_rpm": delta_rpm, "mu_cone": mu_cone, "cone_diameter_mm": cone_diameter_mm,
              "n_cones": n_cones}
-    force_fn, breakpoints, constant_force = _force_input(fork_force_n, d["fork_force_n"])
+    force_fn, breakpoints, constant_force, const_after = _force_input(fork_force_n, d["fork_force_n"])
     values = {}
     for k, v in given.items():
         v = d[k] if v is None else v
@@ -231,23 +231,21 @@ def simulate_shift(shift_from=None, shift_to=None, *, engine_rpm=None, delta_rpm
         c = shift_coefficients(params, cols["shift_from"], cols["shift_to"], cols["engine_rpm"] * RPM,
                                cols["delta_rpm"] * RPM, cols["mu_cone"], cols["cone_diameter_mm"] * 1e-3,
                                cols["n_cones"])
+        constant_after = 0.0 if force_fn is None else const_after
         if force_fn is None:
             f0 = values["fork_force_n"]
             force_fn = lambda t: f0  # noqa: E731
         res = solve_time_varying(
-            force_fn, breakpoints, omega_gear0=c.omega_gear0[0], omega_hub0=c.omega_hub0[0],
+            force_fn, breakpoints, omega_gear0=c.omega_gear0[0], omega_hub0=c.omega_hub0[0], gap0=c.gap0[0],
             gear_inertia=c.gear_inertia[0], gear_drag_linear=c.gear_drag_linear[0],
             gear_drag_constant=c.gear_drag_constant[0], hub_inertia=c.hub_inertia,
             hub_drag_quadratic=c.hub_drag_quadratic, hub_drag_linear=c.hub_drag_linear,
             hub_drag_constant=c.hub_drag_constant, sync_torque_per_force=c.sync_torque_per_force[0],
-            fork_torque_per_force=c.fork_torque_per_force, horizon=horizon_s, n_points=n_points)
+            fork_torque_per_force=c.fork_torque_per_force, horizon=horizon_s, constant_after=constant_after,
+            n_points=n_points)
         one = dict(res)
-        one["engine_kinetic_change"] = 0.5 * c.gear_inertia[0] * (res["omega_gear_end"] ** 2 - c.omega_gear0[0] ** 2)
-        one["car_kinetic_change"] = 0.5 * c.hub_inertia * (res["omega_hub_end"] ** 2 - c.omega_hub0[0] ** 2)
         status = res["status"]
         reason = REASON_TEXT[res["reason"]]
-        if status == "not_synced_within_horizon":
-            reason = "the speeds had not met at the horizon"
         t_sync = res["t_sync"] if status == "synced" else None
         time = wg = wh = ff = None
         if traces:
@@ -263,7 +261,7 @@ def simulate_shift(shift_from=None, shift_to=None, *, engine_rpm=None, delta_rpm
 
 
 def _force_input(value, default):
-    """Return (force function or None, breakpoints, constant force or None)."""
+    """Return (force function or None, breakpoints, constant force or None, time after which it is constant)."""
     if value is None:
         value = default
     if callable(value):
@@ -272,7 +270,7 @@ def _force_input(value, default):
             if not math.isfinite(f) or f < 0:
                 raise InputError(f"fork force function returned {f!r} N at t = {t:g} s; allowed range >= 0 N")
             return f
-        return fn, [], None
+        return fn, [], None, None
     if isinstance(value, (tuple, list)) and len(value) == 2 and np.ndim(value[0]) == 1:
         times = np.asarray(value[0], dtype=float)
         forces = np.asarray(value[1], dtype=float)
@@ -286,11 +284,11 @@ def _force_input(value, default):
             raise InputError("fork force table: times_s must be strictly increasing")
         if np.any(forces < 0):
             raise InputError(f"fork force table: force {forces.min():g} N is outside the allowed range >= 0 N")
-        return (lambda t: float(np.interp(t, times, forces))), list(times), None
+        return (lambda t: float(np.interp(t, times, forces))), list(times), None, float(times[-1])
     if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
         raise InputError(f"fork_force_n = {value!r}: expected a number [N], a function of time or a "
                          f"(times_s, forces_n) table")
-    return None, [], float(value)
+    return None, [], float(value), 0.0
 
 
 def _columns_from_cases(cases):

@@ -33,6 +33,7 @@ class ShiftCoefficients(NamedTuple):
 
     omega_gear0: np.ndarray        # [rad/s]
     omega_hub0: np.ndarray         # [rad/s]
+    gap0: np.ndarray               # w_g0 - w_h0, kept exact for tiny deficits [rad/s]
     direction: np.ndarray          # +1 upshift, -1 downshift [-]
     ratio_from: np.ndarray         # [-]
     ratio_to: np.ndarray           # [-]
@@ -75,7 +76,8 @@ def shift_coefficients(params: ParameterSet, shift_from, shift_to, engine_speed,
     r_to = ratios[i_to]
     direction = np.where(i_to > i_from, 1.0, -1.0)
     omega_hub0 = np.asarray(engine_speed, dtype=float) / r_from
-    omega_gear0 = omega_hub0 + direction * np.asarray(speed_deficit, dtype=float) / r_to
+    gap0 = direction * np.asarray(speed_deficit, dtype=float) / r_to
+    omega_gear0 = omega_hub0 + gap0
     a_g, b_g = physics.reflected_engine_drag_coefficients(
         veh.engine_coulomb_drag, veh.engine_viscous_drag, r_to, veh.engine_drag_reflection)
     j_h, k2, k1, k0 = veh.hub_terms()
@@ -83,7 +85,7 @@ def shift_coefficients(params: ParameterSet, shift_from, shift_to, engine_speed,
         mu_cone, np.asarray(cone_diameter, dtype=float) / 2.0, syn.cone_angle, n_cones,
         syn.generatrix_half_length)
     return ShiftCoefficients(
-        omega_gear0=omega_gear0, omega_hub0=omega_hub0, direction=direction,
+        omega_gear0=omega_gear0, omega_hub0=omega_hub0, gap0=gap0, direction=direction,
         ratio_from=r_from, ratio_to=r_to,
         gear_inertia=physics.reflected_engine_inertia(veh.engine_inertia, r_to),
         gear_drag_linear=a_g, gear_drag_constant=b_g,

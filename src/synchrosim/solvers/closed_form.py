@@ -51,6 +51,7 @@ REASON_TEXT = (
     "the speed difference grows: the synchronizer cannot close it",
     "the speeds settle at different values and never meet",
     "invalid input",
+    "the speeds had not met at the horizon (the force varies beyond it: the later outcome is not decided)",
 )
 
 _INF = math.inf
@@ -353,8 +354,13 @@ def _first_bracket(lo, hi, g0, wg0, wh0, ag, bg, cg, qg, pg, s2g, ah, bh, ch, qh
 
 
 @njit(cache=True)
-def _solve_one(wg0, wh0, a_g, b_g, j_g, ts, j_h, k2, k1, k0, tf, horizon):
-    """One constant-force shift. Returns (status, reason, t_sync, t_end, Psi_g, Psi_h, dw_g, dw_h)."""
+def _solve_one(g0, wh0, a_g, b_g, j_g, ts, j_h, k2, k1, k0, tf, horizon):
+    """One constant-force shift from hub speed wh0 and initial gap g0 = w_g0 - w_h0.
+
+    Returns (status, reason, t_sync, t_end, Psi_g, Psi_h, dw_g, dw_h). The
+    gap is carried separately so that a tiny deficit keeps its precision.
+    """
+    wg0 = wh0 + g0
     # gear: J_g w' = -Ts - a_g w - b_g                  (Eq. 2, alpha = 0)
     ag, bg, cg = 0.0, a_g / j_g, (ts + b_g) / j_g
     # hub:  J_h w' = Ts - tau_f - (k2 w^2 + k1 w + k0)  (Eq. 1)
@@ -365,7 +371,6 @@ def _solve_one(wg0, wh0, a_g, b_g, j_g, ts, j_h, k2, k1, k0, tf, horizon):
     qh = (ah * wh0 + bh) * wh0 + ch
     ph = ah * wh0 + 0.5 * bh
     s2h = 0.25 * bh * bh - ah * ch
-    g0 = wg0 - wh0
 
     status = NEVER
     reason = 5
@@ -443,10 +448,10 @@ def _solve_one(wg0, wh0, a_g, b_g, j_g, ts, j_h, k2, k1, k0, tf, horizon):
 
 
 @njit(cache=True, parallel=True)
-def _solve_arrays(wg0, wh0, a_g, b_g, j_g, ts, j_h, k2, k1, k0, tf, horizon,
+def _solve_arrays(gap0, wh0, a_g, b_g, j_g, ts, j_h, k2, k1, k0, tf, horizon,
                   status, reason, t_sync, t_end, omega_g, omega_h,
                   e_cone, e_fork, e_drag_engine, e_drag_car, dek_engine, dek_car):
-    n = wg0.shape[0]
+    n = gap0.shape[0]
     for i in prange(n):
         if status[i] == INVALID:
             t_sync[i] = math.nan
@@ -462,21 +467,22 @@ def _solve_arrays(wg0, wh0, a_g, b_g, j_g, ts, j_h, k2, k1, k0, tf, horizon,
             reason[i] = 6
             continue
         st, rs, tsync, tend, psig, psih, dwg, dwh = _solve_one(
-            wg0[i], wh0[i], a_g[i], b_g[i], j_g[i], ts[i], j_h[i], k2[i], k1[i], k0[i], tf[i], horizon[i])
+            gap0[i], wh0[i], a_g[i], b_g[i], j_g[i], ts[i], j_h[i], k2[i], k1[i], k0[i], tf[i], horizon[i])
         status[i] = st
         reason[i] = rs
         t_sync[i] = tsync
         t_end[i] = tend
-        wg1 = wg0[i] + dwg
+        wg0 = wh0[i] + gap0[i]
+        wg1 = wg0 + dwg
         wh1 = wh0[i] + dwh
         omega_g[i] = wg1
         omega_h[i] = wh1
-        theta_g = wg0[i] * tend + psig          # integral of w_g dt [rad]
+        theta_g = wg0 * tend + psig             # integral of w_g dt [rad]
         theta_h = wh0[i] * tend + psih          # integral of w_h dt [rad]
-        dtheta = (wg0[i] - wh0[i]) * tend + psig - psih
+        dtheta = gap0[i] * tend + psig - psih
         e_cone[i] = ts[i] * dtheta              # int tau_s (w_g - w_h) dt, >= 0
         e_fork[i] = tf[i] * theta_h             # int tau_f w_h dt
-        dekg = 0.5 * j_g[i] * dwg * (wg1 + wg0[i])
+        dekg = 0.5 * j_g[i] * dwg * (wg1 + wg0)
         dekh = 0.5 * j_h[i] * dwh * (wh1 + wh0[i])
         dek_engine[i] = dekg
         dek_car[i] = dekh
@@ -486,11 +492,11 @@ def _solve_arrays(wg0, wh0, a_g, b_g, j_g, ts, j_h, k2, k1, k0, tf, horizon,
         e_drag_car[i] = (ts[i] - tf[i]) * theta_h - dekh
 
 
-def solve_constant_force(wg0, wh0, a_g, b_g, j_g, ts, j_h, k2, k1, k0, tf, horizon, invalid=None):
+def solve_constant_force(gap0, wh0, a_g, b_g, j_g, ts, j_h, k2, k1, k0, tf, horizon, invalid=None):
     """Solve many constant-force shifts at once.
 
     All arguments are arrays (or scalars) broadcast to a common length n:
-    initial gear and hub speeds [rad/s], gear drag a_g [N m s] and b_g [N m],
+    the initial gap w_g0 - w_h0 and the initial hub speed [rad/s], gear drag a_g [N m s] and b_g [N m],
     J_g [kg m^2], signed synchronization torque Ts [N m] (positive in an
     upshift), J_h [kg m^2], car drag k2 [N m s^2], k1 [N m s], k0 [N m], fork
     torque [N m] and horizon [s]. ``invalid`` marks rows to skip.
@@ -500,7 +506,7 @@ def solve_constant_force(wg0, wh0, a_g, b_g, j_g, ts, j_h, k2, k1, k0, tf, horiz
     car_drag_energy, engine_kinetic_change, car_kinetic_change (SI).
     """
     arrays = [np.asarray(x, dtype=np.float64) for x in
-              (wg0, wh0, a_g, b_g, j_g, ts, j_h, k2, k1, k0, tf, horizon)]
+              (gap0, wh0, a_g, b_g, j_g, ts, j_h, k2, k1, k0, tf, horizon)]
     n = int(np.prod(np.broadcast_shapes(*[a.shape for a in arrays])))
     args = [np.ascontiguousarray(a.ravel()) if a.size == n else np.full(n, a.ravel()[0]) for a in arrays]
     status = np.zeros(n, dtype=np.int8)

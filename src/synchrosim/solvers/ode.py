@@ -24,15 +24,16 @@ __all__ = ["solve_time_varying"]
 _MAX_RESTARTS = 200
 
 
-def _events():
-    def gap(t, y, *a):
-        return y[0] - y[1]
+def _events(gap0):
+    # states: [dw_g, dw_h, E_cone, E_fork, E_Dg, E_Dh]; speeds are w0 + dw
+    def gap(t, y, w):
+        return gap0 + y[0] - y[1]
 
-    def gear_stop(t, y, *a):
-        return y[0]
+    def gear_stop(t, y, w):
+        return w[0] + y[0]
 
-    def hub_stop(t, y, *a):
-        return y[1]
+    def hub_stop(t, y, w):
+        return w[1] + y[1]
 
     for ev in (gap, gear_stop, hub_stop):
         ev.terminal = True
@@ -44,13 +45,25 @@ def _events():
 def solve_time_varying(force, breakpoints, *, omega_gear0, omega_hub0, gear_inertia, gear_drag_linear,
                        gear_drag_constant, hub_inertia, hub_drag_quadratic, hub_drag_linear,
                        hub_drag_constant, sync_torque_per_force, fork_torque_per_force, horizon,
-                       rtol=1e-12, atol=1e-12, method="DOP853", n_points=400):
+                       gap0=None, constant_after=None, rtol=1e-12, atol=1e-12, method="DOP853",
+                       n_points=400):
     """Integrate one shift with fork force ``force(t)`` [N].
 
     ``breakpoints`` are times [s] where the force has kinks (table points);
     the integration restarts there. Coefficients are scalars in SI (see
-    :class:`synchrosim.model.ShiftCoefficients`). Returns a dict with status,
-    reason code, t_sync, t_end, final speeds, energies and traces.
+    :class:`synchrosim.model.ShiftCoefficients`); ``gap0`` is w_g0 - w_h0
+    (kept exact for tiny deficits). The states are the speed *changes*, so
+    the kinetic energies and Eq. (20) keep full precision on short shifts.
+
+    If the force is constant from ``constant_after`` [s] on (a constant force,
+    or a table held at its last value), a run that has not synchronized by the
+    horizon is classified exactly: integration continues to ``constant_after``
+    if needed, then the closed form decides whether the speeds meet later
+    (``not_synced_within_horizon``) or never (``never_synchronizes``).
+    Otherwise such a run is ``not_synced_within_horizon``.
+
+    Returns a dict with status, reason code, t_sync, t_end, final speeds,
+    energies, kinetic energy changes and traces.
     """
     from scipy.integrate import solve_ivp
 
@@ -58,57 +71,76 @@ def solve_time_varying(force, breakpoints, *, omega_gear0, omega_hub0, gear_iner
     ag, bg = gear_drag_linear, gear_drag_constant
     k2, k1, k0 = hub_drag_quadratic, hub_drag_linear, hub_drag_constant
     sp, fp = sync_torque_per_force, fork_torque_per_force
+    wg0, wh0 = float(omega_gear0), float(omega_hub0)
+    g0 = float(wg0 - wh0) if gap0 is None else float(gap0)
+    w_init = (wg0, wh0)
 
-    def rhs(t, y):
+    def rhs(t, y, w):
         f = force(t)
         ts = sp * f
         tf = fp * f
-        wg, wh = y[0], y[1]
+        wg, wh = w[0] + y[0], w[1] + y[1]
         tdg = ag * wg + bg
         tdh = (k2 * wh + k1) * wh + k0
         return [(-ts - tdg) / jg, (ts - tf - tdh) / jh,
-                ts * (wg - wh), tf * wh, tdg * wg, tdh * wh]
+                ts * (g0 + y[0] - y[1]), tf * wh, tdg * wg, tdh * wh]
 
-    y0 = np.array([omega_gear0, omega_hub0, 0.0, 0.0, 0.0, 0.0])
-    scale = max(abs(omega_gear0), abs(omega_hub0), 1.0)
+    y0 = np.zeros(6)
+    scale = max(abs(wg0), abs(wh0), 1.0)
     atol_vec = np.array([atol * scale, atol * scale, atol, atol, atol, atol])
-    if omega_gear0 == omega_hub0:
-        return _pack("synced", 0, 0.0, 0.0, y0, y0, [np.array([0.0])], [y0[:, None]], [])
-    inner = sorted({float(b) for b in breakpoints if 0.0 < b < horizon})
-    max_step = np.inf
-    if len(inner) > _MAX_RESTARTS:
-        # a long record (e.g. measured at 1 kHz): one pass, steps no longer than two samples
-        max_step = 2.0 * float(np.median(np.diff(inner)))
-        inner = []
-    edges = [0.0, *inner, float(horizon)]
-    events = _events()
-    y = y0
-    ts_list, ys_list, sols = [], [], []
-    status, reason, t_sync, t_end = "not_synced_within_horizon", 1, math.nan, float(horizon)
-    for t_a, t_b in zip(edges[:-1], edges[1:]):
-        sol = solve_ivp(rhs, (t_a, t_b), y, method=method, rtol=rtol, atol=atol_vec,
-                        events=events, dense_output=True, max_step=max_step)
-        if sol.status == -1:
-            raise RuntimeError(f"ODE integration failed at t = {sol.t[-1]:.6g} s: {sol.message}")
-        sols.append(sol)
-        ts_list.append(sol.t)
-        ys_list.append(sol.y)
-        hit = [(te[0], k) for k, te in enumerate(sol.t_events) if te.size]
-        if hit:
-            te, k = min(hit)
-            y = sol.sol(te)
-            t_end = float(te)
-            if k == 0:
-                status, reason, t_sync = "synced", 0, float(te)
-                y[1] = y[0]
-            else:
-                status, reason = "never_synchronizes", 2 if k == 1 else 3
-            break
-        y = sol.y[:, -1]
-    return _pack(status, reason, t_sync, t_end, y0, y, ts_list, ys_list, sols, n_points=n_points)
+    if g0 == 0.0:
+        return _pack("synced", 0, 0.0, 0.0, w_init, y0, [], jg, jh, n_points)
+    events = _events(g0)
+
+    def integrate(t_start, t_stop, y, sols):
+        inner = sorted({float(b) for b in breakpoints if t_start < b < t_stop})
+        max_step = np.inf
+        if len(inner) > _MAX_RESTARTS:
+            # a long record (e.g. measured at 1 kHz): one pass, steps no longer than two samples
+            max_step = 2.0 * float(np.median(np.diff(inner)))
+            inner = []
+        edges = [t_start, *inner, t_stop]
+        for t_a, t_b in zip(edges[:-1], edges[1:]):
+            sol = solve_ivp(rhs, (t_a, t_b), y, method=method, rtol=rtol, atol=atol_vec, args=(w_init,),
+                            events=events, dense_output=True, max_step=max_step)
+            if sol.status == -1:
+                raise RuntimeError(f"ODE integration failed at t = {sol.t[-1]:.6g} s: {sol.message}")
+            sols.append(sol)
+            hit = [(te[0], k) for k, te in enumerate(sol.t_events) if te.size]
+            if hit:
+                te, k = min(hit)
+                return float(te), k, sol.sol(te)
+            y = sol.y[:, -1]
+        return None, None, y
+
+    sols = []
+    te, k, y = integrate(0.0, float(horizon), y0, sols)
+    if te is not None:
+        if k == 0:
+            return _pack("synced", 0, te, te, w_init, y, sols, jg, jh, n_points)
+        return _pack("never_synchronizes", 2 if k == 1 else 3, math.nan, te, w_init, y, sols, jg, jh, n_points)
+    status, reason = "not_synced_within_horizon", 7
+    if constant_after is not None:
+        t_c = max(float(horizon), float(constant_after))
+        te2, k2_, y2 = integrate(float(horizon), t_c, y, []) if t_c > horizon else (None, None, y)
+        if te2 is not None:
+            status, reason = ("not_synced_within_horizon", 1) if k2_ == 0 else ("never_synchronizes",
+                                                                                 2 if k2_ == 1 else 3)
+        else:
+            from .closed_form import solve_constant_force
+
+            f_c = float(force(t_c))
+            wh_c = wh0 + y2[1]
+            raw = solve_constant_force(g0 + y2[0] - y2[1], wh_c, ag, bg, jg, sp * f_c, jh, k2, k1, k0,
+                                       fp * f_c, np.inf)
+            code = int(raw["status"][0])
+            status = "not_synced_within_horizon" if code in (0, 1) else "never_synchronizes"
+            reason = 1 if code in (0, 1) else int(raw["reason"][0])
+    return _pack(status, reason, math.nan, float(horizon), w_init, y, sols, jg, jh, n_points)
 
 
-def _pack(status, reason, t_sync, t_end, y0, y1, ts_list, ys_list, sols, n_points=400):
+def _pack(status, reason, t_sync, t_end, w_init, y1, sols, jg, jh, n_points):
+    wg0, wh0 = w_init
     if sols and t_end > 0:
         times = np.linspace(0.0, t_end, n_points)
         wg = np.empty(n_points)
@@ -117,13 +149,18 @@ def _pack(status, reason, t_sync, t_end, y0, y1, ts_list, ys_list, sols, n_point
         for i, t in enumerate(times):
             j = max(0, int(np.searchsorted(starts, t, side="right")) - 1)
             val = sols[j].sol(min(t, sols[j].t[-1]))
-            wg[i], wh[i] = val[0], val[1]
+            wg[i], wh[i] = wg0 + val[0], wh0 + val[1]
     else:
-        times, wg, wh = np.array([0.0]), np.array([y0[0]]), np.array([y0[1]])
+        times, wg, wh = np.array([0.0]), np.array([wg0]), np.array([wh0])
+    dwg, dwh = float(y1[0]), float(y1[1])
+    if status == "synced" and len(times) > 1:
+        wh[-1] = wg[-1]
     return {
         "status": status, "reason": reason, "t_sync": t_sync, "t_end": t_end,
-        "omega_gear_end": float(y1[0]), "omega_hub_end": float(y1[1]),
+        "omega_gear_end": wg0 + dwg, "omega_hub_end": wh0 + dwh,
         "cone_friction_energy": float(y1[2]), "fork_loss_energy": float(y1[3]),
         "engine_drag_energy": float(y1[4]), "car_drag_energy": float(y1[5]),
+        "engine_kinetic_change": 0.5 * jg * dwg * (2.0 * wg0 + dwg),
+        "car_kinetic_change": 0.5 * jh * dwh * (2.0 * wh0 + dwh),
         "time": times, "omega_gear": wg, "omega_hub": wh,
     }
