@@ -157,6 +157,10 @@ def design_checks(params=None, *, fork_force_n=None, mu_cone=None, delta_rpm=Non
                          "engine_rpm": np.array(starts) / RPM, "delta_rpm": delta,
                          "fork_force_n": force, "mu_cone": mu}, params=params)
     area_mm2 = syn.friction_area * 1e6 if syn.friction_area else math.nan
+    bad = batch.index[batch["status"] == "invalid"]
+    if len(bad):
+        k = bad[0]
+        raise InputError(f"shift {shifts[k][0]}->{shifts[k][1]} at the design conditions: {batch.at[k, 'error']}")
 
     checks = []
     for k, (a, b) in enumerate(shifts):

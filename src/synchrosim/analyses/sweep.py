@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from ..api import INPUT_COLUMNS, _defaults, solve_arrays
-from ..errors import InputError, ParameterError, nearest_key
+from ..errors import InputError, ParameterError, check_scalar, nearest_key
 from ..params import ParameterSet, load_params
 from ..params import schema
 from ..params.sets import _check_range
@@ -60,21 +60,30 @@ def parse_range(text: str, name: str = "value"):
             if len(parts) != 3:
                 raise ValueError
             start, stop, count = float(parts[0]), float(parts[1]), int(parts[2])
-            if count < 1:
-                raise InputError(f"{name}: count in '{text}' must be >= 1")
-            return np.linspace(start, stop, count)
-        values = np.array([float(v) for v in text.split(",") if v.strip() != ""])
+        else:
+            values = np.array([float(v) for v in text.split(",") if v.strip() != ""])
     except ValueError:
         raise InputError(f"{name} = '{text}': expected start:stop:count (e.g. 0:3000:7) or a,b,c") from None
+    if ":" in text:
+        if count < 1:
+            raise InputError(f"{name} = '{text}': the count must be >= 1")
+        return np.linspace(start, stop, count)
     if values.size == 0:
         raise InputError(f"{name} = '{text}': no values")
     return values
 
 
+#: Synchronizer keys that are also batch columns: sweeping them sweeps the column.
+_COLUMN_ALIASES = {"mu_cone": "mu_cone", "cone_diameter": "cone_diameter_mm", "n_cones": "n_cones"}
+
+
 def _resolve(name: str):
-    """Return ('column', name) or ('param', section, key, field) for a varied input."""
+    """Return ('column', column name) or ('param', section, key, field) for a varied input."""
     if name in INPUT_COLUMNS:
         return ("column", name)
+    key = name.split(".", 1)[1] if name.startswith("synchronizer.") else name
+    if key in _COLUMN_ALIASES:
+        return ("column", _COLUMN_ALIASES[key])
     if "." in name:
         section, key = name.split(".", 1)
         if section in _PARAM_SECTIONS and key in schema.SECTIONS[section]:
@@ -100,9 +109,9 @@ def _param_variant(params: ParameterSet, section: str, key: str, field, value) -
     return params.replace(**{section: {key: si}})
 
 
-def _spec_hash(base, vary, params, horizon_s) -> str:
+def _spec_hash(base, vary, params, horizon_s, chunk_size) -> str:
     spec = {"base": base, "vary": {k: np.asarray(v).tolist() for k, v in vary.items()},
-            "params": repr(params), "horizon_s": horizon_s}
+            "params": repr(params), "horizon_s": horizon_s, "chunk_size": chunk_size}
     return hashlib.sha256(json.dumps(spec, sort_keys=True, default=str).encode()).hexdigest()[:16]
 
 
@@ -150,6 +159,7 @@ def sweep(base=None, vary=None, *, params=None, horizon_s=10.0, progress=None, c
     import xarray as xr
 
     params = load_params(params)
+    horizon_s = check_scalar("horizon_s", horizon_s, lo=0.0, lo_open=True, unit="s")
     if not vary:
         raise InputError("vary must name at least one input to sweep, e.g. {'fork_force_n': [0, 1500, 3000]}")
     base = dict(base or {})
@@ -164,9 +174,15 @@ def sweep(base=None, vary=None, *, params=None, horizon_s=10.0, progress=None, c
             raise InputError(f"vary['{k}'] has no values")
         values[k] = v
     kinds = {k: _resolve(k) for k in names}
+    cols_seen = {}
     for k in names:
-        if kinds[k][0] == "column" and k in base:
-            raise InputError(f"'{k}' is both fixed in base and varied")
+        if kinds[k][0] == "column":
+            col = kinds[k][1]
+            if col in base:
+                raise InputError(f"'{k}' is both fixed in base and varied")
+            if col in cols_seen:
+                raise InputError(f"'{k}' and '{cols_seen[col]}' vary the same input")
+            cols_seen[col] = k
     col_dims = [k for k in names if kinds[k][0] == "column"]
     par_dims = [k for k in names if kinds[k][0] == "param"]
     shape = tuple(values[k].size for k in names)
@@ -187,7 +203,8 @@ def sweep(base=None, vary=None, *, params=None, horizon_s=10.0, progress=None, c
         variants.append(ps)
 
     ckpt = Path(checkpoint) if checkpoint else None
-    spec = _spec_hash(fixed, values, params, horizon_s)
+    chunk_size = max(1, int(chunk_size))
+    spec = _spec_hash(fixed, values, params, horizon_s, chunk_size)
     if ckpt is not None:
         manifest = ckpt / "manifest.json"
         if manifest.exists():
@@ -197,7 +214,6 @@ def sweep(base=None, vary=None, *, params=None, horizon_s=10.0, progress=None, c
         ckpt.mkdir(parents=True, exist_ok=True)
         (ckpt / "manifest.json").write_text(json.dumps({"spec": spec, "shape": shape, "names": names}))
 
-    chunk_size = max(1, int(chunk_size))
     jobs = [(v, lo, min(lo + chunk_size, n_col)) for v in range(len(variants))
             for lo in range(0, n_col, chunk_size)]
     show = progress if progress is not None else len(jobs) > 4
@@ -225,7 +241,7 @@ def sweep(base=None, vary=None, *, params=None, horizon_s=10.0, progress=None, c
                 idx = np.unravel_index(np.arange(lo, hi), col_shape) if col_dims else ()
                 cols = {k: np.full(hi - lo, fixed[k]) for k in INPUT_COLUMNS}
                 for d, k in enumerate(col_dims):
-                    cols[k] = values[k][idx[d]]
+                    cols[kinds[k][1]] = values[k][idx[d]]
                 res = solve_arrays(cols, horizon_s=horizon_s, params=variants[v])
                 for k in RESULT_VARIABLES:
                     out[k][dest] = res[k]
@@ -264,14 +280,14 @@ def sweep(base=None, vary=None, *, params=None, horizon_s=10.0, progress=None, c
     coords = {}
     for k in names:
         kind = kinds[k]
-        unit = UNITS[k] if kind[0] == "column" else kind[3].display_unit
+        unit = UNITS[kind[1]] if kind[0] == "column" else kind[3].display_unit
         coords[k] = (k, values[k], {"units": unit or "1"})
     ds = xr.Dataset(data, coords=coords)
     ds.attrs.update({
         "title": "synchrosim sweep",
         "parameter_set": params.name,
         "horizon_s": float(horizon_s),
-        "fixed_inputs": json.dumps({k: fixed[k] for k in INPUT_COLUMNS if k not in names}),
+        "fixed_inputs": json.dumps({k: fixed[k] for k in INPUT_COLUMNS if k not in cols_seen}),
         "n_invalid": n_invalid,
         "invalid_examples": "; ".join(examples),
     })

@@ -1,0 +1,303 @@
+"""Design checks of every shift (``synchrosim.analyses.limits``) and ``synchrosim check``.
+
+References: thesis Eq. (5) (self-locking, tan alpha_c >= mu_c), Eq. (6)-(7)
+(index torque, full engagement), 6.1 / 6.1.1 (ring yield, tire slip), 6.2.1
+and Table 4 (specific power), 6.4 (case study) and SEED_NOTES "Numbers that
+follow from the thesis".
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import pytest
+
+from synchrosim import InputError
+from synchrosim.analyses.limits import (Check, checks_table, checks_to_json, design_checks, gearbox_shifts,
+                                        minimum_engagement_force_at)
+from synchrosim.cli.main import main
+from synchrosim.model import RPM
+from synchrosim.params import load_params
+
+NAMES = ("self_locking", "blocking_safety", "full_engagement", "tire_slip", "ring_yield", "specific_power")
+STATUSES = {"PASS", "WARN", "FAIL"}
+TAN_6_55 = 0.1148   # SEED_NOTES: tan(6.55 deg) = 0.1148 (cone angle of thesis 5.1.2)
+
+_SCRIPT = Path(sys.executable).with_name("synchrosim")
+CLI = [str(_SCRIPT)] if _SCRIPT.exists() else [sys.executable, "-m", "synchrosim.cli.main"]
+
+
+@pytest.fixture(scope="module")
+def checks():
+    return design_checks()
+
+
+def pick(checks, name, shift):
+    found = [c for c in checks if c.name == name and c.shift == shift]
+    assert len(found) == 1, (name, shift, len(found))
+    return found[0]
+
+
+# --------------------------------------------------------------------------- self-locking (Eq. 5)
+
+def test_tan_of_the_cone_angle():
+    ps = load_params()
+    assert math.degrees(ps.synchronizer.cone_angle) == pytest.approx(6.55)
+    assert round(math.tan(ps.synchronizer.cone_angle), 4) == TAN_6_55
+
+
+@pytest.mark.parametrize("mu, status", [
+    (0.10, "PASS"),    # the thesis's nominal mu (5.1.2)
+    (0.12, "FAIL"),    # the top of its range 0.10 +- 0.02 crosses tan(6.55 deg) (SEED_NOTES)
+    (0.114, "WARN"),   # just inside the limit
+    (0.1149, "FAIL"),  # just above 0.11482
+])
+def test_self_locking_against_eq5(mu, status):
+    checks = design_checks(mu_cone=mu, shifts=[(1, 2), (2, 1)])
+    sl = [c for c in checks if c.name == "self_locking"]
+    assert len(sl) == 2
+    for c in sl:
+        assert c.status == status, (mu, c)
+        assert c.value == mu
+        assert c.limit == pytest.approx(0.1148197, abs=1e-7)
+        assert c.margin == pytest.approx(c.limit - mu)
+
+
+# --------------------------------------------------------------------------- full engagement (Eq. 7, Fig. 6-6)
+
+def test_full_engagement_minimum_forces_of_the_case_study(checks):
+    # SEED_NOTES: into 2nd at 6391 rpm -> 3397 N ("about 3.3 kN", thesis 6.4)
+    up = pick(checks, "full_engagement", "1->2")
+    assert up.limit == pytest.approx(3397.0, abs=1.0)
+    assert abs(up.limit - 3300.0) / 3300.0 < 0.05
+    # thesis 6.4: 9000 rpm * 2.185 / 3.077 = 6391 rpm
+    assert up.extra["target_engine_rpm"] == pytest.approx(6391.0, abs=0.5)
+    # SEED_NOTES: into 1st at 2816 rpm -> 2905 N ("about 2800 N", thesis 6.4)
+    down = pick(checks, "full_engagement", "2->1")
+    assert down.limit == pytest.approx(2905.0, abs=1.0)
+    assert abs(down.limit - 2800.0) / 2800.0 < 0.05
+    assert down.extra["target_engine_rpm"] == pytest.approx(2816.5, abs=0.5)
+    # the scenario's 1500 N is below both: FAIL with a negative margin
+    for c in (up, down):
+        assert c.value == 1500.0
+        assert c.status == "FAIL"
+        assert c.margin == pytest.approx(1500.0 - c.limit)
+
+
+def test_full_engagement_passes_above_the_minimum_force():
+    checks = design_checks(fork_force_n=4000.0, shifts=[(1, 2), (2, 1)])
+    for shift in ("1->2", "2->1"):
+        c = pick(checks, "full_engagement", shift)
+        assert c.status == "PASS" and c.margin > 0
+    # 3500 N is within 10 % above 3397 N: a warning
+    c = pick(design_checks(fork_force_n=3500.0, shifts=[(1, 2)]), "full_engagement", "1->2")
+    assert c.status == "WARN" and c.margin == pytest.approx(103.2, abs=0.5)
+
+
+def test_minimum_engagement_force_index_torque_per_newton():
+    # SEED_NOTES: index torque 0.0525886 N m per N (R_s = 56.085 mm, beta = 40 deg, mu_s = 0.12);
+    # at the minimum force it equals the reflected drag at the target speed (Eq. 7)
+    ps = load_params()
+    f = float(minimum_engagement_force_at(ps, 2, 6390.965 * RPM))
+    r = ps.gearbox.ratio(2)
+    w_g = 6390.965 * RPM / r
+    drag = 0.1526 * r * w_g + 35.0141 * r          # Table 3 reflection (the thesis's)
+    assert f * 0.0525886 == pytest.approx(drag, rel=1e-5)
+
+
+# --------------------------------------------------------------------------- tire slip, ring yield (6.1, 6.1.1)
+
+def test_tire_slip_limit(checks):
+    c = pick(checks, "tire_slip", "1->2")
+    # thesis 6.1.1: 816.4 N m at the synchronizer <-> 7382.0 N; SEED_NOTES 7382.2 N
+    assert c.limit == pytest.approx(7382.0, abs=1.0)
+    assert c.extra["sync_torque_limit_nm"] == pytest.approx(816.4, abs=0.05)
+    # SEED_NOTES: 4371 / 816.4 = 5.354, the final drive
+    assert 4371.0 / c.extra["sync_torque_limit_nm"] == pytest.approx(5.354, abs=5e-4)
+    assert c.status == "PASS" and c.margin == pytest.approx(7382.2 - 1500.0, abs=1.0)
+    assert pick(design_checks(fork_force_n=7400.0, shifts=[(1, 2)]), "tire_slip", "1->2").status == "FAIL"
+
+
+def test_ring_yield(checks):
+    c = pick(checks, "ring_yield", "1->2")
+    # thesis 6.1: 33.69 MPa at 1500 N, yield strength about 400 MPa; SEED_NOTES: limit 17.81 kN
+    assert c.value == pytest.approx(33.69, abs=0.005)
+    assert c.limit == pytest.approx(400.0)
+    assert c.unit == "MPa"
+    assert c.extra["yield_force_n"] / 1e3 == pytest.approx(17.81, abs=0.01)
+    assert abs(c.extra["yield_force_n"] - 17800.0) < 50.0      # thesis: "around 17,800 N"
+    assert c.status == "PASS"
+    assert pick(design_checks(fork_force_n=18000.0, shifts=[(1, 2)]), "ring_yield", "1->2").status == "FAIL"
+
+
+# --------------------------------------------------------------------------- specific power (Table 4)
+
+def test_specific_power_at_1500_n_is_table4(checks):
+    # Table 4: 0.70 W/mm^2 at 1.5 kN for the upshift 1->2 from 9000 rpm (500 rpm, SEED_NOTES 6)
+    c = pick(checks, "specific_power", "1->2")
+    assert c.value == pytest.approx(0.70, abs=0.01)
+    assert c.limit == pytest.approx(0.45)    # 6.2.1: 0.45 W/mm^2 in the literature
+    # Fig. 5-4: t_sync = 0.0336495 s for this shift
+    assert round(c.extra["t_sync_s"], 7) == 0.0336495
+    # above the literature value but below the 1.0 W/mm^2 failure threshold of the parameter set
+    assert c.status == "WARN"
+    # Table 4 at 1.0 and 2.0 kN
+    lo = pick(design_checks(fork_force_n=1000.0, shifts=[(1, 2)]), "specific_power", "1->2")
+    hi = pick(design_checks(fork_force_n=2000.0, shifts=[(1, 2)]), "specific_power", "1->2")
+    assert lo.value == pytest.approx(0.47, abs=0.01)
+    assert hi.value == pytest.approx(0.93, abs=0.01)
+
+
+def test_specific_power_of_a_shift_that_never_synchronizes_fails():
+    # Fig. 5-6 / thesis 5.2.1: a downshift below a force threshold does not synchronize
+    c = pick(design_checks(fork_force_n=0.0, shifts=[(2, 1)]), "specific_power", "2->1")
+    assert c.status == "FAIL"
+    assert "does not synchronize" in c.detail
+
+
+# --------------------------------------------------------------------------- coverage of the gearbox
+
+def test_every_adjacent_shift_up_and_down_has_every_check(checks):
+    ps = load_params()
+    assert ps.gearbox.n_gears == 7                      # Appendix C: seven ratios
+    shifts = [f"{g}->{g + 1}" for g in range(1, 7)] + [f"{g + 1}->{g}" for g in range(1, 7)]
+    assert sorted({c.shift for c in checks}) == sorted(shifts)
+    assert len(checks) == 12 * 6
+    for s in shifts:
+        assert sorted(c.name for c in checks if c.shift == s) == sorted(NAMES), s
+    assert gearbox_shifts(ps) == [(1, 2), (2, 3), (3, 4), (4, 5), (5, 6), (6, 7),
+                                  (2, 1), (3, 2), (4, 3), (5, 4), (6, 5), (7, 6)]
+
+
+def test_skip_shifts_from_a_parameter_file(tmp_path):
+    path = tmp_path / "skip.toml"
+    path.write_text(textwrap.dedent("""\
+        base = "antonini2016"
+        [gearbox]
+        skip_shifts = [[1, 3]]
+    """), encoding="utf-8")
+    checks = design_checks(path)
+    assert len(checks) == 13 * 6
+    skip = [c for c in checks if c.shift == "1->3"]
+    assert sorted(c.name for c in skip) == sorted(NAMES)
+    fe = pick(checks, "full_engagement", "1->3")
+    # target = 9000 rpm * r3 / r1 (thesis 6.4's rule) with r = 3.077, 1.626 (Appendix C)
+    assert fe.extra["target_engine_rpm"] == pytest.approx(9000.0 * 1.626 / 3.077, rel=1e-9)
+    # the base's ratios were kept
+    assert pick(checks, "full_engagement", "1->2").limit == pytest.approx(3397.0, abs=1.0)
+
+
+def test_explicit_shifts_and_bad_shifts():
+    checks = design_checks(shifts=[(3, 1)])
+    assert {c.shift for c in checks} == {"3->1"} and len(checks) == 6
+    for bad in ([(1, 1)], [(0, 2)], [(1, 8)]):
+        with pytest.raises(InputError, match="gears must be different"):
+            design_checks(shifts=bad)
+    with pytest.raises(InputError, match="fork_force_n"):
+        design_checks(fork_force_n=-1.0)
+    with pytest.raises(InputError, match="mu_cone"):
+        design_checks(mu_cone=0.0)
+
+
+@pytest.mark.parametrize("kwargs", [{}, {"mu_cone": 0.12}, {"fork_force_n": 3500.0, "mu_cone": 0.09},
+                                    {"fork_force_n": 0.0}, {"fork_force_n": 20000.0, "delta_rpm": 100.0}])
+def test_statuses_and_the_sign_of_margins(kwargs):
+    checks = design_checks(**kwargs)
+    assert checks and all(isinstance(c, Check) for c in checks)
+    for c in checks:
+        assert c.status in STATUSES, c
+        if c.status == "FAIL":
+            # a failed check is not inside its limit (NaN: no value, e.g. a shift that never synchronizes)
+            assert not c.margin > 0, c
+        else:
+            assert c.margin >= 0 or c.name == "specific_power", c
+        if c.status == "PASS":
+            assert c.margin >= 0, c
+    # the table and the JSON cover every check
+    table = checks_table(checks)
+    assert len(table.splitlines()) == len(checks) + 3
+    counts = {s: sum(c.status == s for c in checks) for s in STATUSES}
+    assert f"{counts['PASS']} PASS, {counts['WARN']} WARN, {counts['FAIL']} FAIL" in table
+    doc = checks_to_json(checks)
+    json.dumps(doc, allow_nan=False)          # NaN/inf become null: strict JSON
+    assert len(doc["checks"]) == len(checks)
+
+
+# --------------------------------------------------------------------------- CLI
+
+def run_cli(*args, cwd):
+    return subprocess.run(CLI + [str(a) for a in args], cwd=cwd, capture_output=True, text=True, timeout=120,
+                          env={**os.environ, "MPLBACKEND": "Agg"})
+
+
+def test_cli_check_json_exits_0_even_with_failures(tmp_path):
+    r = run_cli("check", "--json", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    doc = json.loads(r.stdout)
+    checks = doc["checks"]
+    assert isinstance(checks, list) and len(checks) == 72
+    for c in checks:
+        assert {"name", "shift", "status", "value", "limit", "unit", "margin"} <= set(c), c
+        assert c["status"] in STATUSES
+    assert {c["name"] for c in checks} == set(NAMES)
+    # thesis 6.4: 1500 N is below the minimum force for full engagement -> there are failures
+    assert any(c["status"] == "FAIL" for c in checks)
+    fe = [c for c in checks if c["name"] == "full_engagement" and c["shift"] == "1->2"][0]
+    assert fe["limit"] == pytest.approx(3397.0, abs=1.0)
+    assert fe["status"] == "FAIL"
+    sl = [c for c in checks if c["name"] == "self_locking"]
+    assert all(c["status"] == "PASS" for c in sl)       # mu 0.10 < tan(6.55 deg)
+
+
+def test_cli_check_strict_exits_1_on_failure(tmp_path):
+    r = run_cli("check", "--strict", cwd=tmp_path)
+    assert r.returncode == 1, r.stderr
+    assert "Traceback" not in r.stderr
+    assert "FAIL" in r.stdout
+
+
+def _call(capsys, *argv):
+    try:
+        rc = main([str(a) for a in argv])
+    except SystemExit as e:
+        rc = e.code
+    out, err = capsys.readouterr()
+    return rc, out, err
+
+
+def test_cli_check_mu_012_fails_self_locking(capsys):
+    rc, out, err = _call(capsys, "check", "--mu", "0.12", "--json")
+    assert rc == 0, err
+    doc = json.loads(out)
+    assert doc["mu_cone"] == 0.12
+    sl = [c for c in doc["checks"] if c["name"] == "self_locking"]
+    assert len(sl) == 12
+    assert all(c["status"] == "FAIL" for c in sl)     # Eq. 5: 0.12 > tan(6.55 deg) = 0.1148
+    assert all(c["margin"] < 0 for c in sl)
+
+
+def test_cli_check_strict_exits_0_when_nothing_fails(tmp_path, capsys):
+    # a much bigger friction area brings every specific power below 1.0 W/mm^2 at 3500 N (above the 3397 N
+    # minimum of Eq. 7); mu 0.09 keeps the Eq. 5 check away from its warning band
+    path = tmp_path / "big.toml"
+    path.write_text(textwrap.dedent("""\
+        base = "antonini2016"
+        [synchronizer]
+        friction_area = "60000 mm^2"
+    """), encoding="utf-8")
+    rc, out, err = _call(capsys, "check", "--params", path, "--force", "3500", "--mu", "0.09", "--strict")
+    assert rc == 0, (out, err)
+    assert " 0 FAIL" in out
+    rc, out, err = _call(capsys, "check", "--params", path, "--force", "3000", "--mu", "0.09", "--strict")
+    assert rc == 1                                   # 3000 N < 3397 N into 2nd
+
+
+def test_cli_check_bad_input_exits_2(capsys):
+    rc, out, err = _call(capsys, "check", "--mu", "-0.1")
+    assert rc == 2 and "Traceback" not in err and "mu_cone" in err

@@ -1,0 +1,249 @@
+"""The thesis report (``synchrosim.analyses.report.reproduce``).
+
+``reproduce`` runs once for the whole module (it takes a few seconds); each
+test reads what it wrote. The headline numbers are checked against the thesis
+(A. Antonini, MIT 2016, Sections 5-6) within the precision it states, and
+against SEED_NOTES "Numbers that follow from the thesis".
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import re
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+from synchrosim.analyses.report import reproduce
+
+PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
+FIGURES = ["fig5_3", "fig5_4", "fig5_5", "fig5_6", "fig5_7", "fig5_8", "fig5_9", "fig5_10",
+           "fig6_2", "fig6_3", "fig6_6"]
+DATA = FIGURES + ["table3", "table4", "case_study"]
+# Table 4 (thesis 6.2.1): specific energy dissipation rate [W/mm^2] at 1.0, 1.1, ... 2.0 kN
+TABLE4 = [0.47, 0.51, 0.56, 0.61, 0.65, 0.70, 0.75, 0.79, 0.84, 0.89, 0.93]
+
+
+@pytest.fixture(scope="module")
+def report(tmp_path_factory):
+    out = tmp_path_factory.mktemp("report")
+    messages = []
+    summary = reproduce(out, progress=messages.append)
+    return out, summary, messages
+
+
+@pytest.fixture(scope="module")
+def out(report):
+    return report[0]
+
+
+@pytest.fixture(scope="module")
+def summary(report):
+    return report[1]
+
+
+@pytest.fixture(scope="module")
+def html(out):
+    return (out / "index.html").read_text(encoding="utf-8")
+
+
+# --------------------------------------------------------------------------- files
+
+def test_index_html_exists_and_references_every_figure(out, html):
+    assert html.lstrip().lower().startswith("<!doctype html>")
+    assert html.rstrip().endswith("</html>")
+    for name in FIGURES:
+        assert f"figures/{name}.png" in html, name
+        assert f"figures/{name}.svg" in html, name
+    # and every figure file written is referenced
+    for p in (out / "figures").iterdir():
+        assert f"figures/{p.name}" in html, p.name
+
+
+def test_every_link_of_index_html_resolves(out, html):
+    links = re.findall(r"(?:src|href)='([^'#][^']*)'", html)
+    assert len(links) >= 2 * len(FIGURES) + len(DATA)
+    for link in links:
+        assert (out / link).is_file(), link
+
+
+@pytest.mark.parametrize("name", FIGURES)
+def test_figure_written_as_png_and_svg(out, name):
+    png = out / "figures" / f"{name}.png"
+    svg = out / "figures" / f"{name}.svg"
+    assert png.read_bytes()[:8] == PNG_MAGIC
+    assert png.stat().st_size > 10_000       # a drawn figure, not an empty canvas
+    text = svg.read_text(encoding="utf-8")
+    assert "<svg" in text[:2000] and text.rstrip().endswith("</svg>")
+
+
+@pytest.mark.parametrize("name", DATA)
+def test_data_csv_written_and_linked(out, html, name):
+    path = out / "data" / f"{name}.csv"
+    df = pd.read_csv(path)
+    assert len(df) > 0 and len(df.columns) > 1
+    assert f"data/{name}.csv" in html
+
+
+def test_data_csvs_hold_the_figure_grids(out):
+    # Figs. 5-5 and 5-6 (thesis 5.2.1): 7 forces 0-3000 N x 51 deficits 0-500 rpm
+    for name in ("fig5_5", "fig5_6"):
+        df = pd.read_csv(out / "data" / f"{name}.csv")
+        assert len(df) == 7 * 51
+        assert sorted(df["fork_force_n"].unique()) == [0.0, 500.0, 1000.0, 1500.0, 2000.0, 2500.0, 3000.0]
+        assert df["delta_rpm"].min() == 0.0 and df["delta_rpm"].max() == 500.0
+    # Fig. 5-8 (thesis 5.2.3): 60 ... 100 mm
+    df = pd.read_csv(out / "data" / "fig5_8.csv")
+    assert sorted(df["cone_diameter_mm"].unique()) == [60.0, 70.0, 80.0, 90.0, 100.0]
+    # Table 4: 11 forces, the thesis column as printed
+    t4 = pd.read_csv(out / "data" / "table4.csv")
+    assert t4["thesis_w_mm2"].tolist() == TABLE4
+    assert t4["fork_force_kn"].round(1).tolist() == [round(1.0 + 0.1 * i, 1) for i in range(11)]
+
+
+def test_summary_json_is_the_returned_summary(out, summary):
+    on_disk = json.loads((out / "summary.json").read_text(encoding="utf-8"))
+    assert on_disk == json.loads(json.dumps(summary, default=float))
+    assert on_disk["parameter_set"] == "antonini2016"
+
+
+def test_progress_messages(report):
+    messages = report[2]
+    assert messages and all(isinstance(m, str) for m in messages)
+    assert messages[0].startswith("[1/")
+
+
+def test_summary_keys(summary):
+    assert set(summary["fig5_4"]) >= {"t_sync_s", "engine_rpm_end"}
+    for case in ("upshift", "downshift"):
+        assert set(summary["case_study"][case]) >= {"t_sync_s", "min_engagement_force_n", "specific_power_w_mm2"}
+    assert set(summary["tire_slip"]) >= {"sync_torque_nm", "fork_force_n"}
+    assert set(summary["ring_yield"]) >= {"fork_force_n", "sync_torque_nm"}
+    assert isinstance(summary["table4"], list) and len(summary["table4"]) == 11
+    for row in summary["table4"]:
+        assert set(row) >= {"fork_force_kn", "specific_power_w_mm2"}
+    assert "cone_diameter_60_to_100_time_reduction_pct" in summary
+    assert set(summary["engine_coast_down"]) >= {"asymptote_rad_s", "time_constant_s"}
+    for v in _numbers(summary):
+        assert math.isfinite(v)
+
+
+def _numbers(obj):
+    if isinstance(obj, dict):
+        for v in obj.values():
+            yield from _numbers(v)
+    elif isinstance(obj, list):
+        for v in obj:
+            yield from _numbers(v)
+    elif isinstance(obj, (int, float)) and not isinstance(obj, bool):
+        yield float(obj)
+
+
+# --------------------------------------------------------------------------- headline numbers
+
+def test_fig5_4(summary):
+    f = summary["fig5_4"]
+    # SEED_NOTES: 0.0336495 s (7 significant digits); thesis 5.2: "until around 34 ms"
+    assert round(f["t_sync_s"], 7) == 0.0336495
+    assert round(f["t_sync_s"] * 1e3) == 34
+    # thesis 5.2: "the engine speed is slightly above 6,400rpm"
+    assert 6400.0 < f["engine_rpm_end"] < 6450.0
+
+
+def test_case_study(summary):
+    up, down = summary["case_study"]["upshift"], summary["case_study"]["downshift"]
+    # thesis 6.4: upshift, 100 rpm at 2000 N "under 10ms"; SEED_NOTES 5.82 ms
+    assert round(up["t_sync_s"] * 1e3, 2) == 5.82
+    assert up["t_sync_s"] < 0.010
+    # thesis 6.4: downshift, 100 rpm at 2000 N "under 50ms"; SEED_NOTES 32.7 ms
+    assert round(down["t_sync_s"] * 1e3, 1) == 32.7
+    assert down["t_sync_s"] < 0.050
+    # SEED_NOTES: 3397 N ("about 3.3 kN") and 2905 N ("about 2800 N")
+    assert up["min_engagement_force_n"] == pytest.approx(3397.0, abs=1.0)
+    assert down["min_engagement_force_n"] == pytest.approx(2905.0, abs=1.0)
+    # thesis 6.4: "which would make the synchronization time even lower"
+    assert up["t_sync_at_min_force_s"] < up["t_sync_s"]
+    assert down["t_sync_at_min_force_s"] < down["t_sync_s"]
+    for case in (up, down):
+        assert case["specific_power_w_mm2"] > 0
+
+
+def test_table4(summary):
+    rows = summary["table4"]
+    assert [round(r["fork_force_kn"], 10) for r in rows] == [round(1.0 + 0.1 * i, 10) for i in range(11)]
+    for row, thesis in zip(rows, TABLE4):
+        # Table 4 prints two decimals
+        assert abs(row["specific_power_w_mm2"] - thesis) <= 0.01, (row, thesis)
+    sp = [r["specific_power_w_mm2"] for r in rows]
+    assert sp == sorted(sp)
+    # SEED_NOTES 5: the cone part alone is lower than Eq. (20)'s total
+    for r in rows:
+        if "cone_specific_power_w_mm2" in r:
+            assert 0 < r["cone_specific_power_w_mm2"] < r["specific_power_w_mm2"]
+
+
+def test_tire_slip(summary):
+    ts = summary["tire_slip"]
+    # thesis 6.1.1: "816.4Nm ... corresponds to 7382.0N of fork force"; SEED_NOTES 816.4 N m -> 7382.2 N
+    assert ts["sync_torque_nm"] == pytest.approx(816.4, abs=0.05)
+    assert ts["fork_force_n"] == pytest.approx(7382.0, abs=1.0)
+
+
+def test_ring_yield(summary):
+    ry = summary["ring_yield"]
+    # thesis 6.1: "would not yield unless the force is around 17,800N"; SEED_NOTES 17.81 kN
+    assert ry["fork_force_n"] / 1e3 == pytest.approx(17.81, abs=0.01)
+    assert round(ry["fork_force_n"] / 1e3, 1) == 17.8
+    # the torque is the force times the synchronization torque per newton (Eq. 4 at mu 0.10, 84.1 mm,
+    # 3 cones, 6.55 deg); with the thesis's rounded 17.8 kN that gives its 1968.5 N m (Fig. 6-3 caption)
+    per_n = 3 * 0.10 * 0.04205 / math.sin(math.radians(6.55))
+    assert ry["sync_torque_nm"] == pytest.approx(ry["fork_force_n"] * per_n, rel=1e-9)
+    assert 17800.0 * per_n == pytest.approx(1968.5, abs=0.1)
+    # and it agrees with the tire-slip pair (816.4 N m / 7382 N)
+    ts = summary["tire_slip"]
+    assert ts["sync_torque_nm"] / ts["fork_force_n"] == pytest.approx(per_n, rel=1e-9)
+
+
+def test_engine_coast_down(summary):
+    cd = summary["engine_coast_down"]
+    # Eq. (16): asymptote 229.45 rad/s = 35.0141 / 0.1526 (with the sign of SEED_NOTES 2)
+    assert cd["asymptote_rad_s"] == pytest.approx(-229.45, abs=0.005)
+    # Table 3: J_E / c1 = 0.1052 / 0.1526 = 0.689 s (not the printed 1.38 s; SEED_NOTES 2)
+    assert cd["time_constant_s"] == pytest.approx(0.689, abs=0.0005)
+    assert cd["time_constant_s"] == pytest.approx(0.1052 / 0.1526, rel=1e-9)
+
+
+def test_cone_diameter_reduction(summary):
+    # SEED_NOTES: 60 -> 100 mm cuts the upshift time by 21.6-21.8 % (the thesis reads "23 %" off Fig. 5-8)
+    red = summary["cone_diameter_60_to_100_time_reduction_pct"]
+    assert 21.5 < red < 21.9
+    lo, hi = summary["cone_diameter_60_to_100_time_reduction_range_pct"]
+    assert 21.5 < lo <= red <= hi < 21.9
+
+
+def test_minimum_engagement_force_of_fig6_6(summary, out):
+    m = summary["minimum_engagement_force"]
+    assert m["upshift_1_2_n"] == pytest.approx(3397.0, abs=1.0)
+    assert m["downshift_2_1_n"] == pytest.approx(2905.0, abs=1.0)
+    # thesis 6.4: 9000 * 2.185 / 3.077 = 6391 rpm; 2000 * 3.077 / 2.185 = 2816 ("about 2800")
+    assert m["upshift_target_rpm"] == pytest.approx(6391.0, abs=0.5)
+    assert m["downshift_target_rpm"] == pytest.approx(2816.5, abs=0.5)
+    df = pd.read_csv(out / "data" / "fig6_6.csv")
+    assert [c for c in df.columns if c.startswith("min_force_gear")] == [f"min_force_gear{g}_n" for g in range(1, 8)]
+
+
+def test_table3_within_a_tenth_of_a_percent(summary):
+    # Table 3 as printed: J_h = 7.2028, 0.000137, 0.01045, 9.5982 (SEED_NOTES: back-calculated car)
+    t3 = summary["table3"]
+    for key, printed in [("car_reflected_inertia_kg_m2", 7.2028), ("car_drag_quadratic", 0.000137),
+                         ("car_drag_linear", 0.01045), ("car_drag_constant_nm", 9.5982)]:
+        assert t3[key] == pytest.approx(printed, rel=1e-3), key
+
+
+def test_html_sets_thesis_beside_ours(html):
+    # every item names the thesis's statement and ours
+    assert html.count("<b>Thesis</b>") == html.count("<b>synchrosim</b>") >= len(FIGURES) + 3
+    assert "0.689" in html and "1.38" in html           # SEED_NOTES 2 is explained
+    assert "21.6" in html and "23 %" in html            # Fig. 5-8's 23 % against the model
