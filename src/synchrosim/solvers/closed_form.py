@@ -480,7 +480,9 @@ def _solve_arrays(gap0, wh0, a_g, b_g, j_g, ts, j_h, k2, k1, k0, tf, horizon,
         theta_g = wg0 * tend + psig             # integral of w_g dt [rad]
         theta_h = wh0[i] * tend + psih          # integral of w_h dt [rad]
         dtheta = gap0[i] * tend + psig - psih
-        e_cone[i] = ts[i] * dtheta              # int tau_s (w_g - w_h) dt, >= 0
+        # int tau_s (w_g - w_h) dt: the gap keeps the sign of tau_s until the end, so this is >= 0;
+        # clamp rounding of the order of 1e-16 relative (seen only for absurdly small deficits)
+        e_cone[i] = max(ts[i] * dtheta, 0.0)
         e_fork[i] = tf[i] * theta_h             # int tau_f w_h dt
         dekg = 0.5 * j_g[i] * dwg * (wg1 + wg0)
         dekh = 0.5 * j_h[i] * dwh * (wh1 + wh0[i])
