@@ -234,15 +234,14 @@ def _refine(a, b, ga, b_checked, t, g0, wg0, wh0, ag, bg, cg, qg, pg, s2g, ah, b
             b_checked = True
         den = 2.0 * d * d - gt * dd
         tn = t - 2.0 * gt * d / den if den != 0.0 else -1.0
-        if a < tn < b:
-            if abs(tn - t) <= 1e-6 * tn:
-                return tn
-        else:
+        if a <= tn <= b and abs(tn - t) <= 1e-6 * abs(tn):
+            return tn          # converged (also when the step is below rounding: tn == t)
+        if not (a < tn < b):
             if not b_checked:
                 if _gap(b, g0, qg, pg, s2g, qh, ph, s2h) * ga > 0.0:
                     return -1.0
                 b_checked = True
-            tn = 0.5 * (a + b)
+            tn = math.sqrt(a * b) if a > 0.0 and b > 4.0 * a else 0.5 * (a + b)
         if b - a <= 4e-16 * b:
             return tn
         t = tn
@@ -266,12 +265,17 @@ def _taylor_guess(g0, wg0, wh0, ag, bg, cg, qg, ah, bh, ch, qh):
 
 @njit(cache=True)
 def _point(t, wg0, wh0, ag, bg, cg, qg, pg, s2g, ah, bh, ch, qh, ph, s2h, lim_g, lim_h):
-    """Speeds and their rates at t (t = inf gives the limits). [rad/s], [rad/s^2]"""
+    """Speed changes w(t) - w0 and rates w'(t) of both sides (t = inf: the limits). [rad/s], [rad/s^2]
+
+    Changes, not speeds, so that the gap g0 + dw_g - dw_h keeps a tiny g0.
+    """
     if t == _INF:
-        return lim_g, lim_h, 0.0, 0.0
-    wg = wg0 + _delta_speed(qg, pg, s2g, t)
-    wh = wh0 + _delta_speed(qh, ph, s2h, t)
-    return wg, wh, -((ag * wg + bg) * wg + cg), -((ah * wh + bh) * wh + ch)
+        return lim_g - wg0, lim_h - wh0, 0.0, 0.0
+    dg = _delta_speed(qg, pg, s2g, t)
+    dh = _delta_speed(qh, ph, s2h, t)
+    wg = wg0 + dg
+    wh = wh0 + dh
+    return dg, dh, -((ag * wg + bg) * wg + cg), -((ah * wh + bh) * wh + ch)
 
 
 @njit(cache=True)
@@ -280,7 +284,8 @@ def _first_bracket(lo, hi, g0, wg0, wh0, ag, bg, cg, qg, pg, s2g, ah, bh, ch, qh
 
     Branch and bound with enclosures from end-point values: each speed is
     monotone in time and so is its rate (w' = -q(w) with q' > 0 for w > 0),
-    so on [a, b] every speed and every rate lies between its end values. An
+    so on [a, b] every speed and every rate lies between its end values
+    (the stack holds speed changes, see ``_point``). An
     interval whose gap enclosure excludes zero holds no crossing; one whose
     gap-rate enclosure excludes zero holds at most one, present if the end
     values differ in sign. Other intervals are halved, leftmost first, so the
@@ -292,8 +297,8 @@ def _first_bracket(lo, hi, g0, wg0, wh0, ag, bg, cg, qg, pg, s2g, ah, bh, ch, qh
     st_t = np.empty((n_max, 2))
     st_v = np.empty((n_max, 8))
     wga, wha, rga, rha = _point(lo, wg0, wh0, ag, bg, cg, qg, pg, s2g, ah, bh, ch, qh, ph, s2h, lim_g, lim_h)
-    if (wga - wha) * sgn <= 0.0:
-        return lo, lo, wga - wha
+    if (g0 + wga - wha) * sgn <= 0.0:
+        return lo, lo, g0 + wga - wha
     wgb, whb, rgb, rhb = _point(hi, wg0, wh0, ag, bg, cg, qg, pg, s2g, ah, bh, ch, qh, ph, s2h, lim_g, lim_h)
     top = 0
     st_t[0, 0] = lo
@@ -313,10 +318,10 @@ def _first_bracket(lo, hi, g0, wg0, wh0, ag, bg, cg, qg, pg, s2g, ah, bh, ch, qh
         b = st_t[top, 1]
         wga, wha, rga, rha = st_v[top, 0], st_v[top, 1], st_v[top, 2], st_v[top, 3]
         wgb, whb, rgb, rhb = st_v[top, 4], st_v[top, 5], st_v[top, 6], st_v[top, 7]
-        ga = wga - wha
-        gb = wgb - whb
-        g_low = min(wga, wgb) - max(wha, whb)
-        g_high = max(wga, wgb) - min(wha, whb)
+        ga = g0 + wga - wha
+        gb = g0 + wgb - whb
+        g_low = g0 + min(wga, wgb) - max(wha, whb)
+        g_high = g0 + max(wga, wgb) - min(wha, whb)
         if (sgn > 0.0 and g_low > 0.0) or (sgn < 0.0 and g_high < 0.0):
             continue
         d_low = min(rga, rgb) - max(rha, rhb)
@@ -325,7 +330,13 @@ def _first_bracket(lo, hi, g0, wg0, wh0, ag, bg, cg, qg, pg, s2g, ah, bh, ch, qh
             if gb * sgn <= 0.0:
                 return a, b, ga
             continue
-        m = 0.5 * (a + b) if b < _INF else max(2.0 * a, a + 1.0)
+        # split geometrically across decades (a crossing may lie anywhere from 1e-100 s to hours)
+        if b == _INF:
+            m = 16.0 * a if a > 0.0 else 1.0
+        elif a > 0.0 and b > 4.0 * a:
+            m = math.sqrt(a * b)
+        else:
+            m = 0.5 * (a + b)
         wgm, whm, rgm, rhm = _point(m, wg0, wh0, ag, bg, cg, qg, pg, s2g, ah, bh, ch, qh, ph, s2h, lim_g, lim_h)
         # right half first, so the left half is examined next
         st_t[top, 0] = m
@@ -416,7 +427,10 @@ def _solve_one(g0, wh0, a_g, b_g, j_g, ts, j_h, k2, k1, k0, tf, horizon):
     else:
         lim_g = _limit_speed(wg0, ag, bg, cg, qg, s2g)
         lim_h = _limit_speed(wh0, ah, bh, ch, qh, s2h)
-        a, b, ga = _first_bracket(0.0, t1, g0, wg0, wh0, ag, bg, cg, qg, pg, s2g, ah, bh, ch, qh, ph, s2h,
+        # both speeds move the same way and their rates shrink in magnitude, so |g'| <= max(|w_g'(0)|,
+        # |w_h'(0)|) for all t: no crossing before |g0| / that bound
+        t_min = min(abs(g0) / max(abs(qg), abs(qh)), t1)
+        a, b, ga = _first_bracket(t_min, t1, g0, wg0, wh0, ag, bg, cg, qg, pg, s2g, ah, bh, ch, qh, ph, s2h,
                                   lim_g, lim_h)
         if b >= 0.0:
             found = True
