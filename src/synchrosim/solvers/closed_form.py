@@ -59,42 +59,38 @@ _INF = math.inf
 
 # --------------------------------------------------------------------------- series helpers
 
-@njit(cache=True, fastmath=False)
+# Series coefficients (Horner form, no divisions in the hot path).
+@njit(cache=True)
 def _psi2(y):
-    """(y + expm1(-y)) / y^2, accurate for small y (-> 1/2)."""
+    """(y + expm1(-y)) / y^2, accurate for small y (-> 1/2).
+
+    For |y| < 0.05 the series sum_k (-y)^k / (k+2)! to k = 8 (truncation < 1e-19).
+    """
     if abs(y) < 0.05:
-        s = 0.0
-        term = 0.5
-        for k in range(12):
-            s += term
-            term *= -y / (k + 3)
-        return s
+        return 0.5 + y * (-0.16666666666666666 + y * (0.041666666666666664 + y * (-0.008333333333333333 + y * (0.001388888888888889 + y * (-0.0001984126984126984 + y * (2.48015873015873e-05 + y * (-2.7557319223985893e-06 + y * (2.755731922398589e-07))))))))
     return (y + math.expm1(-y)) / (y * y)
 
 
 @njit(cache=True)
 def _m_log(z):
-    """(z - log1p(z)) / z^2, accurate for small z (-> 1/2)."""
+    """(z - log1p(z)) / z^2, accurate for small z (-> 1/2).
+
+    For |z| < 0.05 the series sum_k (-z)^k / (k+2) to k = 12 (truncation < 2e-17).
+    """
     if abs(z) < 0.05:
-        s = 0.0
-        zk = 1.0
-        for k in range(14):
-            s += zk / (k + 2)
-            zk *= -z
-        return s
+        return 0.5 + z * (-0.3333333333333333 + z * (0.25 + z * (-0.2 + z * (0.16666666666666666 + z * (-0.14285714285714285 + z * (0.125 + z * (-0.1111111111111111 + z * (0.1 + z * (-0.09090909090909091 + z * (0.08333333333333333 + z * (-0.07692307692307693 + z * (0.07142857142857142))))))))))))
     return (z - math.log1p(z)) / (z * z)
 
 
 @njit(cache=True)
 def _x_minus_sin_over_x3(x):
-    """(x - sin x) / x^3, accurate for small x (-> 1/6)."""
+    """(x - sin x) / x^3, accurate for small x (-> 1/6).
+
+    For |x| < 0.05 the series sum_k (-x^2)^k / (2k+3)! to k = 7.
+    """
     if abs(x) < 0.05:
-        s = 0.0
-        term = 1.0 / 6.0
-        for k in range(8):
-            s += term
-            term *= -x * x / ((2 * k + 4) * (2 * k + 5))
-        return s
+        x2 = x * x
+        return 0.16666666666666666 + x2 * (-0.008333333333333333 + x2 * (0.0001984126984126984 + x2 * (-2.7557319223985893e-06 + x2 * (2.505210838544172e-08 + x2 * (-1.6059043836821613e-10 + x2 * (7.647163731819816e-13 + x2 * (-2.8114572543455206e-15)))))))
     return (x - math.sin(x)) / (x * x * x)
 
 
