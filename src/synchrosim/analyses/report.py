@@ -130,6 +130,8 @@ def _fig5_4(ps, out, summary):
     r = simulate_shift(1, 2, engine_rpm=9000, delta_rpm=500, fork_force_n=1500, params=ps)
     fig, ax = plt.subplots(figsize=(6.5, 4.0), constrained_layout=True)
     r.plot(ax=ax)
+    _thesis_marks(ax, [(34.0, r.omega_hub_end, "thesis: around 34 ms")])
+    ax.legend(fontsize=8)
     ax.set_title("Fig. 5-4: upshift 1\u21922, 9000 rpm, 500 rpm deficit, 1500 N")
     data = _csv(r.to_pandas(), out, "fig5_4")
     summary["fig5_4"] = {"t_sync_s": r.t_sync, "engine_rpm_end": r.engine_rpm_end,
@@ -142,10 +144,22 @@ def _fig5_4(ps, out, summary):
                 "", _save(fig, out, "fig5_4"), data=[data])
 
 
-def _grid_item(key, title, what, thesis, ours, why, ds, x, other, out, fmt, unit, log=False, legend_title=""):
+def _thesis_marks(ax, marks):
+    """Mark the values the thesis states: (x, y, text) points, or (x, y, text, 'below') for upper bounds."""
+    for k, m in enumerate(marks):
+        x, y, text = m[:3]
+        bound = len(m) > 3
+        ax.plot([x], [y], marker="v" if bound else "*", color="tab:red", ms=9, ls="none",
+                label="thesis" if k == 0 else None, zorder=5)
+        ax.annotate(text, (x, y), xytext=(6, 6), textcoords="offset points", fontsize=7.5, color="tab:red")
+
+
+def _grid_item(key, title, what, thesis, ours, why, ds, x, other, out, fmt, unit, log=False, legend_title="",
+               marks=()):
     plt = _plt()
     fig, ax = plt.subplots(figsize=(6.5, 4.0), constrained_layout=True)
     _curves(ds, x, other, ax, fmt=fmt, unit=unit, log=log)
+    _thesis_marks(ax, marks)
     from .plots import LABELS
 
     ax.set_xlabel(LABELS[x])
@@ -173,8 +187,9 @@ def _fig5_5_to_10(ps, out, summary):
         "synchronization is completed naturally\u201d (engine drag). Case study: 100 rpm at 2000 N is "
         "\u201cunder 10 ms\u201d.",
         f"With F = 0 a 500 rpm deficit closes in {t0 * 1e3:.1f} ms; 100 rpm at 2000 N: "
-        f"{t_cs.t_sync * 1e3:.2f} ms.", "", ds, "delta_rpm", "fork_force_n", out, "{:g}", " N",
-        legend_title="fork force"))
+        f"{t_cs.t_sync * 1e3:.2f} ms.", "Red marks: the values the thesis states (34 ms at 500 rpm and 1500 N, "
+        "Fig. 5-4; under 10 ms at 100 rpm and 2000 N, 6.4).", ds, "delta_rpm", "fork_force_n", out, "{:g}", " N",
+        legend_title="fork force", marks=[(500.0, 34.0, "~34 ms (1500 N)"), (100.0, 10.0, "< 10 ms (2000 N)", "bound")]))
 
     ds = sweep(down, {"fork_force_n": forces, "delta_rpm": deltas}, params=ps)
     never = [f for f in forces if np.all(np.isnan(ds["t_sync_s"].sel(fork_force_n=f).values[1:]))]
@@ -187,8 +202,9 @@ def _fig5_5_to_10(ps, out, summary):
         f"Forces {', '.join(f'{f:g}' for f in never)} N never synchronize (the engine stalls first); at "
         f"1000 N the shift takes over 4 s (the synchronizer brakes the car down to the engine). "
         f"100 rpm at 2000 N: {t_cs2.t_sync * 1e3:.2f} ms.",
-        "Log time axis, so that the slow 1000 N curve fits.", ds, "delta_rpm", "fork_force_n", out, "{:g}",
-        " N", log=True, legend_title="fork force"))
+        "Log time axis, so that the slow 1000 N curve fits. Red mark: the thesis's bound (6.4).", ds, "delta_rpm",
+        "fork_force_n", out, "{:g}", " N", log=True, legend_title="fork force",
+        marks=[(100.0, 50.0, "< 50 ms (2000 N)", "bound")]))
 
     ds = sweep({"shift_from": 2, "shift_to": 1, "fork_force_n": 1500.0},
                {"engine_rpm": np.arange(1000.0, 4001.0, 500.0), "delta_rpm": deltas}, params=ps)
@@ -249,7 +265,7 @@ def _fig6_2(ps, out, summary):
     fig, ax = plt.subplots(figsize=(6.5, 4.0), constrained_layout=True)
     ax.plot(forces / 1e3, stress, label="FEA max. von Mises stress (linear, 33.69 MPa at 1.5 kN)")
     ax.axhline(syn.ring_yield_strength / 1e6, color="tab:red", ls="--", label="yield strength 400 MPa")
-    ax.plot([1.5], [33.69], "ko", ms=4)
+    _thesis_marks(ax, [(1.5, 33.69, "33.69 MPa at 1.5 kN"), (17.8, 400.0, "yield ~17.8 kN")])
     ax.axvline(f_yield / 1e3, color="0.5", lw=0.8)
     ax.annotate(f"yields at {f_yield / 1e3:.2f} kN", (f_yield / 1e3, 200), xytext=(-6, 0),
                 textcoords="offset points", ha="right")
@@ -286,6 +302,8 @@ def _fig6_3(ps, out, summary):
     ax.axvline(hub_slip, color="tab:orange", ls="--", label=f"tire slip: {hub_slip:.1f} N m ({f_slip:.0f} N)")
     ax.axvline(f_yield * per_n, color="tab:red", ls="--",
                label=f"ring yield: {f_yield * per_n:.1f} N m ({f_yield / 1e3:.1f} kN)")
+    t_at = np.interp([816.37, 1968.5], torque, df["t_sync_s"] * 1e3)
+    _thesis_marks(ax, [(816.37, t_at[0], "816.37 N m"), (1968.5, t_at[1], "1968.5 N m")])
     ax.set_xlabel("Synchronization torque [N m]")
     ax.set_ylabel("Synchronization time [ms]")
     ax.set_title("Fig. 6-3: critical torques for wheel slip and ring yield")
@@ -324,6 +342,7 @@ def _fig6_6(ps, out, summary):
                 textcoords="offset points", ha="right", fontsize=8)
     ax.annotate(f"2\u21921 from 2000 rpm: {f_down:.0f} N", (down_target, f_down / 1e3), xytext=(8, -12),
                 textcoords="offset points", fontsize=8)
+    _thesis_marks(ax, [(6391.0, 3.3, "about 3.3 kN"), (2800.0, 2.8, "about 2800 N")])
     ax.set_xlabel("Target engine speed [rpm]")
     ax.set_ylabel("Minimum fork force for full engagement [kN]")
     ax.set_title("Fig. 6-6: minimum force for full engagement (Eq. 7)")
