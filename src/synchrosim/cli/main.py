@@ -132,6 +132,15 @@ def build_parser() -> argparse.ArgumentParser:
                    help="parameter file or built-in set (default antonini2016)")
     p.add_argument("--list", action="store_true", help="list the built-in parameter sets")
     p.set_defaults(func=_cmd_params)
+
+    p = sub.add_parser("serve", help="start the browser design explorer (Streamlit)",
+                       description="Start the interactive design explorer (pages Shift, Sweep, Design check, "
+                                   "Rig) in a Streamlit server on 127.0.0.1, and print its URL. Ctrl-C stops it.")
+    p.add_argument("--port", type=int, default=8501, metavar="PORT", help="port to listen on (default 8501)")
+    p.add_argument("--address", default="127.0.0.1", metavar="ADDR",
+                   help="address to listen on (default 127.0.0.1, this machine only)")
+    p.add_argument("--params", metavar="FILE", help="parameter file (TOML) or built-in set name to start with")
+    p.set_defaults(func=_cmd_serve)
     return parser
 
 
@@ -317,6 +326,12 @@ def _cmd_params(args) -> int:
         return 0
     print(describe(args.name))
     return 0
+
+
+def _cmd_serve(args) -> int:
+    from ..app.server import serve
+
+    return serve(port=args.port, address=args.address, params=args.params)
 
 
 def main(argv=None) -> int:

@@ -1,0 +1,573 @@
+"""Pure functions behind the explorer's pages: no Streamlit here.
+
+The pages pass plain dictionaries of input values in the units shown on the
+screen (rpm, N, mm, deg, ...) and get back the library's own objects
+(:class:`~synchrosim.result.ShiftResult`, the checks of
+:func:`~synchrosim.analyses.limits.design_checks`, the Dataset of
+:func:`~synchrosim.analyses.sweep.sweep`), figures drawn by the library's
+plotting functions, and download payloads. Every number on the screen comes
+from those functions; nothing here evaluates user text.
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import math
+import tempfile
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Optional
+
+import numpy as np
+
+from ..errors import InputError, ParameterError, SynchrosimError
+from ..params import ParameterSet, builtin_sets, load_params, schema
+from ..params.units import _factor, from_si
+
+__all__ = [
+    "InputSpec", "SCENARIO_INPUTS", "SYNCHRONIZER_INPUTS", "ALL_INPUTS", "input_defaults", "input_specs",
+    "params_for", "ShiftOutcome", "run_shift", "shift_checks", "shift_figure_png", "scenario_json",
+    "scenario_csv", "traces_csv", "CHECK_LABELS", "checks_frame", "checks_matrix", "run_checks",
+    "SweepDim", "sweepable", "sweep_label", "output_label", "SWEEP_OUTPUTS", "MAX_SWEEP_POINTS",
+    "MAX_SWEEP_COUNT", "sweep_points", "run_sweep", "sweep_base", "sweep_figure_png", "sweep_csv", "sweep_summary",
+    "MAX_PARAM_UPLOAD_BYTES", "load_uploaded_params", "shift_param_sets", "fmt",
+]
+
+RPM = 2.0 * math.pi / 60.0
+
+
+# --------------------------------------------------------------------------- inputs
+
+@dataclass(frozen=True)
+class InputSpec:
+    """One input of the Shift page: label with unit, widget kind and range (display units)."""
+
+    name: str
+    label: str
+    unit: str              # "-" for dimensionless
+    widget: str            # slider | number | gear
+    lo: Optional[float] = None
+    hi: Optional[float] = None
+    step: Optional[float] = None
+    fmt: str = "%g"
+    integer: bool = False
+    optional: bool = False
+    help: str = ""
+    section: str = "scenario"   # scenario | synchronizer
+    si_unit: str = ""           # for synchronizer fields set through ParameterSet.replace
+
+    @property
+    def full_label(self) -> str:
+        return f"{self.label} [{self.unit}]"
+
+
+def _sync_field(key: str, step: float, label: Optional[str] = None, widget: str = "number", lo=None, hi=None,
+                fmt: str = "%g") -> InputSpec:
+    f = schema.SYNCHRONIZER[key]
+    unit = f.display_unit or "-"
+    sym = f" {f.symbol}" if f.symbol and widget != "slider" else ""
+    rng = _describe(f)
+    doc = f"{f.doc}{sym}. Allowed range {rng}." + ("" if f.required else " Optional: leave empty if unknown.")
+    return InputSpec(key, label or f.doc, unit, widget, lo=lo if lo is not None else f.lo, hi=hi, step=step,
+                     fmt=fmt, integer=f.kind == "int", optional=not f.required, help=doc,
+                     section="synchronizer", si_unit=f.si_unit)
+
+
+def _describe(f) -> str:
+    from ..errors import describe_range
+
+    return describe_range(f.lo, f.hi, f.lo_open, f.hi_open, f.display_unit)
+
+
+#: The scenario: gears, speeds, force and horizon (the batch columns' names and units).
+SCENARIO_INPUTS = (
+    InputSpec("shift_from", "Gear before the shift", "-", "gear", integer=True,
+              help="Gear engaged before the shift (1 = first gear)."),
+    InputSpec("shift_to", "Target gear", "-", "gear", integer=True, help="Gear the synchronizer engages."),
+    InputSpec("engine_rpm", "Engine speed at the start", "rpm", "slider", 500.0, 12000.0, 50.0, "%.0f",
+              help="Engine speed when the shift starts. The upshift design condition is 9000 rpm."),
+    InputSpec("delta_rpm", "Speed deficit to synchronize", "rpm", "slider", 0.0, 3000.0, 10.0, "%.0f",
+              help="Engine speed still to synchronize when the fork engages (Fig. 5-4: 500 rpm)."),
+    InputSpec("fork_force_n", "Fork force", "N", "slider", 0.0, 5000.0, 10.0, "%.0f",
+              help="Constant axial force of the shift fork on the sleeve."),
+    InputSpec("horizon_s", "Horizon", "s", "number", 0.01, 100.0, 0.5, "%g",
+              help="Longest time simulated; a shift not synchronized by then is reported as such."),
+)
+
+#: Every synchronizer parameter, in the units of the parameter files.
+SYNCHRONIZER_INPUTS = (
+    _sync_field("mu_cone", 0.005, "Cone friction coefficient", "slider", lo=0.01, hi=0.30, fmt="%.3f"),
+    _sync_field("cone_diameter", 0.1, "Mean cone diameter", "slider", lo=30.0, hi=200.0, fmt="%.1f"),
+    _sync_field("n_cones", 1, "Number of cones", "slider", lo=1, hi=8, fmt="%d"),
+    _sync_field("cone_angle", 0.05, "Cone angle"),
+    _sync_field("generatrix_half_length", 0.1, "Half length of the cone generatrix"),
+    _sync_field("sleeve_diameter", 0.1, "Mean sleeve diameter"),
+    _sync_field("flank_angle", 0.5, "Spline flank angle"),
+    _sync_field("mu_flank", 0.005, "Flank friction coefficient"),
+    _sync_field("mu_fork", 0.005, "Fork friction coefficient"),
+    _sync_field("friction_area", 10.0, "Total friction area"),
+    _sync_field("ring_stress_per_force", 0.0001, "Ring stress per fork force", fmt="%.5f"),
+    _sync_field("ring_yield_strength", 1.0, "Ring yield strength"),
+)
+
+ALL_INPUTS = SCENARIO_INPUTS + SYNCHRONIZER_INPUTS
+_SPEC = {s.name: s for s in ALL_INPUTS}
+
+
+def input_specs(params: ParameterSet, values: Optional[dict] = None) -> dict:
+    """The input specifications with slider ranges widened to hold the set's (and given) values."""
+    d = input_defaults(params)
+    if values:
+        d.update({k: v for k, v in values.items() if v is not None})
+    out = {}
+    for s in ALL_INPUTS:
+        lo, hi = s.lo, s.hi
+        v = d.get(s.name)
+        if s.widget == "slider" and v is not None:
+            lo = min(lo, v)
+            hi = max(hi, v)
+        out[s.name] = InputSpec(**{**s.__dict__, "lo": lo, "hi": hi})
+    return out
+
+
+def input_defaults(params: ParameterSet) -> dict:
+    """Every Shift-page input at the parameter set's value, in display units."""
+    sc, syn = params.scenario, params.synchronizer
+    d = {"shift_from": sc.shift_from, "shift_to": sc.shift_to, "engine_rpm": sc.engine_speed / RPM,
+         "delta_rpm": sc.speed_deficit / RPM, "fork_force_n": sc.fork_force, "horizon_s": 10.0}
+    for s in SYNCHRONIZER_INPUTS:
+        v = getattr(syn, s.name)
+        if v is None:
+            d[s.name] = None
+        elif s.integer:
+            d[s.name] = int(v)
+        else:
+            f = schema.SYNCHRONIZER[s.name]
+            d[s.name] = _round(from_si(float(v), f.si_unit, f.display_unit) if f.display_unit else float(v))
+    return d
+
+
+def _round(x: float) -> float:
+    """Undo unit-conversion noise (84.10000000000001 mm -> 84.1 mm)."""
+    return float(f"{x:.12g}")
+
+
+def _to_si(spec: InputSpec, value):
+    f = schema.SYNCHRONIZER[spec.name]
+    if value is None:
+        return None
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise InputError(f"{spec.name} = {value!r} is not a number")
+    if spec.integer:
+        return int(value) if float(value) == int(value) else float(value)
+    factor = _factor(f.display_unit, f.si_unit) if f.display_unit else 1.0
+    return float(value) * factor
+
+
+def params_for(params: ParameterSet, values: dict) -> ParameterSet:
+    """The parameter set with the page's synchronizer values, and its design speed at the shift's start.
+
+    The design checks of a shift run at the set's design engine speed; the
+    Shift page checks the shift it shows, so the design speed of its
+    direction (upshift or downshift) is set to the page's engine speed.
+    Raises ParameterError/InputError with the library's messages.
+    """
+    syn = {}
+    for s in SYNCHRONIZER_INPUTS:
+        if s.name in values:
+            syn[s.name] = _to_si(s, values[s.name])
+    p = params.replace(synchronizer=syn) if syn else params
+    a, b = values.get("shift_from"), values.get("shift_to")
+    rpm = values.get("engine_rpm")
+    if a is not None and b is not None and rpm is not None and a != b and _positive(rpm):
+        key = "upshift_engine_speed" if b > a else "downshift_engine_speed"
+        p = p.replace(design={key: float(rpm) * RPM})
+    return p
+
+
+def _positive(x) -> bool:
+    try:
+        return math.isfinite(float(x)) and float(x) > 0
+    except (TypeError, ValueError):
+        return False
+
+
+# --------------------------------------------------------------------------- shift page
+
+@dataclass(frozen=True)
+class ShiftOutcome:
+    """What the Shift page shows: the result and the checks, or the error that stopped them."""
+
+    result: object = None          # ShiftResult
+    checks: tuple = ()
+    error: Optional[str] = None
+    check_error: Optional[str] = None
+    values: dict = field(default_factory=dict)
+    parameter_set: str = ""
+
+
+def run_shift(params: ParameterSet, values: dict, n_points: int = 400) -> ShiftOutcome:
+    """Simulate the page's shift and run its design checks (all through the library)."""
+    from ..api import simulate_shift
+
+    name = params.name
+    try:
+        p = params_for(params, values)
+        result = simulate_shift(int(values["shift_from"]), int(values["shift_to"]), engine_rpm=values["engine_rpm"],
+                                delta_rpm=values["delta_rpm"], fork_force_n=values["fork_force_n"],
+                                horizon_s=values.get("horizon_s", 10.0), params=p, n_points=n_points)
+    except SynchrosimError as e:
+        return ShiftOutcome(error=str(e), values=dict(values), parameter_set=name)
+    try:
+        checks = tuple(shift_checks(p, values))
+        check_error = None
+    except SynchrosimError as e:
+        checks, check_error = (), str(e)
+    return ShiftOutcome(result=result, checks=checks, check_error=check_error, values=dict(values),
+                        parameter_set=name)
+
+
+def shift_checks(params: ParameterSet, values: dict) -> list:
+    """The design checks of this one shift, at its engine speed, deficit and force."""
+    from ..analyses.limits import design_checks
+
+    return design_checks(params, fork_force_n=values["fork_force_n"], delta_rpm=values["delta_rpm"],
+                         shifts=[(int(values["shift_from"]), int(values["shift_to"]))])
+
+
+def shift_figure_png(result, dpi: int = 110) -> bytes:
+    """Both speed traces (as thesis Fig. 5-4), drawn by ``ShiftResult.plot``, as PNG bytes."""
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(8.4, 3.9), layout="constrained")
+    ax = fig.add_subplot()
+    result.plot(ax=ax)
+    return _png(fig, dpi)
+
+
+def _png(fig, dpi) -> bytes:
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=dpi)
+    return buf.getvalue()
+
+
+def scenario_json(outcome: ShiftOutcome) -> str:
+    """The scenario (every input, with units in the key names) and its result, as JSON."""
+    doc = {"synchrosim_scenario": 1, "parameter_set": outcome.parameter_set, "inputs": _inputs_with_units(outcome.values)}
+    if outcome.result is not None:
+        doc["result"] = outcome.result.to_dict()
+        doc["checks"] = [c.to_dict() for c in outcome.checks]
+    else:
+        doc["error"] = outcome.error
+    return json.dumps(doc, indent=2)
+
+
+def _inputs_with_units(values: dict) -> dict:
+    out = {}
+    for s in ALL_INPUTS:
+        if s.name in values:
+            unit = "" if s.unit == "-" else s.unit
+            key = s.name if s.section == "scenario" else f"{s.name}{'_' + _slug(unit) if unit else ''}"
+            out[key] = values[s.name]
+    return out
+
+
+def _slug(unit: str) -> str:
+    return unit.replace("^", "").replace("*", "_").replace("/", "_per_").lower()
+
+
+def scenario_csv(outcome: ShiftOutcome) -> str:
+    """The scenario as one row in the format of ``synchrosim batch`` (plus its result if solved)."""
+    import pandas as pd
+
+    v = outcome.values
+    row = {"shift_from": v.get("shift_from"), "shift_to": v.get("shift_to"), "engine_rpm": v.get("engine_rpm"),
+           "delta_rpm": v.get("delta_rpm"), "fork_force_n": v.get("fork_force_n"), "mu_cone": v.get("mu_cone"),
+           "cone_diameter_mm": v.get("cone_diameter"), "n_cones": v.get("n_cones")}
+    if outcome.result is not None:
+        d = outcome.result.to_dict()
+        row.update({"status": d["status"], "t_sync_s": d["t_sync_s"],
+                    "energy_dissipated_j": d["energy_dissipated_j"],
+                    "cone_friction_energy_j": d["cone_friction_energy_j"],
+                    "fork_loss_energy_j": d["fork_loss_energy_j"],
+                    "specific_power_w_mm2": d["specific_power_w_mm2"]})
+    return pd.DataFrame([row]).to_csv(index=False)
+
+
+def traces_csv(result) -> str:
+    """The speed traces (``ShiftResult.to_pandas``) as CSV."""
+    return result.to_pandas().to_csv(index=False)
+
+
+def fmt(x, spec: str = "{:.4g}", none: str = "—") -> str:
+    """Format a number for display; None and NaN show as a dash."""
+    if x is None or (isinstance(x, float) and not math.isfinite(x)):
+        return none
+    return spec.format(x)
+
+
+# --------------------------------------------------------------------------- design checks
+
+#: Readable names of the checks.
+CHECK_LABELS = {
+    "self_locking": "Self-locking (Eq. 5)", "blocking_safety": "Blocking safety", "full_engagement":
+        "Full engagement (Eq. 7)", "tire_slip": "Tire slip", "ring_yield": "Ring yield",
+    "specific_power": "Specific power",
+}
+
+
+def run_checks(params: ParameterSet, fork_force_n=None, mu_cone=None, delta_rpm=None) -> list:
+    """All shifts of ``synchrosim check`` for the parameter set."""
+    from ..analyses.limits import design_checks
+
+    return design_checks(params, fork_force_n=fork_force_n, mu_cone=mu_cone, delta_rpm=delta_rpm)
+
+
+def checks_frame(checks):
+    """One row per check: shift, check, status, value, limit, margin, unit, detail."""
+    import pandas as pd
+
+    return pd.DataFrame([{"shift": c.shift, "check": CHECK_LABELS.get(c.name, c.name), "status": c.status,
+                          "value": c.value, "limit": c.limit, "margin": c.margin, "unit": c.unit,
+                          "detail": c.detail} for c in checks])
+
+
+def checks_matrix(checks):
+    """Status of every check (columns) for every shift (rows), in the order the checks ran."""
+    import pandas as pd
+
+    shifts, names = [], []
+    for c in checks:
+        if c.shift not in shifts:
+            shifts.append(c.shift)
+        if c.name not in names:
+            names.append(c.name)
+    table = pd.DataFrame("", index=shifts, columns=[CHECK_LABELS.get(n, n) for n in names])
+    for c in checks:
+        table.loc[c.shift, CHECK_LABELS.get(c.name, c.name)] = c.status
+    table.index.name = "shift"
+    return table
+
+
+# --------------------------------------------------------------------------- sweep page
+
+#: Most grid points the explorer solves in one request (``synchrosim sweep`` has no such bound).
+MAX_SWEEP_POINTS = 20_000
+#: Most values along one swept input.
+MAX_SWEEP_COUNT = 2_000
+
+#: Sweep outputs and their units (t_sync and t_end are plotted in ms by the library).
+SWEEP_OUTPUTS = ("t_sync_s", "energy_dissipated_j", "cone_friction_energy_j", "fork_loss_energy_j",
+                 "specific_power_w_mm2", "cone_specific_power_w_mm2", "engine_rpm_end", "t_end_s",
+                 "omega_gear_end_rad_s", "omega_hub_end_rad_s", "engine_drag_energy_j", "car_drag_energy_j")
+
+
+@dataclass(frozen=True)
+class SweepDim:
+    """A swept input: name (as ``sweep`` takes it), label, unit and a default range."""
+
+    name: str
+    label: str
+    unit: str
+    start: float
+    stop: float
+    count: int
+    integer: bool = False
+
+
+def sweepable(params: ParameterSet) -> dict:
+    """Inputs the Sweep page can vary: the scenario, the synchronizer and the vehicle's numbers."""
+    from ..api import _defaults
+
+    d = _defaults(params)
+    out = {}
+
+    def add(name, label, unit, value, integer=False, lo=None, hi=None):
+        if integer:
+            a, b = lo, hi
+            n = int(b - a + 1)
+        else:
+            v = float(value)
+            a, b = (0.5 * v, 1.5 * v) if v > 0 else (0.0, 1.0)
+            a, b, n = float(f"{a:.3g}"), float(f"{b:.3g}"), 21
+        out[name] = SweepDim(name, label, unit, a, b, n, integer)
+
+    out["fork_force_n"] = SweepDim("fork_force_n", "Fork force", "N", 250.0, 4000.0, 16)
+    out["delta_rpm"] = SweepDim("delta_rpm", "Speed deficit to synchronize", "rpm", 0.0, 1000.0, 21)
+    add("engine_rpm", "Engine speed at the start", "rpm", d["engine_rpm"])
+    add("mu_cone", "Cone friction coefficient", "-", d["mu_cone"])
+    add("cone_diameter_mm", "Mean cone diameter", "mm", d["cone_diameter_mm"])
+    add("n_cones", "Number of cones", "-", d["n_cones"], integer=True, lo=1, hi=4)
+    n = params.gearbox.n_gears
+    out["shift_to"] = SweepDim("shift_to", "Target gear", "-", 1, n, n, True)
+    for section in ("synchronizer", "vehicle"):
+        obj = getattr(params, section)
+        for key, f in schema.SECTIONS[section].items():
+            if f.kind not in ("float", "int") or key in ("mu_cone", "cone_diameter", "n_cones"):
+                continue
+            if key in ("ring_stress_per_force", "ring_yield_strength", "tire_slip_wheel_torque"):
+                continue  # no sweep output depends on them
+            v = getattr(obj, key)
+            if v is None:
+                continue
+            shown = from_si(float(v), f.si_unit, f.display_unit) if f.display_unit else float(v)
+            prefix = "" if section == "synchronizer" else "Vehicle: "
+            add(key if section == "synchronizer" else f"vehicle.{key}", prefix + f.doc, f.display_unit or "-",
+                _round(shown))
+    return out
+
+
+def sweep_label(dim: SweepDim) -> str:
+    return f"{dim.label} [{dim.unit}]"
+
+
+def output_label(name: str) -> str:
+    """The library's axis label of a sweep output, with its unit."""
+    from ..analyses.plots import LABELS
+    from ..analyses.sweep import RESULT_VARIABLES
+
+    if name in LABELS:
+        return LABELS[name]
+    extra = {"omega_gear_end_rad_s": "Gear speed at end", "omega_hub_end_rad_s": "Hub speed at end",
+             "engine_drag_energy_j": "Engine drag energy", "car_drag_energy_j": "Car drag energy"}
+    return f"{extra.get(name, name)} [{RESULT_VARIABLES[name]}]"
+
+
+def sweep_points(dims) -> int:
+    """Number of grid points of ``[(name, start, stop, count), ...]``."""
+    n = 1
+    for _, _, _, count in dims:
+        n *= int(count)
+    return n
+
+
+def _grid(dim_name, start, stop, count, integer):
+    if not (math.isfinite(start) and math.isfinite(stop)):
+        raise InputError(f"{dim_name}: start and stop must be finite numbers")
+    count = int(count)
+    if count < 1:
+        raise InputError(f"{dim_name}: the number of points must be at least 1")
+    if count > MAX_SWEEP_COUNT:
+        raise InputError(f"{dim_name}: {count} points; the explorer takes at most {MAX_SWEEP_COUNT} "
+                         f"values per input")
+    values = np.linspace(float(start), float(stop), count)
+    if integer:
+        values = np.unique(np.round(values))
+    return values
+
+
+def run_sweep(params: ParameterSet, base: dict, dims, horizon_s: float = 10.0):
+    """Solve the grid with :func:`synchrosim.sweep`; ``dims`` is ``[(name, start, stop, count), ...]``.
+
+    Raises InputError with a clear message past :data:`MAX_SWEEP_POINTS`.
+    """
+    from ..analyses.sweep import sweep
+
+    if not 1 <= len(dims) <= 2:
+        raise InputError("choose one or two inputs to sweep")
+    names = [d[0] for d in dims]
+    if len(set(names)) != len(names):
+        raise InputError(f"'{names[0]}' is chosen twice: choose two different inputs")
+    n = sweep_points(dims)
+    if n > MAX_SWEEP_POINTS:
+        raise InputError(f"{n:,} points requested: the explorer solves at most {MAX_SWEEP_POINTS:,} points per "
+                         f"request. Use fewer points, or `synchrosim sweep` on the command line for larger grids.")
+    specs = sweepable(params)
+    vary = {}
+    for name, start, stop, count in dims:
+        integer = specs[name].integer if name in specs else False
+        vary[name] = _grid(name, start, stop, count, integer)
+    columns = {"shift_from", "shift_to", "engine_rpm", "delta_rpm", "fork_force_n", "mu_cone",
+               "cone_diameter_mm", "n_cones"}
+    fixed = {k: v for k, v in base.items() if k in columns and k not in vary}
+    return sweep(fixed, vary, params=params, horizon_s=horizon_s, progress=False)
+
+
+def sweep_base(values: dict) -> dict:
+    """The fixed scenario of a sweep: the Shift page's inputs as batch columns."""
+    return {"shift_from": int(values["shift_from"]), "shift_to": int(values["shift_to"]),
+            "engine_rpm": float(values["engine_rpm"]), "delta_rpm": float(values["delta_rpm"]),
+            "fork_force_n": float(values["fork_force_n"]), "mu_cone": float(values["mu_cone"]),
+            "cone_diameter_mm": float(values["cone_diameter"]), "n_cones": int(values["n_cones"])}
+
+
+def sweep_figure_png(ds, variable: str, x: Optional[str] = None, title: Optional[str] = None,
+                     dpi: int = 110) -> bytes:
+    """The sweep drawn by the library's ``plot_sweep`` (curves, or a heatmap past 12 curves), as PNG."""
+    from matplotlib.figure import Figure
+
+    from ..analyses.plots import plot_sweep
+
+    fig = Figure(figsize=(8.4, 4.2), layout="constrained")
+    ax = fig.add_subplot()
+    plot_sweep(ds, variable, x=x, ax=ax, title=title)
+    return _png(fig, dpi)
+
+
+def sweep_csv(ds) -> str:
+    """The sweep as a tidy CSV (``sweep_to_frame``), one row per grid point."""
+    from ..analyses.sweep import sweep_to_frame
+
+    return sweep_to_frame(ds).to_csv(index=False)
+
+
+def sweep_summary(ds) -> dict:
+    """Counts of each status over the grid, and the library's invalid-point examples."""
+    from ..solvers.closed_form import STATUS_NAMES
+
+    counts = np.bincount(ds["status"].values.ravel().astype(np.int64), minlength=len(STATUS_NAMES))
+    return {"points": int(ds["status"].size), **{n: int(c) for n, c in zip(STATUS_NAMES, counts)},
+            "invalid_examples": ds.attrs.get("invalid_examples", "")}
+
+
+# --------------------------------------------------------------------------- parameter files
+
+#: Largest parameter file accepted by upload. [bytes]
+MAX_PARAM_UPLOAD_BYTES = 64 * 1024
+
+
+def shift_param_sets() -> list:
+    """Built-in sets that are shift parameter sets (the lathe rig set is not)."""
+    out = []
+    for name in builtin_sets():
+        try:
+            load_params(name)
+        except SynchrosimError:
+            continue
+        out.append(name)
+    return out
+
+
+def load_uploaded_params(filename: str, data: bytes) -> ParameterSet:
+    """Validate an uploaded TOML parameter file and load it with :func:`load_params`.
+
+    The file may start from a built-in set (``base = "antonini2016"``) but not
+    from another file on the server. Raises ParameterError with a message
+    that names the problem.
+    """
+    if len(data) > MAX_PARAM_UPLOAD_BYTES:
+        raise ParameterError(f"parameter file '{filename}' is {len(data):,} bytes; the explorer accepts at most "
+                             f"{MAX_PARAM_UPLOAD_BYTES // 1024} KiB")
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError:
+        raise ParameterError(f"parameter file '{filename}' is not UTF-8 text") from None
+    try:
+        raw = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as e:
+        raise ParameterError(f"parameter file '{filename}' is not valid TOML: {e}") from None
+    base = raw.get("base")
+    if base is not None and (not isinstance(base, str) or base not in builtin_sets()):
+        raise ParameterError(f"parameter file '{filename}': base = {base!r}; an uploaded file may only start from "
+                             f"a built-in set ({', '.join(shift_param_sets())})")
+    stem = "".join(ch if ch.isalnum() or ch in "-_." else "_" for ch in Path(filename).stem)[:64] or "uploaded"
+    with tempfile.TemporaryDirectory(prefix="synchrosim-upload-") as tmp:
+        path = Path(tmp) / f"{stem}.toml"
+        path.write_text(text, encoding="utf-8")
+        try:
+            ps = load_params(path)
+        except ParameterError as e:
+            raise ParameterError(str(e).replace(str(path), filename)) from None
+    return ps

@@ -1,0 +1,440 @@
+"""The explorer's pages (Streamlit). Thin: every number comes from :mod:`synchrosim.app.logic`.
+
+Pages: Shift, Sweep, Design check and Rig, in one navigation bar at the top;
+each page keeps its inputs in the sidebar and its results in the main area.
+The Shift page's inputs are the scenario of the other pages too, and the
+parameter set in use (built-in or uploaded on the Design check page) is
+shared by all of them.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+
+import streamlit as st
+
+from ..errors import SynchrosimError
+from ..params import ParameterSet, load_params
+from . import logic
+
+__all__ = ["main", "shift_page", "sweep_page", "check_page", "rig_page", "PAGES"]
+
+_HASH = {ParameterSet: repr}
+_STATUS_COLOR = {"PASS": "green", "WARN": "orange", "FAIL": "red"}
+_STATUS_BG = {"PASS": "#d4edda", "WARN": "#ffe8c2", "FAIL": "#f8d0d0"}
+_SHIFT_STATUS = {"synced": ("green", "Synchronized"), "not_synced_within_horizon": ("orange", "Not synchronized "
+                                                                                               "within the horizon"),
+                 "never_synchronizes": ("red", "Never synchronizes")}
+
+
+# --------------------------------------------------------------------------- cached library calls
+
+@st.cache_data(max_entries=512, show_spinner=False, hash_funcs=_HASH)
+def _shift(ps, items):
+    return logic.run_shift(ps, dict(items))
+
+
+@st.cache_data(max_entries=256, show_spinner=False, hash_funcs=_HASH)
+def _shift_png(ps, items):
+    out = _shift(ps, items)
+    return logic.shift_figure_png(out.result) if out.result is not None else None
+
+
+@st.cache_data(max_entries=64, show_spinner=False, hash_funcs=_HASH)
+def _sweep(ps, base_items, dims, horizon_s):
+    return logic.run_sweep(ps, dict(base_items), [tuple(d) for d in dims], horizon_s)
+
+
+@st.cache_data(max_entries=128, show_spinner=False, hash_funcs=_HASH)
+def _sweep_png(ps, base_items, dims, horizon_s, variable, title):
+    ds = _sweep(ps, base_items, dims, horizon_s)
+    return logic.sweep_figure_png(ds, variable, x=dims[0][0], title=title)
+
+
+@st.cache_data(max_entries=64, show_spinner=False, hash_funcs=_HASH)
+def _checks(ps, force, mu, delta):
+    return logic.run_checks(ps, fork_force_n=force, mu_cone=mu, delta_rpm=delta)
+
+
+@st.cache_data(max_entries=64, show_spinner=False, hash_funcs=_HASH)
+def _sweepable(ps):
+    return logic.sweepable(ps)
+
+
+# --------------------------------------------------------------------------- shared state
+
+def _initial_params() -> ParameterSet:
+    """The set named by ``SYNCHROSIM_APP_PARAMS`` (``synchrosim serve --params``), else the thesis's."""
+    source = os.environ.get("SYNCHROSIM_APP_PARAMS") or None
+    try:
+        return load_params(source)
+    except SynchrosimError:
+        return load_params()
+
+
+def _init_state() -> None:
+    ss = st.session_state
+    if "ps" not in ss:
+        _use_params(_initial_params(), "start-up")
+
+
+def _use_params(ps: ParameterSet, origin: str) -> None:
+    """Make ``ps`` the parameter set in use and reset the Shift page's inputs to its values."""
+    ss = st.session_state
+    ss["ps"] = ps
+    ss["ps_origin"] = origin
+    ss["values"] = logic.input_defaults(ps)
+    for spec in logic.ALL_INPUTS:
+        ss.pop(f"in_{spec.name}", None)
+
+
+def _ps() -> ParameterSet:
+    return st.session_state["ps"]
+
+
+def _values() -> dict:
+    return st.session_state["values"]
+
+
+def _items(values: dict) -> tuple:
+    return tuple(sorted(values.items()))
+
+
+def _store(name: str, key: str) -> None:
+    st.session_state["values"][name] = st.session_state[key]
+
+
+def _reset_inputs() -> None:
+    _use_params(_ps(), st.session_state.get("ps_origin", ""))
+
+
+# --------------------------------------------------------------------------- widgets
+
+def _input(spec: logic.InputSpec, value, n_gears: int, ratios=()):
+    key = f"in_{spec.name}"
+    common = dict(key=key, help=spec.help or None, on_change=_store, args=(spec.name, key))
+    label = spec.full_label
+    if spec.widget == "gear":
+        options = list(range(1, n_gears + 1))
+        index = options.index(int(value)) if int(value) in options else 0
+        return st.selectbox(label, options, index=index,
+                            format_func=lambda g: f"{g}  (ratio {ratios[g - 1]:.3f})", **common)
+    if spec.widget == "slider":
+        if spec.integer:
+            return st.slider(label, int(spec.lo), int(spec.hi), int(value), int(spec.step), **common)
+        return st.slider(label, float(spec.lo), float(spec.hi), float(value), float(spec.step), format=spec.fmt,
+                         **common)
+    if spec.integer:
+        return st.number_input(label, min_value=None if spec.lo is None else int(spec.lo), value=value,
+                               step=int(spec.step), **common)
+    return st.number_input(label, min_value=None if spec.lo is None else float(spec.lo),
+                           max_value=None if spec.hi is None else float(spec.hi),
+                           value=None if value is None else float(value), step=float(spec.step), format=spec.fmt,
+                           placeholder="not set" if spec.optional else None, **common)
+
+
+def _shift_inputs() -> dict:
+    ps = _ps()
+    values = _values()
+    specs = logic.input_specs(ps, values)
+    n, ratios = ps.gearbox.n_gears, ps.gearbox.ratios
+    sb = st.sidebar
+    with sb:
+        st.markdown("**Scenario**")
+        c1, c2 = st.columns(2)
+        with c1:
+            _input(specs["shift_from"], values["shift_from"], n, ratios)
+        with c2:
+            _input(specs["shift_to"], values["shift_to"], n, ratios)
+        for name in ("engine_rpm", "delta_rpm", "fork_force_n"):
+            _input(specs[name], values[name], n)
+        st.markdown("**Synchronizer**")
+        for name in ("mu_cone", "cone_diameter", "n_cones"):
+            _input(specs[name], values[name], n)
+        with st.expander("All synchronizer parameters and the horizon"):
+            for spec in logic.SYNCHRONIZER_INPUTS[3:]:
+                _input(specs[spec.name], values[spec.name], n)
+            _input(specs["horizon_s"], values["horizon_s"], n)
+        st.button("Reset to the parameter set", on_click=_reset_inputs, key="reset_inputs",
+                  help=f"Every input back to the values of '{ps.name}'")
+    return dict(st.session_state["values"])
+
+
+def _page_caption(extra: str = "") -> None:
+    ps = _ps()
+    origin = st.session_state.get("ps_origin", "")
+    src = f" (uploaded file {origin[len('upload:'):]})" if origin.startswith("upload:") else ""
+    st.caption(f"Parameter set **{ps.name}**{src}" + (f" · {extra}" if extra else ""))
+
+
+def _shift_title(v: dict) -> str:
+    kind = "upshift" if v["shift_to"] > v["shift_from"] else "downshift"
+    return (f"{kind} {v['shift_from']}→{v['shift_to']}, {v['engine_rpm']:g} rpm, deficit {v['delta_rpm']:g} rpm, "
+            f"{v['fork_force_n']:g} N")
+
+
+# --------------------------------------------------------------------------- pages
+
+def shift_page() -> None:
+    """Page 1: one shift, live: status, t_sync, energies, specific power, checks, speed traces."""
+    values = _shift_inputs()
+    ps = _ps()
+    items = _items(values)
+    out = _shift(ps, items)
+    st.subheader("Shift")
+    _page_caption(_shift_title(values))
+    if out.error:
+        st.error(f"Cannot simulate this shift: {out.error}", icon=":material/error:")
+        return
+    r = out.result
+    color, text = _SHIFT_STATUS[r.status]
+    st.markdown(f":{color}-badge[{text}] &nbsp; {r.reason}")
+    e = r.energies
+    cols = st.columns(6)
+    metrics = [
+        ("Sync time t_sync [ms]", logic.fmt(None if r.t_sync is None else r.t_sync * 1e3, "{:.3f}"), "t_sync"),
+        ("Energy dissipated [J]", logic.fmt(e.energy_dissipated, "{:.1f}"), "e_dis"),
+        ("Cone friction [J]", logic.fmt(e.cone_friction_energy, "{:.1f}"), "e_cone"),
+        ("Fork loss [J]", logic.fmt(e.fork_loss_energy, "{:.1f}"), "e_fork"),
+        ("Specific power [W/mm²]", logic.fmt(e.specific_power, "{:.3f}"), "sp"),
+        ("Engine speed at end [rpm]", logic.fmt(r.engine_rpm_end, "{:.0f}"), "rpm_end"),
+    ]
+    helps = {"t_sync": "Time until the gear and hub speeds meet (exact first crossing).",
+             "e_dis": "Eq. (20): cone friction heat plus fork loss, to the end of the run.",
+             "e_cone": "Heat of the friction cones: ∫ τ_s |ω_g − ω_h| dt.",
+             "e_fork": "Fork/sleeve friction loss: ∫ τ_f ω_h dt.",
+             "sp": "E_dis / (A t_sync) with the synchronizer's friction area (Table 4).",
+             "rpm_end": "Engine speed when the run ends."}
+    for c, (label, value, k) in zip(cols, metrics):
+        c.metric(label, value, help=helps[k])
+    _check_strip(out)
+    png = _shift_png(ps, items)
+    if png is not None:
+        st.image(png, width="stretch")
+    d1, d2, d3, _ = st.columns([1, 1, 1, 2])
+    stem = f"shift_{values['shift_from']}-{values['shift_to']}"
+    d1.download_button("Scenario JSON", logic.scenario_json(out), f"{stem}.json", "application/json",
+                       key="dl_json", icon=":material/download:", on_click="ignore")
+    d2.download_button("Scenario CSV", logic.scenario_csv(out), f"{stem}.csv", "text/csv", key="dl_csv",
+                       icon=":material/download:", on_click="ignore",
+                       help="One row in the format of `synchrosim batch`, with the result.")
+    d3.download_button("Speed traces CSV", logic.traces_csv(r), f"{stem}_traces.csv", "text/csv", key="dl_traces",
+                       icon=":material/download:", on_click="ignore")
+    with st.expander("Result as text"):
+        st.code(r.summary(), language=None)
+
+
+def _check_strip(out) -> None:
+    if out.check_error:
+        st.warning(f"Design checks unavailable: {out.check_error}")
+        return
+    if not out.checks:
+        return
+    cols = st.columns(len(out.checks))
+    for c, chk in zip(cols, out.checks):
+        with c.container(border=True):
+            st.markdown(f":{_STATUS_COLOR[chk.status]}-badge[{chk.status}] **{logic.CHECK_LABELS[chk.name]}**",
+                        help=chk.detail)
+            unit = "" if chk.unit == "-" else f" {chk.unit}"
+            st.caption(f"{logic.fmt(chk.value)} vs {logic.fmt(chk.limit)}{unit}")
+
+
+def sweep_page() -> None:
+    """Page 2: one or two inputs over ranges; curves or a heatmap of any output; CSV."""
+    ps = _ps()
+    values = _values()
+    try:
+        pv = logic.params_for(ps, values)
+    except SynchrosimError as e:
+        st.subheader("Sweep")
+        st.error(f"The Shift page's inputs are invalid: {e}")
+        return
+    specs = _sweepable(pv)
+    names = list(specs)
+    labels = {k: logic.sweep_label(v) for k, v in specs.items()}
+    dims = []
+    with st.sidebar:
+        st.markdown("**Inputs to vary**")
+        first = st.selectbox("First input (x axis)", names, index=0, format_func=labels.get, key="sw_dim1")
+        dims.append(_range_inputs(specs[first], "sw1"))
+        two = st.checkbox("Vary a second input", value=True, key="sw_two")
+        if two:
+            rest = [n for n in names if n != first]
+            default = rest.index("delta_rpm") if "delta_rpm" in rest else 0
+            second = st.selectbox("Second input (curves or heatmap)", rest, index=default, format_func=labels.get,
+                                  key="sw_dim2")
+            dims.append(_range_inputs(specs[second], "sw2"))
+        st.markdown("**Output**")
+        variable = st.selectbox("Output to plot", list(logic.SWEEP_OUTPUTS), format_func=logic.output_label,
+                                key="sw_output")
+        n = logic.sweep_points(dims)
+        over = n > logic.MAX_SWEEP_POINTS
+        st.caption(f"{n:,} points (at most {logic.MAX_SWEEP_POINTS:,} per request)")
+        run = st.button("Run sweep", type="primary", disabled=over, key="sw_run", icon=":material/play_arrow:")
+    st.subheader("Sweep")
+    base = logic.sweep_base(values)
+    _page_caption("fixed inputs from the Shift page: " + _shift_title(values) +
+                  f", μ = {values['mu_cone']:g}, D = {values['cone_diameter']:g} mm, {values['n_cones']} cones")
+    if over:
+        st.error(f"{n:,} points requested: the explorer solves at most {logic.MAX_SWEEP_POINTS:,} points per "
+                 f"request. Use fewer points, or `synchrosim sweep` on the command line for larger grids.",
+                 icon=":material/block:")
+    request = (_items(base), tuple(tuple(d) for d in dims), float(values["horizon_s"]))
+    if run and not over:
+        st.session_state["sweep_request"] = (ps, pv, request)
+    held = st.session_state.get("sweep_request")
+    if held is None or held[0] is not ps:
+        st.info("Choose the inputs and their ranges in the sidebar, then press **Run sweep**.")
+        return
+    _, pv_req, req = held
+    base_items, dims_req, horizon = req
+    if req != request or repr(pv_req) != repr(pv):
+        st.caption("The inputs changed since this sweep ran: press **Run sweep** to update.")
+    try:
+        ds = _sweep(pv_req, base_items, dims_req, horizon)
+    except SynchrosimError as e:
+        st.error(f"Cannot run this sweep: {e}")
+        return
+    title = " × ".join(specs[d[0]].label if d[0] in specs else d[0] for d in dims_req)
+    png = _sweep_png(pv_req, base_items, dims_req, horizon, variable,
+                     f"{logic.output_label(variable)} over {title}")
+    st.image(png, width="stretch")
+    s = logic.sweep_summary(ds)
+    st.caption(f"{s['points']:,} points: {s['synced']:,} synced, {s['not_synced_within_horizon']:,} not synced "
+               f"within the horizon, {s['never_synchronizes']:,} never synchronize, {s['invalid']:,} invalid"
+               + (f" — e.g. {s['invalid_examples']}" if s["invalid_examples"] else "")
+               + ". Points that do not synchronize have no t_sync and are left out of the plot.")
+    st.download_button("Sweep CSV", logic.sweep_csv(ds), "sweep.csv", "text/csv", key="sw_csv",
+                       icon=":material/download:", on_click="ignore")
+    with st.expander("Sweep data"):
+        from ..analyses.sweep import sweep_to_frame
+
+        st.dataframe(sweep_to_frame(ds), height=300, hide_index=True)
+
+
+def _range_inputs(dim: logic.SweepDim, prefix: str):
+    key = f"{prefix}_{dim.name}"
+    c1, c2, c3 = st.columns([1, 1, 0.8])
+    unit = dim.unit
+    fmt = "%d" if dim.integer else "%g"
+    if dim.integer:
+        start = c1.number_input(f"Start [{unit}]", value=int(dim.start), step=1, key=f"{key}_start")
+        stop = c2.number_input(f"Stop [{unit}]", value=int(dim.stop), step=1, key=f"{key}_stop")
+    else:
+        step = _nice_step(dim.start, dim.stop)
+        start = c1.number_input(f"Start [{unit}]", value=float(dim.start), step=step, format=fmt, key=f"{key}_start")
+        stop = c2.number_input(f"Stop [{unit}]", value=float(dim.stop), step=step, format=fmt, key=f"{key}_stop")
+    count = c3.number_input("Points [-]", min_value=1, max_value=logic.MAX_SWEEP_COUNT, value=int(dim.count), step=1,
+                            key=f"{key}_count")
+    return (dim.name, float(start), float(stop), int(count))
+
+
+def _nice_step(a, b) -> float:
+    span = abs(b - a) or abs(a) or 1.0
+    return float(10 ** math.floor(math.log10(span / 10)))
+
+
+def check_page() -> None:
+    """Page 3: every shift's design checks (as ``synchrosim check``) and parameter-file upload."""
+    ps = _ps()
+    sc = ps.scenario
+    with st.sidebar:
+        st.markdown("**Conditions**")
+        force = st.number_input("Fork force [N]", min_value=0.0, value=float(sc.fork_force), step=50.0,
+                                format="%g", key=f"ck_force_{ps.name}")
+        mu = st.number_input("Cone friction coefficient [-]", min_value=0.0, value=float(ps.synchronizer.mu_cone),
+                             step=0.005, format="%g", key=f"ck_mu_{ps.name}")
+        delta = st.number_input("Speed deficit for the specific power [rpm]", min_value=0.0,
+                                value=round(sc.speed_deficit / logic.RPM, 6), step=10.0, format="%g",
+                                key=f"ck_delta_{ps.name}")
+        st.caption("Upshifts start at the design upshift speed, downshifts at the downshift one "
+                   f"({ps.design.upshift_engine_speed / logic.RPM:g} / {ps.design.downshift_engine_speed / logic.RPM:g}"
+                   " rpm), as `synchrosim check` does.")
+    st.subheader("Design check")
+    _page_caption(f"fork force {force:g} N, μ = {mu:g}, deficit {delta:g} rpm")
+    _params_upload()
+    ps = _ps()
+    try:
+        checks = _checks(ps, force, mu, delta)
+    except SynchrosimError as e:
+        st.error(f"Cannot run the design checks: {e}")
+        return
+    counts = {s: sum(c.status == s for c in checks) for s in ("PASS", "WARN", "FAIL")}
+    st.markdown(f":green-badge[{counts['PASS']} PASS] :orange-badge[{counts['WARN']} WARN] "
+                f":red-badge[{counts['FAIL']} FAIL] &nbsp; over {len({c.shift for c in checks})} shifts")
+    matrix = logic.checks_matrix(checks)
+    st.dataframe(matrix.style.map(_status_style), width="stretch")
+    table = logic.checks_frame(checks)
+    styled = table.style.map(_status_style, subset=["status"]).format(
+        {"value": _num, "limit": _num, "margin": _num})
+    with st.expander("Every check with its value, limit and margin", expanded=False):
+        st.dataframe(styled, width="stretch", hide_index=True, height=420)
+    from ..analyses.limits import checks_to_json
+    import json
+
+    st.download_button("Checks JSON", json.dumps(checks_to_json(checks, parameter_set=ps.name, fork_force_n=force,
+                                                                mu_cone=mu), indent=2),
+                       "checks.json", "application/json", key="ck_json", icon=":material/download:",
+                       on_click="ignore")
+
+
+def _num(x) -> str:
+    return logic.fmt(x)
+
+
+def _status_style(v) -> str:
+    bg = _STATUS_BG.get(v)
+    return f"background-color: {bg}; color: #222" if bg else ""
+
+
+def _params_upload() -> None:
+    ss = st.session_state
+    c1, c2 = st.columns([2, 1])
+    with c1:
+        up = st.file_uploader("Parameter file (TOML, at most 64 KiB)", type=["toml"], key="param_file",
+                              max_upload_size=1,
+                              help="A TOML file in the format of the shipped parameter sets; it may start from a "
+                                   "built-in set with base = \"antonini2016\".")
+    with c2:
+        builtin = logic.shift_param_sets()
+        st.selectbox("Or a built-in set", builtin, key="param_builtin", index=None, placeholder="choose…")
+        if ss.get("param_builtin") and st.button("Use this set", key="param_use_builtin"):
+            _use_params(load_params(ss["param_builtin"]), "built-in")
+            ss["param_msg"] = ("success", f"Using the built-in set '{ss['param_builtin']}'.")
+    if up is not None and ss.get("param_file_id") != up.file_id:
+        ss["param_file_id"] = up.file_id
+        try:
+            ps = logic.load_uploaded_params(up.name, up.getvalue())
+        except SynchrosimError as e:
+            ss["param_msg"] = ("error", f"'{up.name}' was not loaded: {e}")
+        else:
+            _use_params(ps, f"upload:{up.name}")
+            ss["param_msg"] = ("success", f"'{up.name}' is valid: parameter set '{ps.name}' is in use on every page.")
+    msg = ss.get("param_msg")
+    if msg:
+        (st.error if msg[0] == "error" else st.success)(msg[1])
+
+
+def rig_page() -> None:
+    """Page 4: identify the lathe rig's spindle from a record."""
+    st.subheader("Rig")
+    st.info("The rig identification is not available in this build.")
+
+
+PAGES = {"shift": shift_page, "sweep": sweep_page, "check": check_page, "rig": rig_page}
+
+
+_TITLES = {"shift": ("Shift", ":material/speed:"), "sweep": ("Sweep", ":material/grid_on:"),
+           "check": ("Design check", ":material/fact_check:"), "rig": ("Rig", ":material/precision_manufacturing:")}
+
+
+def main(start_page: str = "shift") -> None:
+    """Run the explorer; ``start_page`` is the page at the root URL (tests open each page this way)."""
+    st.set_page_config(page_title="synchrosim explorer", page_icon=":material/settings:", layout="wide",
+                       initial_sidebar_state="expanded")
+    _init_state()
+    pages = [st.Page(PAGES[k], title=t, url_path=k, default=(k == start_page), icon=icon)
+             for k, (t, icon) in _TITLES.items()]
+    page = st.navigation(pages, position="top")
+    page.run()
