@@ -83,9 +83,9 @@ def _describe(f) -> str:
 
 #: The scenario: gears, speeds, force and horizon (the batch columns' names and units).
 SCENARIO_INPUTS = (
-    InputSpec("shift_from", "Gear before the shift", "-", "gear", integer=True,
+    InputSpec("shift_from", "From gear", "-", "gear", integer=True,
               help="Gear engaged before the shift (1 = first gear)."),
-    InputSpec("shift_to", "Target gear", "-", "gear", integer=True, help="Gear the synchronizer engages."),
+    InputSpec("shift_to", "To gear", "-", "gear", integer=True, help="Target gear: the one the synchronizer engages."),
     InputSpec("engine_rpm", "Engine speed at the start", "rpm", "slider", 500.0, 12000.0, 50.0, "%.0f",
               help="Engine speed when the shift starts. The upshift design condition is 9000 rpm."),
     InputSpec("delta_rpm", "Speed deficit to synchronize", "rpm", "slider", 0.0, 3000.0, 10.0, "%.0f",
@@ -241,7 +241,7 @@ def shift_figure_png(result, dpi: int = 110) -> bytes:
     """Both speed traces (as thesis Fig. 5-4), drawn by ``ShiftResult.plot``, as PNG bytes."""
     from matplotlib.figure import Figure
 
-    fig = Figure(figsize=(8.4, 3.9), layout="constrained")
+    fig = Figure(figsize=(8.4, 3.5), layout="constrained")
     ax = fig.add_subplot()
     result.plot(ax=ax)
     return _png(fig, dpi)
@@ -311,6 +311,8 @@ def fmt(x, spec: str = "{:.4g}", none: str = "—") -> str:
 # --------------------------------------------------------------------------- design checks
 
 #: Readable names of the checks.
+CHECK_SHORT = {"self_locking": "Self-locking", "blocking_safety": "Blocking", "full_engagement": "Engagement",
+               "tire_slip": "Tire slip", "ring_yield": "Ring yield", "specific_power": "Spec. power"}
 CHECK_LABELS = {
     "self_locking": "Self-locking (Eq. 5)", "blocking_safety": "Blocking safety", "full_engagement":
         "Full engagement (Eq. 7)", "tire_slip": "Tire slip", "ring_yield": "Ring yield",
@@ -395,8 +397,8 @@ def sweepable(params: ParameterSet) -> dict:
         out[name] = SweepDim(name, label, unit, a, b, n, integer)
 
     out["fork_force_n"] = SweepDim("fork_force_n", "Fork force", "N", 250.0, 4000.0, 16)
-    out["delta_rpm"] = SweepDim("delta_rpm", "Speed deficit to synchronize", "rpm", 0.0, 1000.0, 21)
-    add("engine_rpm", "Engine speed at the start", "rpm", d["engine_rpm"])
+    out["delta_rpm"] = SweepDim("delta_rpm", "Speed deficit", "rpm", 0.0, 1000.0, 21)
+    add("engine_rpm", "Engine speed", "rpm", d["engine_rpm"])
     add("mu_cone", "Cone friction coefficient", "-", d["mu_cone"])
     add("cone_diameter_mm", "Mean cone diameter", "mm", d["cone_diameter_mm"])
     add("n_cones", "Number of cones", "-", d["n_cones"], integer=True, lo=1, hi=4)
@@ -413,9 +415,10 @@ def sweepable(params: ParameterSet) -> dict:
             if v is None:
                 continue
             shown = from_si(float(v), f.si_unit, f.display_unit) if f.display_unit else float(v)
-            prefix = "" if section == "synchronizer" else "Vehicle: "
-            add(key if section == "synchronizer" else f"vehicle.{key}", prefix + f.doc, f.display_unit or "-",
-                _round(shown))
+            if section == "synchronizer":
+                add(key, _SPEC[key].label, f.display_unit or "-", _round(shown))
+            else:
+                add(f"vehicle.{key}", "Vehicle " + key.replace("_", " "), f.display_unit or "-", _round(shown))
     return out
 
 
@@ -525,7 +528,7 @@ def sweep_summary(ds) -> dict:
 # --------------------------------------------------------------------------- parameter files
 
 #: Largest parameter file accepted by upload. [bytes]
-MAX_PARAM_UPLOAD_BYTES = 64 * 1024
+MAX_PARAM_UPLOAD_BYTES = 1024 * 1024
 
 
 def shift_param_sets() -> list:
@@ -549,7 +552,7 @@ def load_uploaded_params(filename: str, data: bytes) -> ParameterSet:
     """
     if len(data) > MAX_PARAM_UPLOAD_BYTES:
         raise ParameterError(f"parameter file '{filename}' is {len(data):,} bytes; the explorer accepts at most "
-                             f"{MAX_PARAM_UPLOAD_BYTES // 1024} KiB")
+                             f"{MAX_PARAM_UPLOAD_BYTES // 1024 ** 2} MB")
     try:
         text = data.decode("utf-8")
     except UnicodeDecodeError:

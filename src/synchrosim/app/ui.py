@@ -87,6 +87,8 @@ def _use_params(ps: ParameterSet, origin: str) -> None:
     ss["values"] = logic.input_defaults(ps)
     for spec in logic.ALL_INPUTS:
         ss.pop(f"in_{spec.name}", None)
+    for key in ("ck_force", "ck_mu", "ck_delta"):
+        ss.pop(key, None)
 
 
 def _ps() -> ParameterSet:
@@ -118,8 +120,9 @@ def _input(spec: logic.InputSpec, value, n_gears: int, ratios=()):
     if spec.widget == "gear":
         options = list(range(1, n_gears + 1))
         index = options.index(int(value)) if int(value) in options else 0
-        return st.selectbox(label, options, index=index,
-                            format_func=lambda g: f"{g}  (ratio {ratios[g - 1]:.3f})", **common)
+        common["help"] = (spec.help + " Ratios: " +
+                          ", ".join(f"{g}: {r:.3f}" for g, r in zip(options, ratios)) + ".")
+        return st.selectbox(label, options, index=index, **common)
     if spec.widget == "slider":
         if spec.integer:
             return st.slider(label, int(spec.lo), int(spec.hi), int(value), int(spec.step), **common)
@@ -152,7 +155,7 @@ def _shift_inputs() -> dict:
         st.markdown("**Synchronizer**")
         for name in ("mu_cone", "cone_diameter", "n_cones"):
             _input(specs[name], values[name], n)
-        with st.expander("All synchronizer parameters and the horizon"):
+        with st.expander("More synchronizer parameters"):
             for spec in logic.SYNCHRONIZER_INPUTS[3:]:
                 _input(specs[spec.name], values[spec.name], n)
             _input(specs["horizon_s"], values["horizon_s"], n)
@@ -226,18 +229,19 @@ def shift_page() -> None:
 
 
 def _check_strip(out) -> None:
+    """One line of PASS/WARN/FAIL badges, the values in an expander below."""
     if out.check_error:
         st.warning(f"Design checks unavailable: {out.check_error}")
         return
     if not out.checks:
         return
-    cols = st.columns(len(out.checks))
-    for c, chk in zip(cols, out.checks):
-        with c.container(border=True):
-            st.markdown(f":{_STATUS_COLOR[chk.status]}-badge[{chk.status}] **{logic.CHECK_LABELS[chk.name]}**",
-                        help=chk.detail)
-            unit = "" if chk.unit == "-" else f" {chk.unit}"
-            st.caption(f"{logic.fmt(chk.value)} vs {logic.fmt(chk.limit)}{unit}")
+    badges = " ".join(f":{_STATUS_COLOR[c.status]}-badge[{c.status} · {logic.CHECK_SHORT[c.name]}]"
+                      for c in out.checks)
+    st.markdown(f"Checks: {badges}")
+    with st.expander("Check values, limits and margins"):
+        table = logic.checks_frame(out.checks).drop(columns=["shift"])
+        st.dataframe(table.style.map(_status_style, subset=["status"]).format(
+            {"value": _num, "limit": _num, "margin": _num}), hide_index=True, width="stretch")
 
 
 def sweep_page() -> None:
@@ -337,24 +341,25 @@ def _nice_step(a, b) -> float:
 
 def check_page() -> None:
     """Page 3: every shift's design checks (as ``synchrosim check``) and parameter-file upload."""
+    st.subheader("Design check")
+    caption = st.empty()
+    _params_upload()                      # first: an uploaded set applies to this very run
     ps = _ps()
     sc = ps.scenario
     with st.sidebar:
         st.markdown("**Conditions**")
         force = st.number_input("Fork force [N]", min_value=0.0, value=float(sc.fork_force), step=50.0,
-                                format="%g", key=f"ck_force_{ps.name}")
+                                format="%g", key="ck_force")
         mu = st.number_input("Cone friction coefficient [-]", min_value=0.0, value=float(ps.synchronizer.mu_cone),
-                             step=0.005, format="%g", key=f"ck_mu_{ps.name}")
+                             step=0.005, format="%g", key="ck_mu")
         delta = st.number_input("Speed deficit for the specific power [rpm]", min_value=0.0,
                                 value=round(sc.speed_deficit / logic.RPM, 6), step=10.0, format="%g",
-                                key=f"ck_delta_{ps.name}")
+                                key="ck_delta")
         st.caption("Upshifts start at the design upshift speed, downshifts at the downshift one "
                    f"({ps.design.upshift_engine_speed / logic.RPM:g} / {ps.design.downshift_engine_speed / logic.RPM:g}"
                    " rpm), as `synchrosim check` does.")
-    st.subheader("Design check")
-    _page_caption(f"fork force {force:g} N, μ = {mu:g}, deficit {delta:g} rpm")
-    _params_upload()
-    ps = _ps()
+    with caption.container():
+        _page_caption(f"fork force {force:g} N, μ = {mu:g}, deficit {delta:g} rpm")
     try:
         checks = _checks(ps, force, mu, delta)
     except SynchrosimError as e:
@@ -364,7 +369,7 @@ def check_page() -> None:
     st.markdown(f":green-badge[{counts['PASS']} PASS] :orange-badge[{counts['WARN']} WARN] "
                 f":red-badge[{counts['FAIL']} FAIL] &nbsp; over {len({c.shift for c in checks})} shifts")
     matrix = logic.checks_matrix(checks)
-    st.dataframe(matrix.style.map(_status_style), width="stretch")
+    st.dataframe(matrix.style.map(_status_style), width="stretch", height=35 * (len(matrix) + 1) + 3)
     table = logic.checks_frame(checks)
     styled = table.style.map(_status_style, subset=["status"]).format(
         {"value": _num, "limit": _num, "margin": _num})
@@ -392,7 +397,7 @@ def _params_upload() -> None:
     ss = st.session_state
     c1, c2 = st.columns([2, 1])
     with c1:
-        up = st.file_uploader("Parameter file (TOML, at most 64 KiB)", type=["toml"], key="param_file",
+        up = st.file_uploader("Parameter file (TOML)", type=["toml"], key="param_file",
                               max_upload_size=1,
                               help="A TOML file in the format of the shipped parameter sets; it may start from a "
                                    "built-in set with base = \"antonini2016\".")
@@ -425,16 +430,25 @@ def rig_page() -> None:
 PAGES = {"shift": shift_page, "sweep": sweep_page, "check": check_page, "rig": rig_page}
 
 
-_TITLES = {"shift": ("Shift", ":material/speed:"), "sweep": ("Sweep", ":material/grid_on:"),
-           "check": ("Design check", ":material/fact_check:"), "rig": ("Rig", ":material/precision_manufacturing:")}
+# Static page style (no user input): less empty space above the content, compact check cards.
+_CSS = """<style>
+[data-testid="stMainBlockContainer"] { padding-top: 4.2rem; padding-bottom: 2rem; }
+[data-testid="stSidebarUserContent"] { padding-top: 1.2rem; }
+[data-testid="stMetricValue"] { font-size: 1.5rem; }
+[data-testid="stMetricLabel"], [data-testid="stMetricLabel"] * { white-space: normal !important;
+  overflow: visible !important; text-overflow: clip !important; }
+</style>"""
+
+# No page icons: Streamlit turns a page's icon into the favicon, fetched from a font CDN.
+_TITLES = {"shift": "Shift", "sweep": "Sweep", "check": "Design check", "rig": "Rig"}
 
 
 def main(start_page: str = "shift") -> None:
     """Run the explorer; ``start_page`` is the page at the root URL (tests open each page this way)."""
-    st.set_page_config(page_title="synchrosim explorer", page_icon=":material/settings:", layout="wide",
+    st.set_page_config(page_title="synchrosim explorer", layout="wide",
                        initial_sidebar_state="expanded")
     _init_state()
-    pages = [st.Page(PAGES[k], title=t, url_path=k, default=(k == start_page), icon=icon)
-             for k, (t, icon) in _TITLES.items()]
+    st.html(_CSS)
+    pages = [st.Page(PAGES[k], title=t, url_path=k, default=(k == start_page)) for k, t in _TITLES.items()]
     page = st.navigation(pages, position="top")
     page.run()

@@ -1,0 +1,367 @@
+"""The explorer's logic through streamlit.testing.v1.AppTest: change an input, check what is shown.
+
+Every expected number is computed here with the library's own functions;
+the page must show the same. The pure helpers of synchrosim.app.logic are
+tested directly (uploads, downloads, sweep bounds, the serve command).
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import subprocess
+import sys
+
+import pytest
+
+pytest.importorskip("streamlit")
+
+from streamlit.testing.v1 import AppTest  # noqa: E402
+
+import synchrosim  # noqa: E402
+from synchrosim.app import logic  # noqa: E402
+from synchrosim.errors import InputError, ParameterError  # noqa: E402
+
+TIMEOUT = 60
+
+
+def app(page="shift"):
+    at = AppTest.from_string(f"from synchrosim.app.ui import main\nmain({page!r})", default_timeout=TIMEOUT)
+    at.run()
+    assert not at.exception, [e.value for e in at.exception]
+    return at
+
+
+def metric(at, start):
+    found = [m.value for m in at.metric if m.label.startswith(start)]
+    assert found, f"no metric '{start}': {[m.label for m in at.metric]}"
+    return found[0]
+
+
+def ms(result):
+    return f"{result.t_sync * 1e3:.3f}"
+
+
+def markdown_text(at):
+    return "\n".join(m.value for m in at.markdown)
+
+
+# --------------------------------------------------------------------------- Shift page
+
+def test_shift_page_shows_the_thesis_case():
+    at = app()
+    r = synchrosim.simulate_shift(1, 2, engine_rpm=9000, delta_rpm=500, fork_force_n=1500, traces=False)
+    assert metric(at, "Sync time") == ms(r) == "33.649"
+    assert metric(at, "Specific power") == f"{r.energies.specific_power:.3f}" == "0.700"
+    assert metric(at, "Energy dissipated") == f"{r.energies.energy_dissipated:.1f}"
+    assert metric(at, "Cone friction") == f"{r.energies.cone_friction_energy:.1f}"
+    assert metric(at, "Fork loss") == f"{r.energies.fork_loss_energy:.1f}"
+    assert "Synchronized" in markdown_text(at)
+    assert len(at.get("image")) == 1
+    assert {b.label for b in at.get("download_button")} == {"Scenario JSON", "Scenario CSV", "Speed traces CSV"}
+
+
+@pytest.mark.parametrize("force", [800.0, 2000.0, 4000.0])
+def test_force_change_updates_t_sync_to_the_library_value(force):
+    at = app()
+    at.slider(key="in_fork_force_n").set_value(force).run()
+    r = synchrosim.simulate_shift(1, 2, engine_rpm=9000, delta_rpm=500, fork_force_n=force, traces=False)
+    assert metric(at, "Sync time") == ms(r)
+    assert metric(at, "Specific power") == f"{r.energies.specific_power:.3f}"
+    # more force, shorter shift
+    assert (float(metric(at, "Sync time")) < 33.649) == (force > 1500)
+
+
+def test_every_main_input_reaches_the_library():
+    at = app()
+    at.slider(key="in_delta_rpm").set_value(300.0).run()
+    at.slider(key="in_cone_diameter").set_value(95.0).run()
+    at.slider(key="in_n_cones").set_value(2).run()
+    at.slider(key="in_mu_cone").set_value(0.08).run()
+    at.slider(key="in_engine_rpm").set_value(8000.0).run()
+    at.selectbox(key="in_shift_to").set_value(3).run()
+    at.selectbox(key="in_shift_from").set_value(2).run()
+    r = synchrosim.simulate_shift(2, 3, engine_rpm=8000, delta_rpm=300, fork_force_n=1500, mu_cone=0.08,
+                                  cone_diameter_mm=95, n_cones=2, traces=False)
+    assert metric(at, "Sync time") == ms(r)
+    assert metric(at, "Engine speed at end") == f"{r.engine_rpm_end:.0f}"
+
+
+def test_other_synchronizer_parameters_go_through_the_parameter_set():
+    at = app()
+    at.expander  # the extra inputs are inside an expander, still widgets
+    at.number_input(key="in_cone_angle").set_value(8.0).run()
+    at.number_input(key="in_friction_area").set_value(6000.0).run()
+    base = synchrosim.load_params()
+    p = base.replace(synchronizer={"cone_angle": 8.0 * 3.141592653589793 / 180, "friction_area": 6000e-6})
+    r = synchrosim.simulate_shift(1, 2, engine_rpm=9000, delta_rpm=500, fork_force_n=1500, params=p, traces=False)
+    assert metric(at, "Sync time") == ms(r)
+    assert metric(at, "Specific power") == f"{r.energies.specific_power:.3f}"
+
+
+def test_check_strip_follows_the_force():
+    at = app()
+    text = markdown_text(at)
+    assert "FAIL · Engagement" in text and "WARN · Spec. power" in text and "PASS · Self-locking" in text
+    at.slider(key="in_fork_force_n").set_value(4000.0).run()
+    text = markdown_text(at)
+    checks = synchrosim.design_checks(fork_force_n=4000, delta_rpm=500, shifts=[(1, 2)])
+    for c in checks:
+        assert f"{c.status} · {logic.CHECK_SHORT[c.name]}" in text
+    assert "PASS · Engagement" in text        # above the Eq. 7 minimum of about 3.4 kN
+
+
+def test_check_strip_uses_the_shown_shift_speed():
+    """The specific-power check reads the same value as the metric, at the page's engine speed."""
+    at = app()
+    at.slider(key="in_engine_rpm").set_value(6000.0).run()
+    values = logic.input_defaults(synchrosim.load_params())
+    values["engine_rpm"] = 6000.0
+    out = logic.run_shift(synchrosim.load_params(), values)
+    sp = [c for c in out.checks if c.name == "specific_power"][0]
+    assert sp.value == pytest.approx(out.result.energies.specific_power, rel=1e-12)
+    assert metric(at, "Specific power") == f"{sp.value:.3f}"
+
+
+def test_invalid_shift_shows_the_library_message():
+    at = app()
+    at.selectbox(key="in_shift_to").set_value(1).run()
+    assert not at.exception
+    assert at.error and "shift_from = shift_to = 1" in at.error[0].value
+    assert not at.metric
+
+
+def test_not_synchronizing_shift_has_no_t_sync():
+    at = app()
+    at.selectbox(key="in_shift_from").set_value(3).run()
+    at.selectbox(key="in_shift_to").set_value(2).run()
+    at.slider(key="in_engine_rpm").set_value(2000.0).run()
+    at.slider(key="in_delta_rpm").set_value(100.0).run()
+    at.slider(key="in_fork_force_n").set_value(0.0).run()
+    r = synchrosim.simulate_shift(3, 2, engine_rpm=2000, delta_rpm=100, fork_force_n=0, traces=False)
+    assert r.status == "never_synchronizes"
+    assert metric(at, "Sync time") == "—"
+    text = markdown_text(at)
+    assert "Never synchronizes" in text and r.reason in text
+    assert "FAIL · Spec. power" in text
+
+
+def test_downshift():
+    at = app()
+    at.selectbox(key="in_shift_from").set_value(3).run()
+    at.selectbox(key="in_shift_to").set_value(2).run()
+    at.slider(key="in_engine_rpm").set_value(2000.0).run()
+    at.slider(key="in_delta_rpm").set_value(100.0).run()
+    r = synchrosim.simulate_shift(3, 2, engine_rpm=2000, delta_rpm=100, fork_force_n=1500, traces=False)
+    assert metric(at, "Sync time") == ms(r)
+    assert "downshift 3→2" in at.caption[0].value
+
+
+def test_reset_button_restores_the_parameter_set():
+    at = app()
+    at.slider(key="in_fork_force_n").set_value(2500.0).run()
+    assert metric(at, "Sync time") != "33.649"
+    at.button(key="reset_inputs").click().run()
+    assert metric(at, "Sync time") == "33.649"
+    assert at.slider(key="in_fork_force_n").value == 1500.0
+
+
+def test_inputs_have_units():
+    at = app()
+    labels = [w.label for kind in ("slider", "number_input", "selectbox") for w in getattr(at, kind)]
+    assert len(labels) == len(logic.ALL_INPUTS)
+    for label in labels:
+        assert label.endswith("]") and "[" in label, label
+    for m in at.metric:
+        assert "[" in m.label and m.label.endswith("]"), m.label
+
+
+# --------------------------------------------------------------------------- downloads
+
+def test_scenario_downloads_round_trip_through_the_library():
+    ps = synchrosim.load_params()
+    values = logic.input_defaults(ps)
+    values["fork_force_n"] = 1800.0
+    out = logic.run_shift(ps, values)
+    doc = json.loads(logic.scenario_json(out))
+    assert doc["inputs"]["fork_force_n"] == 1800.0 and doc["inputs"]["cone_diameter_mm"] == 84.1
+    assert doc["result"]["t_sync_s"] == out.result.t_sync
+    assert {c["name"] for c in doc["checks"]} >= {"self_locking", "specific_power"}
+    import pandas as pd
+
+    row = pd.read_csv(io.StringIO(logic.scenario_csv(out)))
+    again = synchrosim.solve_batch(row[list(synchrosim.api.INPUT_COLUMNS)])
+    assert again["t_sync_s"].iloc[0] == pytest.approx(out.result.t_sync, rel=1e-12)
+    traces = pd.read_csv(io.StringIO(logic.traces_csv(out.result)))
+    assert list(traces.columns) == ["time_s", "omega_gear_rad_s", "omega_hub_rad_s", "fork_force_n"]
+
+
+# --------------------------------------------------------------------------- Sweep page
+
+def test_sweep_page_runs_a_sweep_like_the_library():
+    at = app("sweep")
+    assert at.info  # nothing run yet
+    at.number_input(key="sw1_fork_force_n_count").set_value(4).run()
+    at.number_input(key="sw2_delta_rpm_count").set_value(3).run()
+    at.button(key="sw_run").click().run()
+    assert not at.exception
+    assert any(c.value.startswith("12 points: 12 synced") for c in at.caption)
+    assert len(at.get("image")) == 1
+    ds = synchrosim.sweep({"shift_from": 1, "shift_to": 2, "engine_rpm": 9000, "mu_cone": 0.1,
+                           "cone_diameter_mm": 84.1, "n_cones": 3},
+                          {"fork_force_n": [250, 1500, 2750, 4000], "delta_rpm": [0, 500, 1000]})
+    frame = at.dataframe[0].value
+    assert len(frame) == 12
+    assert frame["t_sync_s"].to_numpy() == pytest.approx(synchrosim.sweep_to_frame(ds)["t_sync_s"].to_numpy(),
+                                                         rel=1e-12)
+
+
+def test_sweep_bound_is_clear():
+    at = app("sweep")
+    at.number_input(key="sw1_fork_force_n_count").set_value(1000).run()
+    at.number_input(key="sw2_delta_rpm_count").set_value(1000).run()
+    assert at.error and "1,000,000 points requested" in at.error[0].value
+    assert "at most 20,000" in at.error[0].value
+    assert at.button(key="sw_run").disabled
+    with pytest.raises(InputError, match="at most 20,000 points"):
+        logic.run_sweep(synchrosim.load_params(), {}, [("fork_force_n", 0, 1, 1000), ("delta_rpm", 0, 1, 1000)])
+
+
+def test_one_dimensional_sweep_of_a_synchronizer_parameter():
+    at = app("sweep")
+    at.checkbox(key="sw_two").uncheck().run()
+    at.selectbox(key="sw_dim1").set_value("cone_angle").run()
+    at.number_input(key="sw1_cone_angle_count").set_value(5).run()
+    at.selectbox(key="sw_output").set_value("specific_power_w_mm2").run()
+    at.button(key="sw_run").click().run()
+    assert not at.exception and not at.error
+    assert any(c.value.startswith("5 points") for c in at.caption)
+    assert "Cone angle [deg]" in logic.sweep_label(logic.sweepable(synchrosim.load_params())["cone_angle"])
+
+
+def test_sweep_labels_have_units():
+    specs = logic.sweepable(synchrosim.load_params())
+    for dim in specs.values():
+        assert logic.sweep_label(dim).endswith("]")
+    for name in logic.SWEEP_OUTPUTS:
+        assert logic.output_label(name).endswith("]"), name
+
+
+# --------------------------------------------------------------------------- Design check page
+
+def test_check_page_matches_synchrosim_check():
+    at = app("check")
+    checks = synchrosim.design_checks()
+    matrix = at.dataframe[0].value
+    assert len(matrix) == 12
+    for c in checks:
+        assert matrix.loc[c.shift, logic.CHECK_LABELS[c.name]] == c.status
+    counts = {s: sum(c.status == s for c in checks) for s in ("PASS", "WARN", "FAIL")}
+    assert f"{counts['FAIL']} FAIL" in markdown_text(at)
+    at.number_input(key="ck_force").set_value(4000.0).run()
+    checks = synchrosim.design_checks(fork_force_n=4000)
+    matrix = at.dataframe[0].value
+    for c in checks:
+        assert matrix.loc[c.shift, logic.CHECK_LABELS[c.name]] == c.status
+
+
+GOOD_FILE = b"""base = "antonini2016"
+
+[synchronizer]
+n_cones = 2
+cone_diameter = "95 mm"
+
+[scenario]
+fork_force = "2000 N"
+"""
+
+
+def test_parameter_upload_is_used_on_every_page():
+    at = app("check")
+    at.file_uploader(key="param_file").set_value(("my_car.toml", GOOD_FILE, "application/toml")).run()
+    assert not at.exception
+    assert at.success and "my_car.toml" in at.success[0].value
+    ps = logic.load_uploaded_params("my_car.toml", GOOD_FILE)
+    checks = synchrosim.design_checks(ps)
+    matrix = at.dataframe[0].value
+    for c in checks:
+        assert matrix.loc[c.shift, logic.CHECK_LABELS[c.name]] == c.status
+    assert "my_car" in at.caption[0].value and "uploaded file my_car.toml" in at.caption[0].value
+    # the same session's Shift page now starts from the uploaded set
+    r = synchrosim.simulate_shift(params=ps, traces=False)
+    out = logic.run_shift(at.session_state["ps"], at.session_state["values"])
+    assert out.result.t_sync == r.t_sync
+    assert at.session_state["values"]["n_cones"] == 2 and at.session_state["values"]["fork_force_n"] == 2000.0
+
+
+@pytest.mark.parametrize("data, message", [
+    (b"base = \"antonini2016\"\n[synchronizer]\nn_cone = 2\n", "did you mean 'n_cones'"),
+    (b"base = \"antonini2016\"\n[synchronizer]\ncone_angle = \"95 deg\"\n", "outside the allowed range (0, 90) deg"),
+    (b"this is not toml", "is not valid TOML"),
+    (b"base = \"/etc/passwd\"\n", "may only start from a built-in set"),
+    (b"\xff\xfe\x00", "is not UTF-8 text"),
+])
+def test_bad_parameter_files_show_their_errors(data, message):
+    at = app("check")
+    at.file_uploader(key="param_file").set_value(("bad.toml", data, "application/toml")).run()
+    assert not at.exception
+    assert at.error and message in at.error[0].value and "bad.toml" in at.error[0].value
+    assert "antonini2016" in at.caption[0].value     # the set in use did not change
+    with pytest.raises(ParameterError, match=message.replace("(", r"\(").replace(")", r"\)")):
+        logic.load_uploaded_params("bad.toml", data)
+
+
+def test_parameter_upload_is_bounded():
+    big = b"# " + b"x" * logic.MAX_PARAM_UPLOAD_BYTES + b"\n"
+    with pytest.raises(ParameterError, match="the explorer accepts at most 1 MB"):
+        logic.load_uploaded_params("big.toml", big)
+
+
+def test_uploaded_error_does_not_name_the_temporary_path():
+    with pytest.raises(ParameterError) as e:
+        logic.load_uploaded_params("x.toml", b"[vehicle]\nmass = \"-3 kg\"\n")
+    assert "synchrosim-upload-" not in str(e.value)
+
+
+# --------------------------------------------------------------------------- serve command
+
+def test_help_does_not_import_streamlit():
+    code = ("import sys; from synchrosim.cli.main import main\n"
+            "try:\n    main(['serve', '--help'])\nexcept SystemExit:\n    pass\n"
+            "print('streamlit' in sys.modules)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip().endswith("False")
+    assert "--port" in out.stdout and "127.0.0.1" in out.stdout
+
+
+def test_serve_refuses_a_port_in_use(capsys):
+    import socket
+
+    from synchrosim.cli.main import main
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        s.listen()
+        port = s.getsockname()[1]
+        assert main(["serve", "--port", str(port)]) == 2
+    err = capsys.readouterr().err
+    assert f"port {port} on 127.0.0.1 is in use" in err and "--port" in err
+
+
+def test_serve_rejects_a_bad_parameter_file(tmp_path, capsys):
+    from synchrosim.app import server
+    from synchrosim.cli.main import main
+
+    bad = tmp_path / "bad.toml"
+    bad.write_text("base = \"antonini2016\"\n[synchronizer]\nmu_con = 0.1\n")
+    assert main(["serve", "--port", str(server.free_port()), "--params", str(bad)]) == 2
+    assert "did you mean 'mu_cone'" in capsys.readouterr().err
+
+
+def test_server_command_is_local_and_quiet():
+    from synchrosim.app import server
+
+    cmd = server.streamlit_command(8601)
+    opts = dict(zip(cmd[5::2], cmd[6::2]))
+    assert opts["--server.address"] == "127.0.0.1" and opts["--server.port"] == "8601"
+    assert opts["--server.headless"] == "true" and opts["--browser.gatherUsageStats"] == "false"
