@@ -514,7 +514,9 @@ def reproduce(out_dir, params=None, progress=None) -> dict:
     summary = {"parameter_set": ps.name}
     say = progress or (lambda msg: None)
     items = []
-    steps = [_fig5_3, _fig5_4, _fig5_5_to_10, _fig6_2, _fig6_3, _fig6_6, _table3, _table4, _case_study]
+    from ..rig.report import rig_step  # Sections 3-4 on synthetic rig records
+
+    steps = [_fig5_3, _fig5_4, _fig5_5_to_10, _fig6_2, _fig6_3, _fig6_6, _table3, _table4, _case_study, rig_step]
     for k, step in enumerate(steps, 1):
         say(f"[{k}/{len(steps)}] {step.__name__.strip('_')}")
         res = step(ps, out, summary)

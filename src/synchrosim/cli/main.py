@@ -141,6 +141,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="address to listen on (default 127.0.0.1, this machine only)")
     p.add_argument("--params", metavar="FILE", help="parameter file (TOML) or built-in set name to start with")
     p.set_defaults(func=_cmd_serve)
+    from ..rig.cli import add_rig_parser  # the test-rig workflow (thesis Sections 2-4)
+    add_rig_parser(sub)
     return parser
 
 

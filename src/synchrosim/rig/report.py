@@ -1,0 +1,185 @@
+"""The rig section of the thesis report: Fig. 3-2, Table 1 and Figs. 4-1 to 4-4 on SYNTHETIC records.
+
+No measured data ships with the thesis, so every item here runs the thesis's
+workflow on synthetic records with Table 1's and Table 2's parameters as the
+truth, and says so in its title, its text and its figure.
+"""
+
+from __future__ import annotations
+
+from ..io import atomic_savefig, atomic_to_csv
+
+__all__ = ["rig_items", "rig_step", "TABLE1_THESIS", "ENGAGEMENT_CASES"]
+
+#: Table 1 as printed: (J, D, tau_C) means and 95 % half-widths.
+TABLE1_THESIS = {
+    "low": {"inertia": (0.0429, 0.0002), "viscous_drag": (0.026, 0.002), "coulomb_torque": (0.18, 0.01)},
+    "high": {"inertia": (0.0895, 0.0184), "viscous_drag": (0.220, 0.003), "coulomb_torque": (2.07, 0.06)},
+}
+#: Figs. 4-1 to 4-4: (figure, Table 1 configuration, Table 2 synchronizer).
+ENGAGEMENT_CASES = (("4_1", "low", 1), ("4_2", "low", 2), ("4_3", "high", 1), ("4_4", "high", 2))
+_LABEL = {"low": "gearbox disengaged (low inertia and drag)", "high": "gearbox engaged (high inertia and drag)"}
+
+
+def _save(fig, out, name):
+    import matplotlib.pyplot as plt
+
+    atomic_savefig(fig, out / "figures" / f"{name}.png", dpi=130)
+    atomic_savefig(fig, out / "figures" / f"{name}.svg")
+    plt.close(fig)
+    return f"figures/{name}.png"
+
+
+def _csv(frame, out, name):
+    atomic_to_csv(frame, out / "data" / f"{name}.csv")
+    return f"data/{name}.csv"
+
+
+def _table(headers, rows):
+    import html
+
+    head = "".join(f"<th>{html.escape(str(h))}</th>" for h in headers)
+    body = "".join("<tr>" + "".join(f"<td>{html.escape(str(c))}</td>" for c in r) + "</tr>" for r in rows)
+    return f"<table><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>"
+
+
+def rig_items(out_dir, summary=None, *, runs_per_config=8, seed=2016) -> list:
+    """Report items (``synchrosim.analyses.report.Item``) of the rig workflow, written into ``out_dir``.
+
+    Fills ``summary['rig']`` (when given) with the headline numbers. Every
+    record is SYNTHETIC (:mod:`synchrosim.rig.synthetic`), seeded from ``seed``.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import pandas as pd
+    from pathlib import Path
+
+    from ..analyses.report import Item
+    from .engage import validate_engagement
+    from .identify import identify_runs
+    from .synthetic import synth_engagement, synth_pull
+
+    out = Path(out_dir)
+    rig = {"synthetic": True, "note": "every rig result is computed on SYNTHETIC records: no measured data "
+                                      "ships with the thesis"}
+    items = []
+
+    # ---- Table 1 (and Fig. 3-2 from its first run)
+    fits = {}
+    rows, data_rows = [], []
+    for k, cfg in enumerate(("low", "high")):
+        records = [synth_pull(cfg, seed=seed + 100 * k + i) for i in range(runs_per_config)]
+        fits[cfg] = identify_runs(records)
+    s_low = fits["low"]
+    first = s_low.runs[0]
+    fig = first.plot()
+    fig.axes[0].set_title("SYNTHETIC record (gearbox disengaged): spindle identification, as thesis Fig. 3-2",
+                          fontsize=10)
+    figure = _save(fig, out, "rig_fig3_2")
+    truth = first.record.metadata["truth"]
+    data = _csv(pd.DataFrame({"time_s": first.time, "torque_n_m": first.torque,
+                              "omega_measured_rad_s": first.omega_measured,
+                              "omega_simulated_rad_s": first.omega_simulated}), out, "rig_fig3_2")
+    rig["fig3_2"] = {"inertia_kg_m2": first.inertia, "viscous_drag_n_m_s": first.viscous_drag,
+                     "coulomb_torque_n_m": first.coulomb_torque, "inertia_ci95_kg_m2": first.inertia_ci95,
+                     "viscous_drag_ci95_n_m_s": first.viscous_drag_ci95,
+                     "coulomb_torque_ci95_n_m": first.coulomb_torque_ci95, "residual_rms_rad_s": first.residual_rms,
+                     "n_samples": first.n_samples}
+    items.append(Item(
+        "rig_fig3_2", "Fig. 3-2 (SYNTHETIC record): spindle response fitted by Eq. (9)",
+        "A SYNTHETIC string pull on the spindle with the gearbox disengaged (50 Hz, 0.15 N and 0.05 rad/s sensor "
+        "noise, a hand pull of about 1 s, a coast-down, Coulomb sticking), fitted by least squares on the "
+        "simulated response driven by the measured torque, with no initial guess.",
+        "Table 1 (gearbox disengaged): J = 0.0429 kg m^2, D = 0.026 kg m^2/s, tau_C = 0.18 N m; Fig. 3-2: "
+        "\u201cthe mean squared error for this fit is 1.5134\u201d (fminsearch from x0 = [0.1, 0.15, 0.5]).",
+        f"J = {first.inertia:.5f} \u00b1 {first.inertia_ci95:.5f} kg m^2, D = {first.viscous_drag:.5f} \u00b1 "
+        f"{first.viscous_drag_ci95:.5f} kg m^2/s, tau_C = {first.coulomb_torque:.4f} \u00b1 "
+        f"{first.coulomb_torque_ci95:.4f} N m (truth {truth['inertia_kg_m2']}, {truth['viscous_drag_n_m_s']}, "
+        f"{truth['coulomb_torque_n_m']}); residual RMS {first.residual_rms:.4f} rad/s over {first.n_samples} samples.",
+        "Synthetic: the truth is Table 1's value, so the fit can be checked against it; the thesis's 1.5134 is "
+        "the norm of its residual vector on measured data, not comparable.", figure, data=[data]))
+
+    for cfg in ("low", "high"):
+        s = fits[cfg]
+        for i, r in enumerate(s.runs, 1):
+            data_rows.append({"configuration": cfg, "run": i, "synthetic": True, **{
+                key: getattr(r, name) for name, key in (("inertia", "inertia_kg_m2"),
+                                                        ("viscous_drag", "viscous_drag_n_m_s"),
+                                                        ("coulomb_torque", "coulomb_torque_n_m"))},
+                "inertia_ci95_kg_m2": r.inertia_ci95, "viscous_drag_ci95_n_m_s": r.viscous_drag_ci95,
+                "coulomb_torque_ci95_n_m": r.coulomb_torque_ci95})
+        th = TABLE1_THESIS[cfg]
+        cells = [f"{_LABEL[cfg]}"]
+        for name, fmt in (("inertia", "{:.4f}"), ("viscous_drag", "{:.4f}"), ("coulomb_torque", "{:.3f}")):
+            cells.append(f"{fmt.format(th[name][0])} \u00b1 {fmt.format(th[name][1])}")
+            cells.append(f"{fmt.format(getattr(s, name))} \u00b1 {getattr(s, name + '_ci95'):.2g}")
+        rows.append(cells)
+        rig[f"table1_{cfg}"] = {"n_runs": s.n_runs, "inertia_kg_m2": s.inertia, "viscous_drag_n_m_s": s.viscous_drag,
+                                "coulomb_torque_n_m": s.coulomb_torque, "inertia_ci95_kg_m2": s.inertia_ci95,
+                                "viscous_drag_ci95_n_m_s": s.viscous_drag_ci95,
+                                "coulomb_torque_ci95_n_m": s.coulomb_torque_ci95}
+    fig = fits["high"].plot()
+    figure = _save(fig, out, "rig_table1")
+    data = _csv(pd.DataFrame(data_rows), out, "rig_table1")
+    items.append(Item(
+        "rig_table1", f"Table 1 (SYNTHETIC records): {runs_per_config} identification runs per configuration",
+        "Each configuration's runs fitted one by one; mean \u00b1 95 % CI across runs, t(0.975, N-1) s/sqrt(N), as "
+        "Table 1. The figure shows the gearbox-engaged runs with each run's own 95 % interval.",
+        "Table 1 as printed (mean \u00b1 95 % CI over the thesis's measured runs).",
+        "See the table: thesis | synchrosim on synthetic runs, for J [kg m^2], D [kg m^2/s], tau_C [N m].",
+        "The synthetic runs differ only by sensor noise and the hand's pull, so their spread is far below the "
+        "thesis's, whose runs also differ physically (J \u00b1 0.0184 kg m^2 with the gearbox engaged: the gears' "
+        "position and oil change from run to run).", figure,
+        table_html=_table(["configuration", "J thesis", "J synthetic", "D thesis", "D synthetic", "tau_C thesis",
+                           "tau_C synthetic"], rows), data=[data]))
+
+    # ---- Figs. 4-1 to 4-4
+    for k, (figno, cfg, sync) in enumerate(ENGAGEMENT_CASES):
+        rec = synth_engagement(cfg, sync, seed=seed + 10 + k)
+        v = validate_engagement(rec, sync, cfg)
+        truth = rec.metadata["truth"]
+        t_true = truth["t_sync_s"] - v.force_onset
+        key = f"rig_fig{figno}"
+        fig = v.plot()
+        fig.axes[0].set_title(f"SYNTHETIC record: synchronizer #{sync}, {_LABEL[cfg]}, as thesis Fig. "
+                              f"{figno.replace('_', '-')}", fontsize=10)
+        figure = _save(fig, out, key)
+        data = _csv(pd.DataFrame({"time_s": v.time, "fork_force_n": v.force, "omega_measured_rad_s": v.omega_measured,
+                                  "omega_simulated_rad_s": v.omega_simulated,
+                                  "omega_without_fork_rad_s": v.omega_without_fork,
+                                  "omega_coasting_rad_s": v.omega_coast}), out, key)
+        if not v.synced:
+            raise RuntimeError(f"synthetic engagement {key} did not synchronize within its record")
+        rig[f"fig{figno}"] = {"configuration": cfg, "synchronizer": sync, "t_sync_measured_s": v.t_sync_measured,
+                              "t_sync_simulated_s": v.t_sync_simulated, "t_sync_true_s": t_true,
+                              "sync_time_error_pct": v.sync_time_error_pct,
+                              "fork_torque_effect_pct": v.fork_torque_effect_pct,
+                              "rms_speed_error_rad_s": v.rms_speed_error}
+        thesis = ("\u201cthe synchronization time tends to be slightly overestimated in the simulation \u2026 by up "
+                  "to about 7 %\u201d")
+        if figno == "4_4":
+            thesis += ("; without the fork torque \u201can overestimation of the synchronization time by an extra "
+                       "5 %\u201d")
+        items.append(Item(
+            key, f"Fig. {figno.replace('_', '-')} (SYNTHETIC record): synchronizer #{sync}, {_LABEL[cfg]}",
+            "A SYNTHETIC engagement: the spindle coasting at about 30 rad/s when the fork force rises; the model "
+            "J w' = -tau_s(F) - tau_f(F) - D w - tau_C (Eqs. 4 and 8, Table 2; SEED_NOTES 3) driven by the "
+            "recorded force, against the recorded speed.",
+            thesis,
+            f"t_sync measured {v.t_sync_measured * 1e3:.1f} ms, simulated {v.t_sync_simulated * 1e3:.1f} ms "
+            f"({v.sync_time_error_pct:+.2f} %), true {t_true * 1e3:.1f} ms; without the fork torque "
+            f"{v.fork_torque_effect_pct:+.1f} %; RMS speed error {v.rms_speed_error:.3f} rad/s.",
+            "Synthetic: the record is made with the model's own parameters, so the simulation matches it to "
+            "within the 50 Hz sampling; the thesis's 7 % on measured data reflects the uncertain cone friction. "
+            "The fork torque's share depends on the drag: large with the gearbox engaged, where the thesis "
+            "quotes its 5 %.", figure, data=[data]))
+    if summary is not None:
+        summary["rig"] = rig
+    return items
+
+
+def rig_step(ps, out, summary):
+    """Report step with the signature of :func:`synchrosim.analyses.report.reproduce`'s steps."""
+    return rig_items(out, summary)
+
