@@ -32,7 +32,7 @@ from typing import Optional
 import numpy as np
 
 from ..errors import InputError, ParameterError
-from .identify import white_noise_sd
+from .identify import quiet_noise_sd, white_noise_sd
 from .models import braking_torque_per_force, simulate_engagement, simulate_spindle
 from .records import RigRecord, load_record
 from .synthetic import lathe_synchronizer, rig_configuration
@@ -110,7 +110,7 @@ def force_onset(time, force, fraction=0.05) -> float:
     peak = float(np.max(f))
     if peak <= 0:
         raise InputError("the fork force never rises above zero: no engagement in this record")
-    level = max(fraction * peak, 5.0 * white_noise_sd(f))
+    level = max(fraction * peak, 5.0 * quiet_noise_sd(f))
     i = int(np.argmax(f > level))
     if i == 0:
         return float(t[0])
@@ -344,7 +344,7 @@ def _fit_initial_speed(t, force, cfg, k, w_meas, onset):
     n_head = max(3, int(np.searchsorted(t, onset)))
     n_head = min(n_head, t.size)
     w_ref = float(np.median(w_meas[: min(3, t.size)]))
-    if w_ref <= 0:
+    if w_ref <= max(5.0 * white_noise_sd(w_meas), 0.05 * float(np.max(w_meas))):
         raise InputError("the spindle is at rest at the start of the record: an engagement record starts with "
                          "the spindle turning (was a string-pull record given?)")
     lam = cfg.viscous_drag / cfg.inertia

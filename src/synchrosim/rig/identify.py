@@ -76,16 +76,21 @@ def speed_noise(omega) -> float:
     return white_noise_sd(omega)
 
 
-def torque_noise(torque) -> float:
-    """White-noise level of the input torque, from the quiet parts (slack string, at rest). [N m]
+def quiet_noise_sd(signal) -> float:
+    """White-noise level of a signal that is mostly near zero (a force), from its quiet parts.
 
-    The hand's tremor would inflate an estimate over the pull, so the samples
+    The hand's tremor would inflate an estimate over a pull, so the samples
     used are those below 5 first-guess noise levels and 2 % of the peak.
     """
-    tau = np.asarray(torque, dtype=float)
-    first = white_noise_sd(tau)
-    quiet = np.abs(tau) <= max(5.0 * first, 0.02 * float(np.max(np.abs(tau))))
-    return white_noise_sd(tau, where=quiet)
+    x = np.asarray(signal, dtype=float)
+    first = white_noise_sd(x)
+    quiet = np.abs(x) <= max(5.0 * first, 0.02 * float(np.max(np.abs(x))))
+    return white_noise_sd(x, where=quiet)
+
+
+def torque_noise(torque) -> float:
+    """White-noise level of the input torque (force sensor), :func:`quiet_noise_sd`. [N m]"""
+    return quiet_noise_sd(torque)
 
 
 def _moving_mask(omega, noise):

@@ -227,10 +227,12 @@ def load_record(path, sensor_ratio=None, spindle_diameter=None, *, variable="dat
         ``sensor_angle_rad``], sensor speed).
     sensor_ratio : float, optional
         Sensor-to-spindle diameter ratio the sensor's readings are multiplied
-        by; default 0.3429 (Appendix A). A CSV with the spindle's speed
-        (``omega_rad_s``) takes none. [-]
+        by; default: the ratio a file written by synchrosim names, else
+        0.3429 (Appendix A). A CSV with the spindle's speed (``omega_rad_s``)
+        takes none. [-]
     spindle_diameter : float, optional
-        Diameter the string is wound on; default 0.16002 m (Appendix A). [m]
+        Diameter the string is wound on; default: as the file names it, else
+        0.16002 m (Appendix A). [m]
     variable : str
         Name of the matrix in a MAT file (the thesis's code uses ``data``).
 
@@ -267,6 +269,10 @@ def _defaults(sensor_ratio, spindle_diameter):
     return float(sensor_ratio), float(spindle_diameter)
 
 
+def _positive(x) -> bool:
+    return isinstance(x, (int, float)) and not isinstance(x, bool) and x > 0 and np.isfinite(x)
+
+
 def _load_mat(path: Path, sensor_ratio, spindle_diameter, variable) -> RigRecord:
     import scipy.io
 
@@ -299,6 +305,11 @@ def _load_mat(path: Path, sensor_ratio, spindle_diameter, variable) -> RigRecord
             meta = json.loads(str(np.asarray(mat[_MAT_META]).ravel()[0]))
         except (ValueError, IndexError, TypeError):
             meta = {}
+    # a file written by synchrosim names the factors it was written with
+    if sensor_ratio is None and _positive(meta.get("sensor_ratio")):
+        sensor_ratio = float(meta["sensor_ratio"])
+    if spindle_diameter is None and _positive(meta.get("spindle_diameter_m")):
+        spindle_diameter = float(meta["spindle_diameter_m"])
     ratio, dia = _defaults(sensor_ratio, spindle_diameter)
     t = data[:, 0]
     return RigRecord(time_s=t - t[0], force_n=data[:, 1], omega_rad_s=spindle_speed(data[:, 3], ratio),
@@ -357,6 +368,8 @@ def _load_csv(path: Path, sensor_ratio, spindle_diameter) -> RigRecord:
         cols[c] = values.to_numpy(dtype=float)
     _validate_columns(f"record '{path}'", cols)
     meta = _csv_metadata(path)
+    if spindle_diameter is None and _positive(meta.get("spindle_diameter_m")):
+        spindle_diameter = float(meta["spindle_diameter_m"])
     if sensor:
         ratio = _defaults(sensor_ratio, 1.0)[0]
     else:
