@@ -365,3 +365,97 @@ def test_server_command_is_local_and_quiet():
     opts = dict(zip(cmd[5::2], cmd[6::2]))
     assert opts["--server.address"] == "127.0.0.1" and opts["--server.port"] == "8601"
     assert opts["--server.headless"] == "true" and opts["--browser.gatherUsageStats"] == "false"
+
+
+# --------------------------------------------------------------------------- Rig page
+
+def _ident_table_matches(frame, ident):
+    for (name, _, _, _), (_, row) in zip(logic.RIG_PARAMETERS, frame.iterrows()):
+        assert row["estimate"] == pytest.approx(getattr(ident, name), rel=1e-12)
+        assert row["± 95 %"] == pytest.approx(getattr(ident, name + "_ci95"), rel=1e-12)
+        lo, hi = ident.interval(name)
+        assert row["95 % low"] == pytest.approx(lo, rel=1e-12) and row["95 % high"] == pytest.approx(hi, rel=1e-12)
+
+
+def test_rig_page_identifies_a_synthetic_record():
+    rig = _RigAPI
+
+    at = app("rig")
+    assert at.warning and "SYNTHETIC" in at.warning[0].value
+    ident = rig.identify(rig.synth_pull("low", seed=1))
+    _ident_table_matches(at.dataframe[0].value, ident)
+    assert metric(at, "Residual RMS") == f"{ident.residual_rms:.3g}"
+    assert at.dataframe[0].value["inside 95 %"].all()     # the truth is known for a synthetic record
+    assert len(at.get("image")) == 1
+    at.selectbox(key="rig_config").set_value("high").run()
+    ident = rig.identify(rig.synth_pull("high", seed=1))
+    _ident_table_matches(at.dataframe[0].value, ident)
+
+
+@pytest.mark.parametrize("fmt", ["mat", "csv"])
+def test_rig_page_identifies_an_uploaded_record(fmt, tmp_path):
+    rig = _RigAPI
+
+    path = tmp_path / f"run.{fmt}"
+    rig.write_record(rig.synth_pull("high", seed=4), path)
+    at = app("rig")
+    at.radio(key="rig_source").set_value("Upload a record").run()
+    assert at.info and "Upload a rig record" in at.info[0].value
+    at.file_uploader(key="rig_file").set_value((path.name, path.read_bytes(), "application/octet-stream")).run()
+    assert not at.exception and not at.error
+    ident = rig.identify(rig.load_record(path))
+    _ident_table_matches(at.dataframe[0].value, ident)
+    assert f"run.{fmt} [SYNTHETIC]" in markdown_text(at)
+
+
+def test_rig_page_geometry_applies_to_mat_records(tmp_path):
+    rig = _RigAPI
+
+    path = tmp_path / "run.mat"
+    rig.write_record(rig.synth_pull("low", seed=2), path)
+    at = app("rig")
+    at.radio(key="rig_source").set_value("Upload a record").run()
+    at.file_uploader(key="rig_file").set_value((path.name, path.read_bytes(), "application/octet-stream")).run()
+    at.number_input(key="rig_dia").set_value(150.0).run()
+    ident = rig.identify(rig.load_record(path, spindle_diameter=0.150))
+    _ident_table_matches(at.dataframe[0].value, ident)
+
+
+@pytest.mark.parametrize("name, data, message", [
+    ("run.csv", b"time_s,force_n\n0,1\n", "lacks column(s) omega_rad_s"),
+    ("run.mat", b"not a mat file at all", "is not a readable MAT file"),
+    ("run.csv", b"", "is empty"),
+])
+def test_bad_rig_records_show_their_errors(name, data, message):
+    at = app("rig")
+    at.radio(key="rig_source").set_value("Upload a record").run()
+    at.file_uploader(key="rig_file").set_value((name, data, "application/octet-stream")).run()
+    assert not at.exception
+    assert at.error and message in at.error[0].value
+    assert "synchrosim-upload-" not in at.error[0].value
+    with pytest.raises(InputError, match=message.replace("(", r"\(").replace(")", r"\)").replace(".", r"\.")):
+        logic.load_uploaded_record(name, data)
+
+
+def test_rig_upload_file_type_is_checked():
+    # the uploader itself refuses other types; the logic checks again
+    with pytest.raises(InputError, match="unknown file type '.txt'"):
+        logic.load_uploaded_record("run.txt", b"1,2,3")
+
+
+def test_rig_upload_is_bounded():
+    with pytest.raises(InputError, match="at most 8 MB"):
+        logic.load_uploaded_record("big.csv", b"0" * (logic.MAX_RECORD_UPLOAD_BYTES + 1))
+
+
+class _RigAPI:
+    """The rig functions from their modules (``synchrosim.rig.identify`` is also a submodule's name)."""
+
+    from synchrosim.rig.identify import identify
+    from synchrosim.rig.records import load_record, write_record
+    from synchrosim.rig.synthetic import synth_pull
+
+    identify = staticmethod(identify)
+    load_record = staticmethod(load_record)
+    write_record = staticmethod(write_record)
+    synth_pull = staticmethod(synth_pull)

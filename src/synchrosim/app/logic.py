@@ -574,3 +574,132 @@ def load_uploaded_params(filename: str, data: bytes) -> ParameterSet:
         except ParameterError as e:
             raise ParameterError(str(e).replace(str(path), filename)) from None
     return ps
+
+
+# --------------------------------------------------------------------------- rig page
+
+#: Largest rig record accepted by upload. [bytes] (a 50 Hz run of a minute is ~150 kB)
+MAX_RECORD_UPLOAD_BYTES = 8 * 1024 * 1024
+RECORD_TYPES = ("mat", "csv")
+
+
+def rig_geometry_defaults() -> tuple:
+    """(sensor ratio [-], spindle diameter [mm]) of the thesis's lathe (Appendix A)."""
+    from ..rig.records import default_rig_geometry
+
+    ratio, dia = default_rig_geometry()
+    return float(ratio), _round(float(dia) * 1e3)
+
+
+def load_uploaded_record(filename: str, data: bytes, sensor_ratio=None, spindle_diameter_mm=None):
+    """Validate an uploaded MAT or CSV rig record and load it with :func:`synchrosim.rig.load_record`.
+
+    ``sensor_ratio`` [-] applies to the sensor's readings (MAT files, CSV
+    columns ``sensor_*``); ``spindle_diameter_mm`` [mm] to the string torque.
+    Raises InputError with the library's message, naming the uploaded file.
+    """
+    import dataclasses
+
+    from ..rig.records import load_record
+
+    suffix = Path(filename).suffix.lower().lstrip(".")
+    if suffix not in RECORD_TYPES:
+        raise InputError(f"record '{filename}': unknown file type '.{suffix}'; use .mat (thesis layout "
+                         f"[time force angle omega]) or .csv (columns time_s, force_n, omega_rad_s)")
+    if len(data) > MAX_RECORD_UPLOAD_BYTES:
+        raise InputError(f"record '{filename}' is {len(data):,} bytes; the explorer accepts at most "
+                         f"{MAX_RECORD_UPLOAD_BYTES // 1024 ** 2} MB")
+    if not data:
+        raise InputError(f"record '{filename}' is empty")
+    dia = None if spindle_diameter_mm is None else float(spindle_diameter_mm) * 1e-3
+    stem = "".join(ch if ch.isalnum() or ch in "-_." else "_" for ch in Path(filename).stem)[:64] or "record"
+    with tempfile.TemporaryDirectory(prefix="synchrosim-upload-") as tmp:
+        path = Path(tmp) / f"{stem}.{suffix}"
+        path.write_bytes(data)
+        try:
+            if suffix == "mat":
+                record = load_record(path, sensor_ratio=sensor_ratio, spindle_diameter=dia)
+            else:  # a CSV of the spindle's speed takes no sensor ratio; one of the sensor's does
+                record = load_record(path, spindle_diameter=dia)
+                if sensor_ratio is not None and record.sensor_ratio != 1.0:
+                    record = record.with_geometry(sensor_ratio=sensor_ratio)
+        except SynchrosimError as e:
+            raise type(e)(str(e).replace(str(path), filename)) from None
+    return dataclasses.replace(record, source=filename)
+
+
+def synthetic_record(config: str = "low", seed: int = 0):
+    """A SYNTHETIC string-pull record of the lathe (:func:`synchrosim.rig.synth_pull`), known truth."""
+    from ..rig.synthetic import synth_pull
+    from ..rig.synthetic import synthetic_file_name
+
+    import dataclasses
+
+    rec = synth_pull(config, seed=int(seed))
+    return dataclasses.replace(rec, source=synthetic_file_name("pull", config, 1, int(seed), "csv"))
+
+
+def record_file(record, fmt: str = "csv") -> bytes:
+    """The record as a file (:func:`synchrosim.rig.write_record`), e.g. to download and upload again."""
+    from ..rig.records import write_record
+
+    with tempfile.TemporaryDirectory(prefix="synchrosim-record-") as tmp:
+        path = Path(tmp) / f"record.{fmt}"
+        write_record(record, path)
+        return path.read_bytes()
+
+
+def identify_record(record):
+    """Identify J, D and tau_C (Eq. 9) with :func:`synchrosim.rig.identify`."""
+    from ..rig.identify import identify
+
+    return identify(record)
+
+
+#: (attribute, label, symbol, unit) of the identified parameters, in the units of Table 1.
+RIG_PARAMETERS = (("inertia", "Spindle inertia", "J_spdl", "kg·m²"),
+                  ("viscous_drag", "Viscous drag coefficient", "D_spdl", "kg·m²/s"),
+                  ("coulomb_torque", "Coulomb torque", "τ_C,spdl", "N·m"))
+
+
+def identification_frame(ident):
+    """Estimates with standard errors and 95 % intervals (and the truth of a synthetic record)."""
+    import pandas as pd
+
+    rec = ident.record
+    truth = rec.metadata.get("truth", {}) if rec is not None and rec.synthetic else {}
+    keys = {"inertia": "inertia_kg_m2", "viscous_drag": "viscous_drag_n_m_s", "coulomb_torque": "coulomb_torque_n_m"}
+    rows = []
+    for name, label, sym, unit in RIG_PARAMETERS:
+        est, hw, se = getattr(ident, name), getattr(ident, name + "_ci95"), getattr(ident, name + "_se")
+        lo, hi = ident.interval(name)
+        row = {"parameter": f"{label} {sym}", "estimate": est, "± 95 %": hw, "95 % low": lo, "95 % high": hi,
+               "std. error": se, "unit": unit}
+        if truth:
+            t = truth.get(keys[name])
+            row["true (synthetic)"] = t
+            row["inside 95 %"] = None if t is None else bool(lo <= t <= hi)
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def identification_png(ident, dpi: int = 100) -> bytes:
+    """The library's fit plot (``Identification.plot``, as thesis Fig. 3-2) as PNG bytes."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig = ident.plot()
+    try:
+        return _png(fig, dpi)
+    finally:
+        plt.close(fig)
+
+
+def record_summary(record) -> dict:
+    return {"name": record.label, "samples": record.n_samples, "duration_s": record.duration_s,
+            "sample_rate_hz": record.sample_rate_hz, "kind": record.kind, "synthetic": bool(record.synthetic),
+            "sensor_ratio": record.sensor_ratio, "spindle_diameter_mm": record.spindle_diameter * 1e3,
+            "peak_force_n": float(np.max(np.abs(record.force_n))),
+            "peak_speed_rad_s": float(np.max(np.abs(record.omega_rad_s)))}
