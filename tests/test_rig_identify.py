@@ -197,6 +197,13 @@ def test_spindle_that_never_turns():
         identify(rec)
 
 
+def test_reversed_speed_sign_is_named():
+    rec = synth_pull("low", seed=0)
+    flipped = record_from_arrays(rec.time_s, rec.force_n, -rec.omega_rad_s)
+    with pytest.raises(InputError, match="turns backwards against the pull"):
+        identify(flipped)
+
+
 def test_zero_force():
     t = np.linspace(0, 2, 100)
     with pytest.raises(InputError, match="force is zero throughout"):

@@ -286,7 +286,7 @@ class Identification:
             lines.append(f"  {name:<16}{est:>12.5g} +- {hw:<10.3g} {unit:<7} (s.e. {se:.3g})")
         return "\n".join(lines)
 
-    def plot(self, path=None, ax=None):
+    def plot(self, path=None):
         """Measured and simulated speed with the input torque, as thesis Fig. 3-2.
 
         Returns the figure; with ``path`` it is written atomically.
@@ -370,7 +370,7 @@ def _initial_speed_mode(record: RigRecord, initial_speed, noise: float):
     if initial_speed == "auto":
         head = w[: min(5, w.size)]
         w0 = float(np.median(head))
-        if abs(w0) <= 3.0 * noise + 1e-12 or (record.torque_nm[0] != 0 and abs(w0) <= 5.0 * noise):
+        if abs(w0) <= 3.0 * noise + 1e-12:          # at rest within the noise: sticks at 0
             return 0.0, 0.0
         return None, float(head[0])
     if initial_speed == "fit":
@@ -439,7 +439,7 @@ def identify(record, initial=None, *, initial_speed="auto", sensor_ratio=None, s
     import time as _time
 
     from scipy.optimize import least_squares
-    from scipy.stats import t as student_t
+    from scipy.special import stdtrit  # Student t quantile (lighter than scipy.stats)
 
     t_start = _time.perf_counter()
     if not isinstance(record, RigRecord):
@@ -451,6 +451,10 @@ def identify(record, initial=None, *, initial_speed="auto", sensor_ratio=None, s
     peak_tau = float(np.max(np.abs(tau)))
     if peak_tau <= 0:
         raise InputError(f"record '{record.label}': the force is zero throughout; nothing drives the spindle")
+    if float(np.max(tau)) >= -float(np.min(tau)) and -float(np.min(w_meas)) > 2.0 * max(float(np.max(w_meas)), 0.0) \
+            and -float(np.min(w_meas)) > 10.0 * noise:
+        raise InputError(f"record '{record.label}': the spindle turns backwards against the pull (omega down to "
+                         f"{float(np.min(w_meas)):.3g} rad/s); is the speed sensor's sign reversed?")
     if initial is None:
         start = initial_estimate(record)
         source = "data"
@@ -499,7 +503,7 @@ def identify(record, initial=None, *, initial_speed="auto", sensor_ratio=None, s
     se = np.sqrt(np.maximum(np.diag(cov)[:3], 0.0))
     with np.errstate(invalid="ignore", divide="ignore"):
         corr = cov[:3, :3] / np.outer(se, se)
-    tq = float(student_t.ppf(0.975, dof))
+    tq = float(stdtrit(dof, 0.975))
     w_sim = model(x)
     return Identification(
         inertia=float(theta[0]), viscous_drag=float(theta[1]), coulomb_torque=float(theta[2]),
@@ -531,7 +535,7 @@ def identify_runs(records, initial=None, **kwargs) -> RunsSummary:
     :func:`identify`. With a single run the summary's half-widths are that
     run's own 95 % interval.
     """
-    from scipy.stats import t as student_t
+    from scipy.special import stdtrit  # Student t quantile (lighter than scipy.stats)
 
     records = list(records)
     if not records:
@@ -541,7 +545,7 @@ def identify_runs(records, initial=None, **kwargs) -> RunsSummary:
     mean = est.mean(axis=0)
     if len(fits) >= 2:
         sd = est.std(axis=0, ddof=1)
-        hw = float(student_t.ppf(0.975, len(fits) - 1)) * sd / math.sqrt(len(fits))
+        hw = float(stdtrit(len(fits) - 1, 0.975)) * sd / math.sqrt(len(fits))
         method = f"t-distribution over the {len(fits)} run means, t(0.975, {len(fits) - 1}) s / sqrt(N)"
     else:
         sd = np.full(3, math.nan)

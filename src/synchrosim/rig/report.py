@@ -96,7 +96,8 @@ def rig_items(out_dir, summary=None, *, runs_per_config=8, seed=2016) -> list:
         f"J = {first.inertia:.5f} \u00b1 {first.inertia_ci95:.5f} kg m^2, D = {first.viscous_drag:.5f} \u00b1 "
         f"{first.viscous_drag_ci95:.5f} kg m^2/s, tau_C = {first.coulomb_torque:.4f} \u00b1 "
         f"{first.coulomb_torque_ci95:.4f} N m (truth {truth['inertia_kg_m2']}, {truth['viscous_drag_n_m_s']}, "
-        f"{truth['coulomb_torque_n_m']}); residual RMS {first.residual_rms:.4f} rad/s over {first.n_samples} samples.",
+        f"{truth['coulomb_torque_n_m']}); residual RMS {first.residual_rms:.4f} rad/s over {first.n_samples} samples "
+        f"(residual norm, Appendix A's sumSquares, {first.residual_rms * first.n_samples ** 0.5:.3f} rad/s).",
         "Synthetic: the truth is Table 1's value, so the fit can be checked against it; the thesis's 1.5134 is "
         "the norm of its residual vector on measured data, not comparable.", figure, data=[data]))
 
@@ -129,8 +130,8 @@ def rig_items(out_dir, summary=None, *, runs_per_config=8, seed=2016) -> list:
         "Table 1 as printed (mean \u00b1 95 % CI over the thesis's measured runs).",
         "See the table: thesis | synchrosim on synthetic runs, for J [kg m^2], D [kg m^2/s], tau_C [N m].",
         "The synthetic runs differ only by sensor noise and the hand's pull, so their spread is far below the "
-        "thesis's, whose runs also differ physically (J \u00b1 0.0184 kg m^2 with the gearbox engaged: the gears' "
-        "position and oil change from run to run).", figure,
+        "thesis's measured runs, which also differ physically from run to run (J \u00b1 0.0184 kg m^2 with the "
+        "gearbox engaged).", figure,
         table_html=_table(["configuration", "J thesis", "J synthetic", "D thesis", "D synthetic", "tau_C thesis",
                            "tau_C synthetic"], rows), data=[data]))
 
