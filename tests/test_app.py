@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import io
 import json
+import re
 import subprocess
 import sys
 
@@ -42,8 +43,13 @@ def ms(result):
     return f"{result.t_sync * 1e3:.3f}"
 
 
+def plain(text):
+    """Markdown source as shown: the page escapes the special characters of file names and messages."""
+    return re.sub(r"\\(.)", r"\1", text)
+
+
 def markdown_text(at):
-    return "\n".join(m.value for m in at.markdown)
+    return plain("\n".join(m.value for m in at.markdown))
 
 
 # --------------------------------------------------------------------------- Shift page
@@ -127,7 +133,7 @@ def test_invalid_shift_shows_the_library_message():
     at = app()
     at.selectbox(key="in_shift_to").set_value(1).run()
     assert not at.exception
-    assert at.error and "shift_from = shift_to = 1" in at.error[0].value
+    assert at.error and "shift_from = shift_to = 1" in plain(at.error[0].value)
     assert not at.metric
 
 
@@ -154,7 +160,7 @@ def test_downshift():
     at.slider(key="in_delta_rpm").set_value(100.0).run()
     r = synchrosim.simulate_shift(3, 2, engine_rpm=2000, delta_rpm=100, fork_force_n=1500, traces=False)
     assert metric(at, "Sync time") == ms(r)
-    assert "downshift 3→2" in at.caption[0].value
+    assert "downshift 3→2" in plain(at.caption[0].value)
 
 
 def test_reset_button_restores_the_parameter_set():
@@ -220,8 +226,8 @@ def test_sweep_bound_is_clear():
     at = app("sweep")
     at.number_input(key="sw1_fork_force_n_count").set_value(1000).run()
     at.number_input(key="sw2_delta_rpm_count").set_value(1000).run()
-    assert at.error and "1,000,000 points requested" in at.error[0].value
-    assert "at most 20,000" in at.error[0].value
+    assert at.error and "1,000,000 points requested" in plain(at.error[0].value)
+    assert "at most 20,000" in plain(at.error[0].value)
     assert at.button(key="sw_run").disabled
     with pytest.raises(InputError, match="at most 20,000 points"):
         logic.run_sweep(synchrosim.load_params(), {}, [("fork_force_n", 0, 1, 1000), ("delta_rpm", 0, 1, 1000)])
@@ -280,13 +286,13 @@ def test_parameter_upload_is_used_on_every_page():
     at = app("check")
     at.file_uploader(key="param_file").set_value(("my_car.toml", GOOD_FILE, "application/toml")).run()
     assert not at.exception
-    assert at.success and "my_car.toml" in at.success[0].value
+    assert at.success and "my_car.toml" in plain(at.success[0].value)
     ps = logic.load_uploaded_params("my_car.toml", GOOD_FILE)
     checks = synchrosim.design_checks(ps)
     matrix = at.dataframe[0].value
     for c in checks:
         assert matrix.loc[c.shift, logic.CHECK_LABELS[c.name]] == c.status
-    assert "my_car" in at.caption[0].value and "uploaded file my_car.toml" in at.caption[0].value
+    assert "my_car" in plain(at.caption[0].value) and "uploaded file my_car.toml" in plain(at.caption[0].value)
     # the same session's Shift page now starts from the uploaded set
     r = synchrosim.simulate_shift(params=ps, traces=False)
     out = logic.run_shift(at.session_state["ps"], at.session_state["values"])
@@ -305,8 +311,8 @@ def test_bad_parameter_files_show_their_errors(data, message):
     at = app("check")
     at.file_uploader(key="param_file").set_value(("bad.toml", data, "application/toml")).run()
     assert not at.exception
-    assert at.error and message in at.error[0].value and "bad.toml" in at.error[0].value
-    assert "antonini2016" in at.caption[0].value     # the set in use did not change
+    assert at.error and message in plain(at.error[0].value) and "bad.toml" in plain(at.error[0].value)
+    assert "antonini2016" in plain(at.caption[0].value)     # the set in use did not change
     with pytest.raises(ParameterError, match=message.replace("(", r"\(").replace(")", r"\)")):
         logic.load_uploaded_params("bad.toml", data)
 
@@ -381,7 +387,7 @@ def test_rig_page_identifies_a_synthetic_record():
     rig = _RigAPI
 
     at = app("rig")
-    assert at.warning and "SYNTHETIC" in at.warning[0].value
+    assert at.warning and "SYNTHETIC" in plain(at.warning[0].value)
     ident = rig.identify(rig.synth_pull("low", seed=1))
     _ident_table_matches(at.dataframe[0].value, ident)
     assert metric(at, "Residual RMS") == f"{ident.residual_rms:.3g}"
@@ -400,7 +406,7 @@ def test_rig_page_identifies_an_uploaded_record(fmt, tmp_path):
     rig.write_record(rig.synth_pull("high", seed=4), path)
     at = app("rig")
     at.radio(key="rig_source").set_value("Upload a record").run()
-    assert at.info and "Upload a rig record" in at.info[0].value
+    assert at.info and "Upload a rig record" in plain(at.info[0].value)
     at.file_uploader(key="rig_file").set_value((path.name, path.read_bytes(), "application/octet-stream")).run()
     assert not at.exception and not at.error
     ident = rig.identify(rig.load_record(path))
@@ -431,8 +437,8 @@ def test_bad_rig_records_show_their_errors(name, data, message):
     at.radio(key="rig_source").set_value("Upload a record").run()
     at.file_uploader(key="rig_file").set_value((name, data, "application/octet-stream")).run()
     assert not at.exception
-    assert at.error and message in at.error[0].value
-    assert "synchrosim-upload-" not in at.error[0].value
+    assert at.error and message in plain(at.error[0].value)
+    assert "synchrosim-upload-" not in plain(at.error[0].value)
     with pytest.raises(InputError, match=message.replace("(", r"\(").replace(")", r"\)").replace(".", r"\.")):
         logic.load_uploaded_record(name, data)
 
@@ -459,3 +465,14 @@ class _RigAPI:
     load_record = staticmethod(load_record)
     write_record = staticmethod(write_record)
     synth_pull = staticmethod(synth_pull)
+
+
+def test_file_names_and_messages_are_shown_literally():
+    """A file name or key written as Markdown (a link, a colour directive) is not rendered as one."""
+    at = app("check")
+    name = "[see](http://example.invalid) :red[x].toml"
+    at.file_uploader(key="param_file").set_value((name, b"base = \"antonini2016\"\n[vehicle]\n\"**bold**\" = 1\n",
+                                                  "application/toml")).run()
+    raw = at.error[0].value
+    assert "\\[see\\]\\(http\\:" in raw and "\\:red\\[x\\]" in raw and "\\*\\*bold\\*\\*" in raw
+    assert "unknown key 'vehicle.**bold**'" in plain(raw)

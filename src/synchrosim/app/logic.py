@@ -241,7 +241,8 @@ def shift_figure_png(result, dpi: int = 110) -> bytes:
     """Both speed traces (as thesis Fig. 5-4), drawn by ``ShiftResult.plot``, as PNG bytes."""
     from matplotlib.figure import Figure
 
-    fig = Figure(figsize=(8.4, 3.5), layout="constrained")
+    fig = Figure(figsize=(8.4, 3.5))
+    fig.subplots_adjust(left=0.075, right=0.985, top=0.91, bottom=0.135)  # fixed: constrained layout costs ~40 %
     ax = fig.add_subplot()
     result.plot(ax=ax)
     return _png(fig, dpi)
