@@ -105,7 +105,9 @@ def test_identify_with_factors_and_initial(pulls, capsys):
     rc, out, err = call(capsys, "rig", "identify", mat, "--json", "--initial", 0.1, 0.15, 0.5)
     assert rc == 0, err
     run = json.loads(out)["runs"][0]
-    assert run["start_source"] == "user"
+    assert run["start_source"] == "user" and run["interpolation"] == "fourth-order"
+    rc, out_lin, _ = call(capsys, "rig", "identify", mat, "--json", "--interpolation", "linear")
+    assert json.loads(out_lin)["runs"][0]["interpolation"] == "linear"
     rc, out2, _ = call(capsys, "rig", "identify", mat, "--json", "--sensor-ratio", 0.3429 * 2,
                        "--spindle-diameter", 0.16002)
     run2 = json.loads(out2)["runs"][0]

@@ -56,12 +56,23 @@ def test_half_widths_are_t_quantiles_of_the_standard_errors():
 
 
 def test_exact_data_are_fitted_exactly():
-    # no noise, force linear between samples (oversample 1): Eq. (9) is integrated exactly
+    # no noise, force linear between samples (oversample 1): Eq. (9) with Appendix A's linear input is exact
     rec = synth_pull("high", seed=5, force_noise_n=0, speed_noise_rad_s=0, oversample=1, force_resolution_n=0,
                      sensor_speed_resolution_rad_s=0)
-    fit = identify(rec)
+    fit = identify(rec, interpolation="linear")
     assert np.allclose(fit.estimates, TABLE1["high"], rtol=1e-6)
     assert fit.residual_rms < 1e-7
+
+
+def test_fourth_order_input_removes_the_bias_of_a_force_varying_within_samples():
+    # at 20 Hz the hand's tremor varies within a sample interval: linear interpolation biases J low
+    lin, fourth = [], []
+    for seed in range(8):
+        rec = synth_pull("high", seed=40 + seed, sample_rate_hz=20.0)
+        lin.append(identify(rec, interpolation="linear").inertia / 0.0895 - 1)
+        fourth.append(identify(rec).inertia / 0.0895 - 1)
+    assert np.mean(lin) < -0.003                       # about -0.5 %
+    assert abs(np.mean(fourth)) < 0.3 * abs(np.mean(lin))
 
 
 def test_intervals_cover_the_truth_about_95_percent():
@@ -102,7 +113,7 @@ def test_start_with_coulomb_torque_above_the_pull_is_lowered():
     # tau_C = 50 N m would keep the spindle at rest (no gradient); the start is lowered below the pull
     rec = synth_pull("low", seed=10)
     fit = identify(rec, initial=(0.04, 0.03, 50.0))
-    assert fit.start[2] <= 0.5 * np.max(rec.torque_nm)
+    assert fit.start[2] <= 0.55 * np.max(rec.torque_nm)
     assert np.allclose(fit.estimates, identify(rec).estimates, rtol=1e-5)
 
 

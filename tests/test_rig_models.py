@@ -238,3 +238,23 @@ def test_noise_gain_map_equals_the_finite_difference_jacobian():
     assert _gain_frobenius2(a, c0, c1) == pytest.approx(float((G ** 2).sum()), rel=1e-5)
     # while the spindle sticks a small torque perturbation changes nothing
     assert np.all(G[t < 0.3] == 0.0)
+
+
+def test_between_samples_is_fourth_order_and_its_transpose():
+    from synchrosim.rig.models import _between_samples_transpose, between_samples
+
+    # interval means of a cubic: exact after the correction (the trapezoid rule is off by h^2 F''/12)
+    t = np.linspace(0.0, 2.0, 21)
+    f = t ** 3 - t
+    g = between_samples(f, t)
+    exact = np.diff(t ** 4 / 4 - t ** 2 / 2) / np.diff(t)
+    assert np.allclose(((g[1:] + g[:-1]) / 2)[1:-1], exact[1:-1], atol=1e-12)
+    assert not np.allclose(((f[1:] + f[:-1]) / 2)[1:-1], exact[1:-1], atol=1e-4)
+    # lines unchanged; uneven sampling left alone
+    assert np.allclose(between_samples(3 * t + 1, t), 3 * t + 1)
+    uneven = np.concatenate([t[:10], t[10:] + 0.05])
+    assert np.array_equal(between_samples(f, uneven), f)
+    n = 7
+    M = np.column_stack([between_samples(np.eye(n)[:, j]) for j in range(n)])
+    y = np.random.default_rng(2).standard_normal((n, 2))
+    assert np.allclose(_between_samples_transpose(y), M.T @ y)

@@ -51,6 +51,9 @@ def add_rig_parser(subparsers) -> None:
     p.add_argument("--covariance", choices=("propagated", "white"), default="propagated",
                    help="standard errors: 'propagated' (speed noise plus the force-sensor noise driving the "
                         "model; default) or 'white' (s^2 (J^T J)^-1)")
+    p.add_argument("--interpolation", choices=("fourth-order", "linear"), default="fourth-order",
+                   help="input torque between samples: 'fourth-order' (default; the samples corrected by a twelfth of "
+                        "their second difference) or 'linear' (Appendix A's interp1)")
     p.add_argument("--plot", metavar="DIR", help="write each run's fit (as Fig. 3-2) and the runs summary into DIR")
     p.add_argument("--json", action="store_true",
                    help='print {"runs": [...], "summary": {...}} as JSON (SI units in the key names)')
@@ -128,7 +131,7 @@ def _cmd_identify(args) -> int:
                    for (n, u), v in zip(names, args.initial)]
     records = [load_record(r, sensor_ratio=args.sensor_ratio, spindle_diameter=args.spindle_diameter)
                for r in args.runs]
-    summary = identify_runs(records, initial=initial, covariance=args.covariance)
+    summary = identify_runs(records, initial=initial, covariance=args.covariance, interpolation=args.interpolation)
     plots = []
     if args.plot:
         out = Path(args.plot)

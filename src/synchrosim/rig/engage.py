@@ -33,7 +33,7 @@ import numpy as np
 
 from ..errors import InputError, ParameterError
 from .identify import quiet_noise_sd, white_noise_sd
-from .models import braking_torque_per_force, simulate_engagement, simulate_spindle
+from .models import between_samples, braking_torque_per_force, simulate_engagement, simulate_spindle
 from .records import RigRecord, load_record
 from .synthetic import lathe_synchronizer, rig_configuration
 
@@ -358,7 +358,7 @@ def _fit_initial_speed(t, force, cfg, k, w_meas, onset):
 
 
 def validate_engagement(record, synchronizer=1, config="low", *, lathe=None, sensor_ratio=None,
-                        onset_fraction=0.05) -> EngagementValidation:
+                        onset_fraction=0.05, interpolation="linear") -> EngagementValidation:
     """Simulate the spindle braking from the measured fork force and compare with the measured speed.
 
     Parameters
@@ -376,6 +376,11 @@ def validate_engagement(record, synchronizer=1, config="low", *, lathe=None, sen
         Only when ``record`` is a path. [-]
     onset_fraction : float
         The force onset is where the force first exceeds this fraction of its peak.
+    interpolation : 'linear' or 'fourth-order'
+        The fork force between samples: linear through the samples (default,
+        as Appendix B's ``interp1``) or :func:`~synchrosim.rig.models.between_samples`.
+        Unlike the identification, the synchronization time gains nothing
+        from the correction (it overshoots at the force's sharp onset).
 
     Returns
     -------
@@ -390,12 +395,15 @@ def validate_engagement(record, synchronizer=1, config="low", *, lathe=None, sen
     lathe = lathe or load_lathe()
     syn = lathe_synchronizer(synchronizer, lathe)
     cfg = load_rig_configuration(config, lathe)
-    t, f, w_meas = record.time_s, record.force_n, record.omega_rad_s
+    if interpolation not in ("fourth-order", "linear"):
+        raise InputError(f"interpolation = {interpolation!r}; choose 'fourth-order' or 'linear'")
+    t, f_measured, w_meas = record.time_s, record.force_n, record.omega_rad_s
+    f = between_samples(f_measured, t) if interpolation == "fourth-order" else f_measured
     k_cone = float(braking_torque_per_force(syn.mu_cone, syn.cone_radius, syn.cone_angle, syn.n_cones,
                                             syn.mu_fork, syn.sleeve_radius, include_fork=False))
     k_all = float(braking_torque_per_force(syn.mu_cone, syn.cone_radius, syn.cone_angle, syn.n_cones,
                                            syn.mu_fork, syn.sleeve_radius))
-    onset = force_onset(t, f, onset_fraction)
+    onset = force_onset(t, f_measured, onset_fraction)
     w0 = _fit_initial_speed(t, f, cfg, k_all, w_meas, onset)
     w_sim, ts = simulate_engagement(t, f, cfg.inertia, cfg.viscous_drag, cfg.coulomb_torque, k_all, w0)
     w_nf, ts_nf = simulate_engagement(t, f, cfg.inertia, cfg.viscous_drag, cfg.coulomb_torque, k_cone, w0)
@@ -424,4 +432,4 @@ def validate_engagement(record, synchronizer=1, config="low", *, lathe=None, sen
         force_onset=onset, initial_speed=float(w0), cone_torque_per_force=k_cone,
         fork_torque_per_force=k_all - k_cone, configuration=cfg, synchronizer=syn, synchronizer_name=sync_name,
         configuration_name=cfg_name, sync_detection=how, record=record, time=t, omega_measured=w_meas, omega_simulated=w_sim,
-        omega_without_fork=w_nf, omega_coast=w_coast, force=f)
+        omega_without_fork=w_nf, omega_coast=w_coast, force=f_measured)

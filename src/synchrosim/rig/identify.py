@@ -38,7 +38,7 @@ from typing import Optional
 import numpy as np
 
 from ..errors import InputError, check_scalar
-from .models import simulate_spindle
+from .models import _between_samples_transpose, between_samples, evenly_sampled, simulate_spindle
 from .records import RigRecord, load_record
 
 __all__ = ["identify", "identify_runs", "Identification", "RunsSummary", "initial_estimate", "PARAMETERS"]
@@ -103,16 +103,18 @@ def _cumtrapz(y, t):
     return np.concatenate([[0.0], np.cumsum(0.5 * (y[1:] + y[:-1]) * np.diff(t))])
 
 
-def initial_estimate(record: RigRecord, window_s: float = 0.2) -> np.ndarray:
+def initial_estimate(record: RigRecord, window_s: float = 0.2, torque=None) -> np.ndarray:
     """(J, D, tau_C) from Eq. (9) integrated over windows of the moving record, by NNLS. SI.
 
     Windows of ``window_s`` (at least 3 samples) lie wholly inside stretches where
     the spindle turns one way; each gives one linear equation
-    ``J dw + D int w + tau_C int sgn(w) = int tau_in``.
+    ``J dw + D int w + tau_C int sgn(w) = int tau_in``. ``torque`` replaces
+    the record's input torque (e.g. :func:`~synchrosim.rig.models.between_samples` of it). [N m]
     """
     from scipy.optimize import nnls
 
-    t, w, tau = record.time_s, record.omega_rad_s, record.torque_nm
+    t, w = record.time_s, record.omega_rad_s
+    tau = record.torque_nm if torque is None else np.asarray(torque, dtype=float)
     noise = speed_noise(w)
     moving = _moving_mask(w, noise)
     sgn = np.sign(w) * moving
@@ -184,6 +186,8 @@ class Identification:
         into the covariance; 0 with ``covariance='white'``. [N m]
     covariance : str
         ``propagated`` or ``white``.
+    interpolation : str
+        Input torque between samples: ``fourth-order`` or ``linear``.
     start : tuple
         (J, D, tau_C) the fit started from.
     start_source : str
@@ -218,6 +222,7 @@ class Identification:
     speed_noise: float = math.nan
     torque_noise: float = 0.0
     covariance: str = "propagated"
+    interpolation: str = "fourth-order"
     start: tuple = ()
     start_source: str = "data"
     success: bool = True
@@ -267,7 +272,7 @@ class Identification:
             "residual_rms_rad_s": _num(self.residual_rms), "n_samples": int(self.n_samples), "dof": int(self.dof),
             "initial_speed_rad_s": _num(self.initial_speed), "initial_speed_fitted": bool(self.initial_speed_fitted),
             "speed_noise_rad_s": _num(self.speed_noise), "torque_noise_n_m": _num(self.torque_noise),
-            "covariance": self.covariance,
+            "covariance": self.covariance, "interpolation": self.interpolation,
             "start": dict(zip(_KEYS, map(float, self.start))), "start_source": self.start_source,
             "success": bool(self.success), "message": self.message, "nfev": int(self.nfev),
             "elapsed_s": float(self.elapsed_s),
@@ -379,7 +384,7 @@ def _initial_speed_mode(record: RigRecord, initial_speed, noise: float):
     return v, v
 
 
-def _covariance(jac, res, record, theta, kind, omega0):
+def _covariance(jac, res, record, theta, kind, omega0, torque, corrected):
     """Covariance of the estimates and the two noise levels used (speed [rad/s], torque [N m]).
 
     ``kind='white'``: s^2 (J^T J)^-1. ``kind='propagated'``: the residual is
@@ -387,8 +392,10 @@ def _covariance(jac, res, record, theta, kind, omega0):
     input propagated through Eq. (9) (G: the linear map of
     :func:`~synchrosim.rig.models._noise_gains`, zero while the spindle
     sticks), so Cov = (J^T J)^-1 (s_v^2 J^T J + s_n^2 (G^T J)^T (G^T J)) (J^T J)^-1.
-    s_n comes from the torque record's second differences; s_v^2 from the
-    residuals less the part G n explains.
+    s_n comes from the torque record's quiet parts; s_v^2 from the residuals
+    less the part G n explains. With the fourth-order input
+    (:func:`~synchrosim.rig.models.between_samples`, a linear map M of the
+    samples) the noise enters through G M.
     """
     n, p = jac.shape
     bread = np.linalg.pinv(jac.T @ jac)
@@ -400,9 +407,11 @@ def _covariance(jac, res, record, theta, kind, omega0):
 
     J, D, C = theta[:3]
     sig_n = torque_noise(record.torque_nm)          # white-noise level of the torque input [N m]
-    _, tail = _motion_tails(record.time_s, record.torque_nm, J, D, C, omega0=omega0)
+    _, tail = _motion_tails(record.time_s, torque, J, D, C, omega0=omega0)
     a, c0, c1 = _noise_gains(record.time_s, tail, J, D)
     gtj = _gain_transpose(a, c0, c1, np.ascontiguousarray(jac))
+    if corrected:                                   # the input is M tau: the noise enters through G M
+        gtj = _between_samples_transpose(gtj)
     explained = sig_n ** 2 * _gain_frobenius2(a, c0, c1)
     s2v = max(rss - explained, 0.1 * rss) / (n - p)
     meat = s2v * (jac.T @ jac) + sig_n ** 2 * (gtj.T @ gtj)
@@ -410,7 +419,7 @@ def _covariance(jac, res, record, theta, kind, omega0):
 
 
 def identify(record, initial=None, *, initial_speed="auto", sensor_ratio=None, spindle_diameter=None,
-             covariance="propagated", max_nfev=400) -> Identification:
+             covariance="propagated", interpolation="fourth-order", max_nfev=400) -> Identification:
     """Identify J, D and tau_C of Eq. (9) from one string-pull record (thesis Section 3, Appendix A).
 
     Parameters
@@ -429,6 +438,11 @@ def identify(record, initial=None, *, initial_speed="auto", sensor_ratio=None, s
     covariance : 'propagated' or 'white'
         'propagated' (default) accounts for the force-sensor noise driving the
         model; 'white' is the textbook ``s^2 (J^T J)^-1``.
+    interpolation : 'fourth-order' or 'linear'
+        The input torque between samples: linear through samples corrected by
+        :func:`~synchrosim.rig.models.between_samples` (default; removes the
+        bias a force varying within a sample interval leaves), or linear
+        through the samples as measured (Appendix A's ``interp1``).
     max_nfev : int
         Most model evaluations of the optimizer.
 
@@ -446,7 +460,11 @@ def identify(record, initial=None, *, initial_speed="auto", sensor_ratio=None, s
         record = load_record(record, sensor_ratio=sensor_ratio, spindle_diameter=spindle_diameter)
     if covariance not in ("propagated", "white"):
         raise InputError(f"covariance = {covariance!r}; choose 'propagated' or 'white'")
-    t, w_meas, tau = record.time_s, record.omega_rad_s, record.torque_nm
+    if interpolation not in ("fourth-order", "linear"):
+        raise InputError(f"interpolation = {interpolation!r}; choose 'fourth-order' or 'linear'")
+    t, w_meas, tau_measured = record.time_s, record.omega_rad_s, record.torque_nm
+    tau = between_samples(tau_measured, t) if interpolation == "fourth-order" else tau_measured
+    corrected = interpolation == "fourth-order" and t.size >= 3 and evenly_sampled(t)
     noise = speed_noise(w_meas)
     peak_tau = float(np.max(np.abs(tau)))
     if peak_tau <= 0:
@@ -456,7 +474,7 @@ def identify(record, initial=None, *, initial_speed="auto", sensor_ratio=None, s
         raise InputError(f"record '{record.label}': the spindle turns backwards against the pull (omega down to "
                          f"{float(np.min(w_meas)):.3g} rad/s); is the speed sensor's sign reversed?")
     if initial is None:
-        start = initial_estimate(record)
+        start = initial_estimate(record, torque=tau)
         source = "data"
     else:
         try:
@@ -499,7 +517,7 @@ def identify(record, initial=None, *, initial_speed="auto", sensor_ratio=None, s
     if fit_w0:
         jac_nat[:, 3] = jac[:, 3] / w_scale
     w0_used = float(x[3] * w_scale if fit_w0 else w0_fixed)
-    cov, sig_v, sig_n = _covariance(jac_nat, res, record, theta, covariance, w0_used)
+    cov, sig_v, sig_n = _covariance(jac_nat, res, record, theta, covariance, w0_used, tau, corrected)
     se = np.sqrt(np.maximum(np.diag(cov)[:3], 0.0))
     with np.errstate(invalid="ignore", divide="ignore"):
         corr = cov[:3, :3] / np.outer(se, se)
@@ -514,7 +532,7 @@ def identify(record, initial=None, *, initial_speed="auto", sensor_ratio=None, s
         covariance=covariance,
         start=tuple(float(v) for v in start), start_source=source, success=bool(sol.success),
         message=str(sol.message), nfev=int(sol.nfev), elapsed_s=_time.perf_counter() - t_start, record=record,
-        time=t, omega_measured=w_meas, omega_simulated=w_sim, torque=tau)
+        time=t, omega_measured=w_meas, omega_simulated=w_sim, torque=tau_measured, interpolation=interpolation)
 
 
 def _central_jacobian(fun, x, rel=1e-6):

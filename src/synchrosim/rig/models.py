@@ -40,7 +40,7 @@ from ..physics import fork_torque, synchronization_torque_per_force
 __all__ = [
     "input_torque", "spindle_speed", "spindle_acceleration", "steady_state_speed",
     "coast_down_speed", "coast_down_stop_time", "braking_torque_per_force",
-    "engagement_acceleration", "simulate_spindle", "simulate_engagement",
+    "engagement_acceleration", "simulate_spindle", "simulate_engagement", "between_samples",
 ]
 
 
@@ -432,6 +432,58 @@ def _integrate(t, drive, friction, inertia, viscous_drag, coulomb_torque, omega0
         out[k + 1] = w
         tail[k] = h - moved_from if (w != 0.0 and moved_from >= 0.0) else 0.0
     return first_stop
+
+
+def between_samples(values, time=None):
+    r"""Sample values whose linear interpolant has the signal's interval integrals to fourth order.
+
+    A measured force is known only at the samples; Appendix A interpolates it
+    linearly (``interp1``), whose integral over an interval (the trapezoid
+    rule) is off by -h^2 F''/12. Shifting each interior sample by minus a
+    twelfth of its second difference,
+
+    .. math:: 	ilde F_k = F_k - (F_{k+1} - 2F_k + F_{k-1}) / 12,
+
+    makes the interpolant's interval integrals the fourth-order (Simpson-like)
+    ones, so a force that varies within a sample interval (a hand's tremor)
+    drives the model as it drove the spindle. Constant and linear stretches are
+    unchanged; the first and last samples are kept. With uneven sampling
+    (``time`` spacing varying by more than 1 %) the values are returned as they are.
+
+    Examples
+    --------
+    A parabola's interval means are exact after the correction:
+
+    >>> t = np.linspace(0.0, 1.0, 11)
+    >>> f = between_samples(t ** 2, t)
+    >>> bool(np.isclose((f[3] + f[4]) / 2 * 0.1, (0.4 ** 3 - 0.3 ** 3) / 3))
+    True
+    """
+    v = np.asarray(values, dtype=float)
+    if v.size < 3 or (time is not None and not evenly_sampled(time)):
+        return v.copy()
+    out = v.copy()
+    out[1:-1] -= (v[2:] - 2.0 * v[1:-1] + v[:-2]) / 12.0
+    return out
+
+
+def evenly_sampled(time) -> bool:
+    """True when the sample intervals differ by at most 1 % (what :func:`between_samples` needs)."""
+    dt = np.diff(np.asarray(time, dtype=float))
+    return dt.size == 0 or bool(dt.max() <= 1.01 * dt.min())
+
+
+def _between_samples_transpose(y):
+    """M^T y for the linear map of :func:`between_samples` (y of shape (n, p))."""
+    y = np.asarray(y, dtype=float)
+    out = y.copy()
+    if y.shape[0] < 3:
+        return out
+    c = y[1:-1] / 12.0                    # rows k = 1..n-2: -1/12, +2/12, -1/12 at columns k-1, k, k+1
+    out[1:-1] += 2.0 * c
+    out[:-2] -= c
+    out[2:] -= c
+    return out
 
 
 def _as_input(name, value, n):
