@@ -231,3 +231,22 @@ def test_help_is_lazy(tmp_path):
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=tmp_path, timeout=60)
     assert "HEAVY []" in r.stdout, r.stdout + r.stderr
     assert "[kg m^2]" in r.stdout and "--sensor-ratio" in r.stdout
+
+
+def test_identify_a_plain_thesis_layout_mat(tmp_path, capsys):
+    # a MAT file as Appendix A asks for it: only 'data' = [time force angle omega], sensor speed, clock offset
+    from synchrosim.rig.synthetic import synth_pull
+
+    rec = synth_pull("low", seed=99)
+    data = np.column_stack([rec.time_s + 37.25, rec.force_n, rec.angle_rad / 0.3429, rec.omega_rad_s / 0.3429])
+    path = tmp_path / "data0307_24.mat"
+    scipy.io.savemat(path, {"data": data})
+    rc, out, err = call(capsys, "rig", "identify", path, "--json")
+    assert rc == 0, err
+    run = json.loads(out)["runs"][0]
+    assert run["synthetic"] is False                      # nothing in the file says otherwise
+    est = np.array([run["inertia_kg_m2"], run["viscous_drag_n_m_s"], run["coulomb_torque_n_m"]])
+    assert np.all(np.abs(est / TABLE1_LOW - 1) < [0.03, 0.05, 0.05])
+    # with another ratio the speeds, and so J, scale: the flag is applied
+    rc, out, _ = call(capsys, "rig", "identify", path, "--json", "--sensor-ratio", 0.3429 / 2)
+    assert json.loads(out)["runs"][0]["inertia_kg_m2"] == pytest.approx(2 * run["inertia_kg_m2"], rel=1e-3)

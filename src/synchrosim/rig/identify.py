@@ -16,13 +16,18 @@ that never changes sign. Here:
    log-parameters (positivity; steps independent of scale). Coulomb friction
    is set-valued: the spindle sticks at rest while the pull is below tau_C,
    and after the coast-down. A record that starts with the spindle turning
-   gets its initial speed fitted too.
-3. **Uncertainty.** The covariance ``s^2 (J^T J)^-1`` from the Jacobian at
-   the optimum, with ``s^2`` from the residuals; but the measured force
-   drives the model, so its noise is integrated into the simulated speed and
-   the residuals are serially correlated. The covariance is therefore the
-   sandwich form with a Newey-West (Bartlett) estimate of the residuals'
-   long-run variance, which equals ``s^2 (J^T J)^-1`` for white residuals.
+   gets its initial speed fitted too. The torque between samples is the
+   linear interpolant of samples corrected to fourth order
+   (:func:`~synchrosim.rig.models.between_samples`): Appendix A's plain
+   ``interp1`` biases J by -0.07 % at 50 Hz and -0.5 % at 20 Hz when the
+   hand's force varies within a sample interval (``interpolation='linear'``
+   keeps it).
+3. **Uncertainty.** The textbook ``s^2 (J^T J)^-1`` assumes white
+   residuals, but the measured force drives the model: its noise is
+   integrated into the simulated speed, and on the synthetic records those
+   intervals cover the truth only about half the time. The covariance here
+   is the sandwich with both noises, white speed noise plus the force noise
+   propagated through Eq. (9) (:func:`_covariance`): about 95 % coverage.
    Intervals are estimate +- t(0.975, n - p) x standard error.
 
 Several runs (:func:`identify_runs`) give each run's estimate and, as
@@ -276,7 +281,7 @@ class Identification:
             "start": dict(zip(_KEYS, map(float, self.start))), "start_source": self.start_source,
             "success": bool(self.success), "message": self.message, "nfev": int(self.nfev),
             "elapsed_s": float(self.elapsed_s),
-            "correlation": np.round(self.correlation, 6).tolist(),
+            "correlation": [[_num(round(float(c), 6)) for c in row] for row in self.correlation],
         })
         if rec is not None and rec.synthetic and "truth" in rec.metadata:
             d["truth"] = {k: rec.metadata["truth"][k] for k in _KEYS if k in rec.metadata["truth"]}
