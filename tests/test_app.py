@@ -206,7 +206,7 @@ def test_scenario_downloads_round_trip_through_the_library():
 
 def test_sweep_page_runs_a_sweep_like_the_library():
     at = app("sweep")
-    assert at.info  # nothing run yet
+    assert any(c.value.startswith("336 points: 336 synced") for c in at.caption)   # the default, at once
     at.number_input(key="sw1_fork_force_n_count").set_value(4).run()
     at.number_input(key="sw2_delta_rpm_count").set_value(3).run()
     at.button(key="sw_run").click().run()

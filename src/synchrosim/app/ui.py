@@ -299,6 +299,8 @@ def sweep_page() -> None:
     if run and not over:
         st.session_state["sweep_request"] = (ps, pv, request)
     held = st.session_state.get("sweep_request")
+    if (held is None or held[0] is not ps) and not over:     # first visit: show the default sweep at once
+        held = st.session_state["sweep_request"] = (ps, pv, request)
     if held is None or held[0] is not ps:
         st.info("Choose the inputs and their ranges in the sidebar, then press **Run sweep**.")
         return
@@ -476,8 +478,8 @@ def rig_page() -> None:
         source = st.radio("Record", ["Synthetic record", "Upload a record"], key="rig_source",
                           label_visibility="collapsed")
         if source == "Synthetic record":
-            config = st.selectbox("Rig configuration (Table 1)", ["low", "high"], key="rig_config",
-                                  format_func=lambda c: f"{c} speed [-]")
+            config = st.selectbox("Rig configuration, Table 1 [-]", ["low", "high"], key="rig_config",
+                                  format_func=lambda c: f"{c} speed")
             seed = st.number_input("Random seed [-]", min_value=0, max_value=2 ** 31 - 1, value=1, step=1,
                                    key="rig_seed")
             key = ("synthetic", config, int(seed))
