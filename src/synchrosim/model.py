@@ -22,7 +22,7 @@ import numpy as np
 from . import physics
 from .params import ParameterSet
 
-__all__ = ["ShiftCoefficients", "shift_coefficients", "RPM"]
+__all__ = ["ShiftCoefficients", "shift_coefficients", "sync_torque_per_force", "RPM"]
 
 #: rad/s per rpm.
 RPM = np.pi / 30.0
@@ -93,3 +93,16 @@ def shift_coefficients(params: ParameterSet, shift_from, shift_to, engine_speed,
         sync_torque_per_force=direction * per_force,
         fork_torque_per_force=float(physics.fork_torque(1.0, syn.mu_fork, syn.sleeve_radius)),
     )
+
+
+def sync_torque_per_force(params: ParameterSet, mu_cone=None, cone_diameter=None, n_cones=None):
+    """Synchronization torque per newton of fork force for a parameter set (Eqs. 3-4). [N m / N]
+
+    Uses the synchronizer's own values unless given (``cone_diameter`` in m),
+    and includes the generatrix correction of Eq. (3) when the set has one.
+    """
+    syn = params.synchronizer
+    return physics.synchronization_torque_per_force(
+        syn.mu_cone if mu_cone is None else mu_cone,
+        (syn.cone_diameter if cone_diameter is None else cone_diameter) / 2.0, syn.cone_angle,
+        syn.n_cones if n_cones is None else n_cones, syn.generatrix_half_length)
