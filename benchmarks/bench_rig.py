@@ -83,7 +83,7 @@ def cli_accuracy(cfg: str, n: int, seed: int) -> dict:
 
 
 def coverage(cfg: str, n: int, seed: int) -> dict:
-    from synchrosim.rig.identify import identify
+    from synchrosim.rig.identification import identify
     from synchrosim.rig.synthetic import synth_pull
 
     hits = {"propagated": np.zeros(3), "white": np.zeros(3)}
@@ -139,7 +139,7 @@ def appendix_a_baseline(rec) -> dict:
 
 
 def fit_time(repeats: int) -> dict:
-    from synchrosim.rig.identify import identify
+    from synchrosim.rig.identification import identify
     from synchrosim.rig.synthetic import synth_pull
 
     rec = synth_pull("low", seed=1, sample_rate_hz=2000.0, oversample=4, tail_s=1.3)
@@ -149,7 +149,7 @@ def fit_time(repeats: int) -> dict:
         t0 = time.perf_counter()
         fit = identify(rec)
         times.append(time.perf_counter() - t0)
-    code = ("import time, sys\nt0 = time.perf_counter()\nfrom synchrosim.rig.identify import identify\n"
+    code = ("import time, sys\nt0 = time.perf_counter()\nfrom synchrosim.rig.identification import identify\n"
             "from synchrosim.rig.synthetic import synth_pull\n"
             "rec = synth_pull('low', seed=1, sample_rate_hz=2000.0, oversample=4, tail_s=1.3)\n"
             "t1 = time.perf_counter()\nidentify(rec)\nprint(time.perf_counter() - t1, t1 - t0)\n")

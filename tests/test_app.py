@@ -455,9 +455,9 @@ def test_rig_upload_is_bounded():
 
 
 class _RigAPI:
-    """The rig functions from their modules (``synchrosim.rig.identify`` is also a submodule's name)."""
+    """The rig functions from their modules (imported from their modules)."""
 
-    from synchrosim.rig.identify import identify
+    from synchrosim.rig.identification import identify
     from synchrosim.rig.records import load_record, write_record
     from synchrosim.rig.synthetic import synth_pull
 

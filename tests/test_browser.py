@@ -216,9 +216,9 @@ def test_upload_a_synthetic_rig_record(page, tmp_path):
 
 
 class _RigAPI:
-    """The rig functions from their modules (``synchrosim.rig.identify`` is also a submodule's name)."""
+    """The rig functions from their modules (imported from their modules)."""
 
-    from synchrosim.rig.identify import identify
+    from synchrosim.rig.identification import identify
     from synchrosim.rig.records import load_record, write_record
     from synchrosim.rig.synthetic import synth_pull
 

@@ -15,7 +15,7 @@ import pytest
 
 from synchrosim.errors import InputError
 from synchrosim.rig.engage import force_onset, load_rig_configuration, measured_sync_time, validate_engagement
-from synchrosim.rig.identify import identify_runs
+from synchrosim.rig.identification import identify_runs
 from synchrosim.rig.records import record_from_arrays
 from synchrosim.rig.synthetic import synth_engagement, synth_pull
 

@@ -15,7 +15,7 @@ import pytest
 from scipy.stats import t as student_t
 
 from synchrosim.errors import InputError
-from synchrosim.rig.identify import identify, identify_runs, initial_estimate, torque_noise, white_noise_sd
+from synchrosim.rig.identification import identify, identify_runs, initial_estimate, torque_noise, white_noise_sd
 from synchrosim.rig.records import record_from_arrays
 from synchrosim.rig.synthetic import synth_pull
 

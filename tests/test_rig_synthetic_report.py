@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from synchrosim.errors import InputError
-from synchrosim.rig.identify import white_noise_sd
+from synchrosim.rig.identification import white_noise_sd
 from synchrosim.rig.models import coast_down_stop_time
 from synchrosim.rig.report import rig_items
 from synchrosim.rig.synthetic import synth_engagement, synth_pull, synthetic_file_name

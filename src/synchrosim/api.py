@@ -32,8 +32,8 @@ OUTPUT_COLUMNS = ("status", "t_sync_s", "omega_gear_end_rad_s", "omega_hub_end_r
 _RULES = {
     "shift_from": (1, False, None, "", True),
     "shift_to": (1, False, None, "", True),
-    "engine_rpm": (0.0, True, None, "rpm", False),
-    "delta_rpm": (0.0, False, None, "rpm", False),
+    "engine_rpm": (0.0, True, 1e5, "rpm", False),
+    "delta_rpm": (0.0, False, 1e5, "rpm", False),
     "fork_force_n": (0.0, False, None, "N", False),
     "mu_cone": (0.0, True, None, "", False),
     "cone_diameter_mm": (0.0, True, None, "mm", False),
@@ -182,6 +182,7 @@ def simulate_shift(shift_from=None, shift_to=None, *, engine_rpm=None, delta_rpm
     """
     params = load_params(params)
     horizon_s = check_scalar("horizon_s", horizon_s, lo=0.0, lo_open=True, unit="s")
+    n_points = int(check_scalar("n_points", n_points, lo=2, hi=1_000_000, integer=True))
     if solver not in ("auto", "closed_form", "ode"):
         raise InputError(f"solver = {solver!r}; choose one of: auto, closed_form, ode")
     d = _defaults(params)
@@ -266,14 +267,22 @@ def _force_input(value, default):
         value = default
     if callable(value):
         def fn(t, _f=value):
-            f = float(_f(t))
+            out = _f(t)
+            try:
+                f = float(out)
+            except (TypeError, ValueError):
+                raise InputError(f"fork force function returned {out!r} at t = {t:g} s; expected a number "
+                                 f"of newtons >= 0") from None
             if not math.isfinite(f) or f < 0:
                 raise InputError(f"fork force function returned {f!r} N at t = {t:g} s; allowed range >= 0 N")
             return f
         return fn, [], None, None
     if isinstance(value, (tuple, list)) and len(value) == 2 and np.ndim(value[0]) == 1:
-        times = np.asarray(value[0], dtype=float)
-        forces = np.asarray(value[1], dtype=float)
+        try:
+            times = np.asarray(value[0], dtype=float)
+            forces = np.asarray(value[1], dtype=float)
+        except (TypeError, ValueError):
+            raise InputError("fork force table: times_s and forces_n must be numbers") from None
         if times.shape != forces.shape:
             raise InputError(f"fork force table: {times.size} times but {forces.size} forces; they must match")
         if times.size < 1:
@@ -418,6 +427,10 @@ def solve_batch(cases, *, horizon_s=10.0, params=None):
     if missing:
         raise InputError(f"cases lack the required column(s) {', '.join(missing)}; "
                          f"optional columns: {', '.join(INPUT_COLUMNS[2:])}")
+    clash = [k for k in data if k in OUTPUT_COLUMNS]
+    if clash:
+        raise InputError(f"cases have column(s) {', '.join(clash)}, which the results would overwrite; "
+                         f"rename them")
     messages = np.full(n, "", dtype=object)
     d = _defaults(params)
     cols = {}

@@ -92,8 +92,19 @@ def _resolve(name: str):
         for section in _PARAM_SECTIONS:
             if name in schema.SECTIONS[section]:
                 return ("param", section, name, schema.SECTIONS[section][name])
-    valid = list(INPUT_COLUMNS) + [k for s in _PARAM_SECTIONS for k in schema.SECTIONS[s]]
+    valid = sorted(set(INPUT_COLUMNS) | {k for s in _PARAM_SECTIONS for k in schema.SECTIONS[s]})
     raise InputError(f"cannot vary '{name}': {nearest_key(name.split('.')[-1], valid)}")
+
+
+_PHYSICAL_CAR = ("mass", "wheel_radius", "final_drive_ratio", "rolling_resistance_constant",
+                 "rolling_resistance_slope", "drag_area", "air_density", "gravity")
+_PUBLISHED_CAR = ("car_reflected_inertia", "car_drag_quadratic", "car_drag_linear", "car_drag_constant")
+
+
+def _unused_vehicle_keys(vehicle) -> tuple:
+    """Vehicle keys that no shift result depends on, given ``car_terms``."""
+    unused = ("tire_slip_wheel_torque",)
+    return unused + (_PHYSICAL_CAR if vehicle.car_terms == "published" else _PUBLISHED_CAR)
 
 
 def _param_variant(params: ParameterSet, section: str, key: str, field, value) -> ParameterSet:
@@ -166,14 +177,29 @@ def sweep(base=None, vary=None, *, params=None, horizon_s=10.0, progress=None, c
     for k in base:
         if k not in INPUT_COLUMNS:
             raise InputError(f"unknown scenario input '{k}': {nearest_key(k, INPUT_COLUMNS)}")
+        try:
+            base[k] = float(base[k])
+        except (TypeError, ValueError):
+            raise InputError(f"{k} = {base[k]!r} is not a number") from None
     names = list(vary)
     values = {}
     for k in names:
-        v = np.asarray(vary[k], dtype=float).ravel()
+        try:
+            v = np.asarray(vary[k], dtype=float).ravel()
+        except (TypeError, ValueError):
+            raise InputError(f"vary['{k}'] must hold numbers, got {vary[k]!r}") from None
         if v.size == 0:
             raise InputError(f"vary['{k}'] has no values")
         values[k] = v
     kinds = {k: _resolve(k) for k in names}
+    for k in names:
+        if kinds[k][0] == "param" and kinds[k][1] == "vehicle":
+            unused = _unused_vehicle_keys(params.vehicle)
+            if kinds[k][2] in unused:
+                raise InputError(f"vehicle.{kinds[k][2]} has no effect on a shift with "
+                                 f"car_terms = '{params.vehicle.car_terms}'"
+                                 + (" (set car_terms = 'derived' to use the physical car quantities)"
+                                    if params.vehicle.car_terms == "published" else ""))
     cols_seen = {}
     for k in names:
         if kinds[k][0] == "column":

@@ -248,8 +248,9 @@ def _cmd_sweep(args) -> int:
         name = name.strip()
         if name in vary:
             raise InputError(f"--vary {name} given twice")
+        if name in base:
+            raise InputError(f"{name} is both varied (--vary) and fixed by its own option; give one of them")
         vary[name] = parse_range(text, f"--vary {name}")
-        base.pop(name, None)
     if args.plot:
         from ..io import check_plot_path
 
@@ -348,7 +349,7 @@ def main(argv=None) -> int:
         return args.func(args)
     except SynchrosimError as e:
         msg = str(e)
-        if args.command in ("shift", "sweep", "check"):
+        if args.command in ("shift", "sweep", "check", "batch"):
             msg = _with_option(msg)
         print(f"synchrosim: error: {msg}", file=sys.stderr)
         return EXIT_USAGE

@@ -50,8 +50,8 @@ VEHICLE = {
     "engine_drag_reflection": Field("", "", "How engine drag is reflected onto the gear: 'thesis' (Table 3, c1 r w_g + c0 r) or 'consistent' (c1 r^2 w_g + c0 r)", kind="choice", choices=("thesis", "consistent")),
     "car_terms": Field("", "", "Car terms on the hub: 'published' (Table 3 as printed) or 'derived' (Eqs. 10 and 14 from the physical quantities)", kind="choice", choices=("published", "derived")),
     "car_reflected_inertia": Field("kg*m^2", "kg*m^2", "Car inertia reflected on the hub (Table 3)", symbol="J_h", **_pos),
-    "car_drag_quadratic": Field("N*m*s^2", "kg*m^2", "Quadratic car drag coefficient on the hub (Table 3)", symbol="k_2", **_nonneg),
-    "car_drag_linear": Field("N*m*s", "kg*m^2/s", "Linear car drag coefficient on the hub (Table 3)", symbol="k_1", **_nonneg),
+    "car_drag_quadratic": Field("N*m*s^2", "N*m*s^2", "Quadratic car drag coefficient on the hub (Table 3)", symbol="k_2", **_nonneg),
+    "car_drag_linear": Field("N*m*s", "N*m*s", "Linear car drag coefficient on the hub (Table 3)", symbol="k_1", **_nonneg),
     "car_drag_constant": Field("N*m", "N*m", "Constant car drag torque on the hub (Table 3)", symbol="k_0", **_nonneg),
     "tire_slip_wheel_torque": Field("N*m", "N*m", "Wheel torque at which the tires slip (thesis 6.1.1)", required=False, **_pos),
 }

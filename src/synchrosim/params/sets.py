@@ -217,6 +217,17 @@ def _validate_object(section: str, obj) -> None:
             if value not in f.choices:
                 raise ParameterError(f"{section}.{key} = {value!r} is not allowed; choose one of: "
                                      f"{', '.join(f.choices)}")
+        elif f.kind == "ratios":
+            if not isinstance(value, (tuple, list)) or len(value) < 2:
+                raise ParameterError(f"{section}.{key} must hold at least 2 gear ratios, got {value!r}")
+            for k, r in enumerate(value, 1):
+                if isinstance(r, bool) or not isinstance(r, (int, float)) or not (math.isfinite(r) and r > 0):
+                    raise ParameterError(f"{section}.{key}[{k}] = {r!r} is outside the allowed range > 0")
+        elif f.kind == "pairs":
+            if not isinstance(value, (tuple, list)) or not all(
+                    isinstance(p, (tuple, list)) and len(p) == 2 and all(isinstance(g, int) for g in p)
+                    for p in value):
+                raise ParameterError(f"{section}.{key} must be a list of (from, to) gear pairs, got {value!r}")
         elif f.kind in ("float", "int"):
             if isinstance(value, bool) or not isinstance(value, (int, float)):
                 raise ParameterError(f"{section}.{key} = {value!r} is not a number")
@@ -310,8 +321,9 @@ def _resolve(source, relative_to: Optional[Path] = None) -> tuple:
     if relative_to is not None and not path.is_absolute():
         path = relative_to / path
     if not path.exists() and isinstance(source, str) and path.suffix == "" and os.sep not in source:
-        raise ParameterError(f"'{source}' is neither a built-in parameter set nor a file: "
-                             f"{nearest_key(source, builtin_sets())}")
+        close = nearest_key(source, builtin_sets())
+        hint = close if close.startswith("did you mean") else f"built-in sets: {', '.join(builtin_sets())}"
+        raise ParameterError(f"'{source}' is neither a built-in parameter set nor a file: {hint}")
     return path.stem, _read_toml(path), path.parent
 
 
@@ -406,6 +418,11 @@ def load_params(source=None) -> ParameterSet:
         return source
     if source is None:
         source = DEFAULT_SET
+    if not isinstance(source, (str, Path)):
+        raise ParameterError(f"params = {source!r}: give a built-in set name, a TOML file path or a ParameterSet")
+    if isinstance(source, str) and source == DEFAULT_LATHE_SET:
+        raise ParameterError(f"'{source}' is the lathe test-rig parameter set; shift simulations need a vehicle "
+                             f"set such as '{DEFAULT_SET}' (the rig commands use '{source}')")
     if isinstance(source, str) and source in builtin_sets():
         return _load_builtin(source)
     return _load(source)

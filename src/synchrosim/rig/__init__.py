@@ -15,7 +15,7 @@ Quickstart::
     demo = rig.synth_pull("low", seed=1)             # SYNTHETIC record with known parameters
 
 Layout: ``models`` (Eq. 9 and the lathe engagement model, exact integration),
-``records`` (MAT/CSV loading, validation, writing), ``identify``,
+``records`` (MAT/CSV loading, validation, writing), ``identification``,
 ``engage``, ``synthetic`` (labelled synthetic records), ``cli``
 (``synchrosim rig ...``), ``report`` (the rig section of the thesis report).
 
@@ -27,8 +27,8 @@ from __future__ import annotations
 _LAZY = {
     "RigRecord": "records", "load_record": "records", "write_record": "records",
     "record_from_arrays": "records",
-    "identify": "identify", "identify_runs": "identify", "Identification": "identify",
-    "RunsSummary": "identify", "initial_estimate": "identify",
+    "identify": "identification", "identify_runs": "identification", "Identification": "identification",
+    "RunsSummary": "identification", "initial_estimate": "identification",
     "validate_engagement": "engage", "EngagementValidation": "engage", "load_rig_configuration": "engage",
     "synth_pull": "synthetic", "synth_engagement": "synthetic",
     "simulate_spindle": "models", "simulate_engagement": "models", "spindle_acceleration": "models",

@@ -36,7 +36,7 @@ def _tag(record) -> str:
 
 def plot_identification(ident, path=None):
     """Input torque, measured and simulated speed and the residual (thesis Figs. 3-1 b and 3-2)."""
-    from .identify import PARAMETERS
+    from .identification import PARAMETERS
 
     plt = _pyplot(path)
     fig, axes = plt.subplots(3, 1, figsize=(7.0, 6.4), sharex=True, constrained_layout=True,
@@ -70,7 +70,7 @@ def plot_identification(ident, path=None):
 
 def plot_runs(summary, path=None):
     """Each run's estimate with its 95 % interval, and the mean ± 95 % CI across runs (Table 1)."""
-    from .identify import PARAMETERS
+    from .identification import PARAMETERS
 
     plt = _pyplot(path)
     fig, axes = plt.subplots(1, 3, figsize=(9.0, 3.4), constrained_layout=True)

@@ -120,7 +120,7 @@ def _cmd_identify(args) -> int:
     from pathlib import Path
 
     from ..errors import check_scalar
-    from .identify import identify_runs
+    from .identification import identify_runs
     from .records import load_record
 
     _check_options(args)

@@ -32,7 +32,7 @@ from typing import Optional
 import numpy as np
 
 from ..errors import InputError, ParameterError
-from .identify import quiet_noise_sd, white_noise_sd
+from .identification import quiet_noise_sd, white_noise_sd
 from .models import between_samples, braking_torque_per_force, simulate_engagement, simulate_spindle
 from .records import RigRecord, load_record
 from .synthetic import lathe_synchronizer, rig_configuration

@@ -57,7 +57,7 @@ def rig_items(out_dir, summary=None, *, runs_per_config=8, seed=2016) -> list:
 
     from ..analyses.report import Item
     from .engage import validate_engagement
-    from .identify import identify_runs
+    from .identification import identify_runs
     from .synthetic import synth_engagement, synth_pull
 
     out = Path(out_dir)

@@ -308,7 +308,9 @@ def _first_bracket(lo, hi, g0, wg0, wh0, ag, bg, cg, qg, pg, s2g, ah, bh, ch, qh
     st_v[0, 6] = rgb
     st_v[0, 7] = rhb
     top = 1
-    while top > 0:
+    nodes = 0
+    while top > 0 and nodes < 10_000:     # a hard cap: finite inputs need far fewer nodes
+        nodes += 1
         top -= 1
         a = st_t[top, 0]
         b = st_t[top, 1]
@@ -457,51 +459,77 @@ def _solve_one(g0, wh0, a_g, b_g, j_g, ts, j_h, k2, k1, k0, tf, horizon):
     return status, reason, t_sync, t_end, psi_g, psi_h, dwg, dwh
 
 
+@njit(cache=True)
+def _solve_row(i, gap0, wh0, a_g, b_g, j_g, ts, j_h, k2, k1, k0, tf, horizon,
+               status, reason, t_sync, t_end, omega_g, omega_h,
+               e_cone, e_fork, e_drag_engine, e_drag_car, dek_engine, dek_car):
+    ok = True
+    for x in (gap0[i], wh0[i], a_g[i], b_g[i], j_g[i], ts[i], j_h[i], k2[i], k1[i], k0[i], tf[i]):
+        if not (x == x) or abs(x) == _INF:
+            ok = False
+    ok = ok and horizon[i] > 0.0          # an infinite horizon is allowed, NaN is not and j_g[i] > 0.0 and j_h[i] > 0.0 and wh0[i] > 0.0 and wh0[i] + gap0[i] > 0.0
+    if status[i] == INVALID or not ok:
+        status[i] = INVALID
+        t_sync[i] = math.nan
+        t_end[i] = math.nan
+        omega_g[i] = math.nan
+        omega_h[i] = math.nan
+        e_cone[i] = math.nan
+        e_fork[i] = math.nan
+        e_drag_engine[i] = math.nan
+        e_drag_car[i] = math.nan
+        dek_engine[i] = math.nan
+        dek_car[i] = math.nan
+        reason[i] = 6
+        return
+    st, rs, tsync, tend, psig, psih, dwg, dwh = _solve_one(
+        gap0[i], wh0[i], a_g[i], b_g[i], j_g[i], ts[i], j_h[i], k2[i], k1[i], k0[i], tf[i], horizon[i])
+    status[i] = st
+    reason[i] = rs
+    t_sync[i] = tsync
+    t_end[i] = tend
+    wg0 = wh0[i] + gap0[i]
+    wg1 = wg0 + dwg
+    wh1 = wh0[i] + dwh
+    omega_g[i] = wg1
+    omega_h[i] = wh1
+    theta_g = wg0 * tend + psig             # integral of w_g dt [rad]
+    theta_h = wh0[i] * tend + psih          # integral of w_h dt [rad]
+    dtheta = gap0[i] * tend + psig - psih
+    # int tau_s (w_g - w_h) dt: the gap keeps the sign of tau_s until the end, so this is >= 0;
+    # clamp rounding of the order of 1e-16 relative (seen only for absurdly small deficits)
+    e_cone[i] = max(ts[i] * dtheta, 0.0)
+    e_fork[i] = tf[i] * theta_h             # int tau_f w_h dt
+    dekg = 0.5 * j_g[i] * dwg * (wg1 + wg0)
+    dekh = 0.5 * j_h[i] * dwh * (wh1 + wh0[i])
+    dek_engine[i] = dekg
+    dek_car[i] = dekh
+    # Eq. (18)-(19) by the work-energy identity of each side:
+    # J_g w_g w_g' = (-Ts - tau_Dg) w_g  and  J_h w_h w_h' = (Ts - tau_f - tau_Dh) w_h
+    e_drag_engine[i] = -dekg - ts[i] * theta_g + 0.0
+    e_drag_car[i] = (ts[i] - tf[i]) * theta_h - dekh + 0.0
+
+
 @njit(cache=True, parallel=True)
 def _solve_arrays(gap0, wh0, a_g, b_g, j_g, ts, j_h, k2, k1, k0, tf, horizon,
                   status, reason, t_sync, t_end, omega_g, omega_h,
                   e_cone, e_fork, e_drag_engine, e_drag_car, dek_engine, dek_car):
-    n = gap0.shape[0]
-    for i in prange(n):
-        if status[i] == INVALID:
-            t_sync[i] = math.nan
-            t_end[i] = math.nan
-            omega_g[i] = math.nan
-            omega_h[i] = math.nan
-            e_cone[i] = math.nan
-            e_fork[i] = math.nan
-            e_drag_engine[i] = math.nan
-            e_drag_car[i] = math.nan
-            dek_engine[i] = math.nan
-            dek_car[i] = math.nan
-            reason[i] = 6
-            continue
-        st, rs, tsync, tend, psig, psih, dwg, dwh = _solve_one(
-            gap0[i], wh0[i], a_g[i], b_g[i], j_g[i], ts[i], j_h[i], k2[i], k1[i], k0[i], tf[i], horizon[i])
-        status[i] = st
-        reason[i] = rs
-        t_sync[i] = tsync
-        t_end[i] = tend
-        wg0 = wh0[i] + gap0[i]
-        wg1 = wg0 + dwg
-        wh1 = wh0[i] + dwh
-        omega_g[i] = wg1
-        omega_h[i] = wh1
-        theta_g = wg0 * tend + psig             # integral of w_g dt [rad]
-        theta_h = wh0[i] * tend + psih          # integral of w_h dt [rad]
-        dtheta = gap0[i] * tend + psig - psih
-        # int tau_s (w_g - w_h) dt: the gap keeps the sign of tau_s until the end, so this is >= 0;
-        # clamp rounding of the order of 1e-16 relative (seen only for absurdly small deficits)
-        e_cone[i] = max(ts[i] * dtheta, 0.0)
-        e_fork[i] = tf[i] * theta_h             # int tau_f w_h dt
-        dekg = 0.5 * j_g[i] * dwg * (wg1 + wg0)
-        dekh = 0.5 * j_h[i] * dwh * (wh1 + wh0[i])
-        dek_engine[i] = dekg
-        dek_car[i] = dekh
-        # Eq. (18)-(19) by the work-energy identity of each side:
-        # J_g w_g w_g' = (-Ts - tau_Dg) w_g  and  J_h w_h w_h' = (Ts - tau_f - tau_Dh) w_h
-        e_drag_engine[i] = -dekg - ts[i] * theta_g
-        e_drag_car[i] = (ts[i] - tf[i]) * theta_h - dekh
+    for i in prange(gap0.shape[0]):
+        _solve_row(i, gap0, wh0, a_g, b_g, j_g, ts, j_h, k2, k1, k0, tf, horizon, status, reason, t_sync,
+                   t_end, omega_g, omega_h, e_cone, e_fork, e_drag_engine, e_drag_car, dek_engine, dek_car)
+
+
+@njit(cache=True)
+def _solve_arrays_serial(gap0, wh0, a_g, b_g, j_g, ts, j_h, k2, k1, k0, tf, horizon,
+                         status, reason, t_sync, t_end, omega_g, omega_h,
+                         e_cone, e_fork, e_drag_engine, e_drag_car, dek_engine, dek_car):
+    for i in range(gap0.shape[0]):
+        _solve_row(i, gap0, wh0, a_g, b_g, j_g, ts, j_h, k2, k1, k0, tf, horizon, status, reason, t_sync,
+                   t_end, omega_g, omega_h, e_cone, e_fork, e_drag_engine, e_drag_car, dek_engine, dek_car)
+
+
+#: Below this many rows the serial kernel is used (thread start-up costs more than it saves).
+PARALLEL_THRESHOLD = 2048
 
 
 def solve_constant_force(gap0, wh0, a_g, b_g, j_g, ts, j_h, k2, k1, k0, tf, horizon, invalid=None):
@@ -511,7 +539,9 @@ def solve_constant_force(gap0, wh0, a_g, b_g, j_g, ts, j_h, k2, k1, k0, tf, hori
     the initial gap w_g0 - w_h0 and the initial hub speed [rad/s], gear drag a_g [N m s] and b_g [N m],
     J_g [kg m^2], signed synchronization torque Ts [N m] (positive in an
     upshift), J_h [kg m^2], car drag k2 [N m s^2], k1 [N m s], k0 [N m], fork
-    torque [N m] and horizon [s]. ``invalid`` marks rows to skip.
+    torque [N m] and horizon [s]. ``invalid`` marks rows to skip; rows with
+    non-finite or impossible coefficients (non-positive inertia, speed or
+    horizon) come back with status ``invalid`` too.
 
     Returns a dict of arrays: status, reason, t_sync, t_end, omega_gear_end,
     omega_hub_end, cone_friction_energy, fork_loss_energy, engine_drag_energy,
@@ -526,7 +556,8 @@ def solve_constant_force(gap0, wh0, a_g, b_g, j_g, ts, j_h, k2, k1, k0, tf, hori
         status[np.ravel(np.broadcast_to(invalid, (n,)))] = INVALID
     reason = np.zeros(n, dtype=np.int8)
     outs = [np.empty(n) for _ in range(10)]
-    _solve_arrays(*args, status, reason, *outs)
+    kernel = _solve_arrays if n >= PARALLEL_THRESHOLD else _solve_arrays_serial
+    kernel(*args, status, reason, *outs)
     keys = ("t_sync", "t_end", "omega_gear_end", "omega_hub_end", "cone_friction_energy",
             "fork_loss_energy", "engine_drag_energy", "car_drag_energy", "engine_kinetic_change",
             "car_kinetic_change")
