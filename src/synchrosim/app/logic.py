@@ -652,7 +652,7 @@ def record_file(record, fmt: str = "csv") -> bytes:
 
 def identify_record(record):
     """Identify J, D and tau_C (Eq. 9) with :func:`synchrosim.rig.identify`."""
-    from ..rig.identify import identify
+    from ..rig.identification import identify
 
     return identify(record)
 
