@@ -20,7 +20,7 @@ import pytest
 
 from synchrosim import InputError
 from synchrosim.analyses.limits import (Check, checks_table, checks_to_json, design_checks, gearbox_shifts,
-                                        minimum_engagement_force_at)
+                                        minimum_engagement_force_at, unavailable_checks)
 from synchrosim.cli.main import main
 from synchrosim.model import RPM
 from synchrosim.params import load_params
@@ -142,16 +142,27 @@ def test_specific_power_at_1500_n_is_table4(checks):
     # Table 4: 0.70 W/mm^2 at 1.5 kN for the upshift 1->2 from 9000 rpm (500 rpm, SEED_NOTES 6)
     c = pick(checks, "specific_power", "1->2")
     assert c.value == pytest.approx(0.70, abs=0.01)
-    assert c.limit == pytest.approx(0.45)    # 6.2.1: 0.45 W/mm^2 in the literature
+    # the limit is the parameter set's 1.0 W/mm^2 failure threshold (7.3: 0.47-0.93 W/mm^2 still healthy);
+    # 6.2.1's literature range 0.09-0.45 W/mm^2 is kept beside it, and above its high end the check warns
+    assert c.limit == pytest.approx(1.0)
+    assert c.extra["literature_range_w_mm2"] == pytest.approx([0.09, 0.45])
+    assert "0.09-0.45 W/mm^2" in c.detail
+    assert c.margin == pytest.approx(c.limit - c.value) and c.margin > 0
     # Fig. 5-4: t_sync = 0.0336495 s for this shift
     assert round(c.extra["t_sync_s"], 7) == 0.0336495
-    # above the literature value but below the 1.0 W/mm^2 failure threshold of the parameter set
+    # above the literature value but below the failure threshold: WARN, inside the limit
     assert c.status == "WARN"
     # Table 4 at 1.0 and 2.0 kN
     lo = pick(design_checks(fork_force_n=1000.0, shifts=[(1, 2)]), "specific_power", "1->2")
     hi = pick(design_checks(fork_force_n=2000.0, shifts=[(1, 2)]), "specific_power", "1->2")
     assert lo.value == pytest.approx(0.47, abs=0.01)
     assert hi.value == pytest.approx(0.93, abs=0.01)
+    assert lo.status == hi.status == "WARN"
+    # at or below the literature high end it passes; above the failure threshold it fails
+    ok = pick(design_checks(fork_force_n=500.0, shifts=[(1, 2)]), "specific_power", "1->2")
+    assert ok.value <= 0.45 and ok.status == "PASS" and ok.margin == pytest.approx(1.0 - ok.value)
+    bad = pick(design_checks(fork_force_n=3000.0, shifts=[(1, 2)]), "specific_power", "1->2")
+    assert bad.value > 1.0 and bad.status == "FAIL" and bad.margin < 0
 
 
 def test_specific_power_of_a_shift_that_never_synchronizes_fails():
@@ -159,6 +170,59 @@ def test_specific_power_of_a_shift_that_never_synchronizes_fails():
     c = pick(design_checks(fork_force_n=0.0, shifts=[(2, 1)]), "specific_power", "2->1")
     assert c.status == "FAIL"
     assert "does not synchronize" in c.detail
+
+
+# --------------------------------------------------------------------------- optional data
+
+OPTIONAL_KEYS = ("friction_area", "ring_stress_per_force", "ring_yield_strength", "tire_slip_wheel_torque")
+
+
+def write_params_without(tmp_path, keys=OPTIONAL_KEYS):
+    """A full copy of the antonini2016 set without the given optional keys (``base =`` cannot remove keys)."""
+    src = Path(__file__).resolve().parents[1] / "src" / "synchrosim" / "params" / "data" / "antonini2016.toml"
+    lines = [ln for ln in src.read_text(encoding="utf-8").splitlines()
+             if not any(ln.startswith(f"{k} =") for k in keys)]
+    path = tmp_path / "minimal.toml"
+    path.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    ps = load_params(path)
+    for k in keys:
+        sec = ps.vehicle if k == "tire_slip_wheel_torque" else ps.synchronizer
+        assert getattr(sec, k) is None, k
+    return path
+
+
+def test_checks_without_optional_data_are_omitted(tmp_path):
+    path = write_params_without(tmp_path)
+    assert set(unavailable_checks(path)) == {"tire_slip", "ring_yield", "specific_power"}
+    assert "friction_area" in unavailable_checks(path)["specific_power"]
+    assert unavailable_checks(None) == {}
+    checks = design_checks(path)
+    assert len(checks) == 12 * 3
+    assert {c.name for c in checks} == {"self_locking", "blocking_safety", "full_engagement"}
+    # the rest are evaluated as with the full set
+    full = design_checks()
+    for c in checks:
+        f = pick(full, c.name, c.shift)
+        assert (c.status, c.value, c.limit) == (f.status, f.value, f.limit)
+
+
+def test_each_optional_datum_omits_only_its_check(tmp_path):
+    for keys, gone in [(("tire_slip_wheel_torque",), {"tire_slip"}), (("ring_yield_strength",), {"ring_yield"}),
+                       (("friction_area",), {"specific_power"})]:
+        sub = tmp_path / gone.copy().pop()
+        sub.mkdir()
+        checks = design_checks(write_params_without(sub, keys), shifts=[(1, 2)])
+        assert {c.name for c in checks} == set(NAMES) - gone, keys
+
+
+def test_cli_check_without_optional_data(tmp_path):
+    path = write_params_without(tmp_path)
+    r = run_cli("check", "--json", "--params", path, cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    doc = json.loads(r.stdout)
+    names = {c["name"] for c in doc["checks"]}
+    assert names == {"self_locking", "blocking_safety", "full_engagement"}
+    assert all(c["value"] is not None for c in doc["checks"] if c["name"] == "self_locking")
 
 
 # --------------------------------------------------------------------------- coverage of the gearbox
@@ -199,6 +263,12 @@ def test_explicit_shifts_and_bad_shifts():
     for bad in ([(1, 1)], [(0, 2)], [(1, 8)]):
         with pytest.raises(InputError, match="gears must be different"):
             design_checks(shifts=bad)
+    for bad in ([1], [(1, 2, 3)], [(1,)], 12, "12", [(1.5, 2)], [("1", "2")]):
+        with pytest.raises(InputError, match="shifts"):
+            design_checks(shifts=bad)
+    with pytest.raises(InputError, match="empty"):
+        design_checks(shifts=[])
+    assert {c.shift for c in design_checks(shifts=[[2, 3]])} == {"2->3"}     # lists as pairs
     with pytest.raises(InputError, match="fork_force_n"):
         design_checks(fork_force_n=-1.0)
     with pytest.raises(InputError, match="mu_cone"):
@@ -216,8 +286,7 @@ def test_statuses_and_the_sign_of_margins(kwargs):
             # a failed check is not inside its limit (NaN: no value, e.g. a shift that never synchronizes)
             assert not c.margin > 0, c
         else:
-            assert c.margin >= 0 or c.name == "specific_power", c
-        if c.status == "PASS":
+            # PASS and WARN are inside the limit, for every check
             assert c.margin >= 0, c
     # the table and the JSON cover every check
     table = checks_table(checks)

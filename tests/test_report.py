@@ -247,3 +247,60 @@ def test_html_sets_thesis_beside_ours(html):
     assert html.count("<b>Thesis</b>") == html.count("<b>synchrosim</b>") >= len(FIGURES) + 3
     assert "0.689" in html and "1.38" in html           # SEED_NOTES 2 is explained
     assert "21.6" in html and "23 %" in html            # Fig. 5-8's 23 % against the model
+
+
+def test_html_statements_follow_the_results(html, summary):
+    # Fig. 5-6: the non-synchronizing forces and why, from the sweep's status and the shift's reason
+    assert "Forces 0, 500 N never synchronize (never_synchronizes: the engine (gear side) stops" in html
+    assert "the slowest synchronizing curve, 1000 N, takes up to 4.58 s" in html
+    # Fig. 5-7: the ordering is checked, not asserted
+    assert summary["fig5_7_time_increases_with_engine_speed"] is True
+    assert "Reproduced: every curve lies above the one for a lower starting speed" in html
+    # Table 3 names the reflection the set uses
+    assert "(thesis reflection)" in html
+    assert summary["skipped"] == [] and "id='skipped'" not in html
+
+
+# --------------------------------------------------------------------------- a set without the optional data
+
+OPTIONAL_KEYS = ("friction_area", "ring_stress_per_force", "ring_yield_strength", "tire_slip_wheel_torque")
+
+
+@pytest.fixture(scope="module")
+def minimal_report(tmp_path_factory):
+    # a full copy of antonini2016 without the optional keys (``base =`` cannot remove keys)
+    src = Path(__file__).resolve().parents[1] / "src" / "synchrosim" / "params" / "data" / "antonini2016.toml"
+    lines = [ln for ln in src.read_text(encoding="utf-8").splitlines()
+             if not any(ln.startswith(f"{k} =") for k in OPTIONAL_KEYS)]
+    tmp = tmp_path_factory.mktemp("minimal")
+    path = tmp / "min.toml"
+    path.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    out = tmp / "report"
+    summary = reproduce(out, params=path)
+    return out, summary, (out / "index.html").read_text(encoding="utf-8")
+
+
+def test_report_without_optional_data_skips_what_needs_it(minimal_report):
+    out, summary, html = minimal_report
+    skipped = {e["item"]: e for e in summary["skipped"]}
+    assert set(skipped) == {"fig6_2", "fig6_3", "table4", "case_study"}
+    assert skipped["fig6_2"]["missing"] == ["synchronizer.ring_stress_per_force", "synchronizer.ring_yield_strength"]
+    assert "vehicle.tire_slip_wheel_torque" in skipped["fig6_3"]["missing"]
+    assert skipped["table4"]["missing"] == ["synchronizer.friction_area"]
+    assert skipped["case_study"]["skipped"] == "the specific powers"
+    # the note is visible in index.html, and the skipped items are neither drawn nor linked
+    assert "id='skipped'" in html and "the parameter set has no synchronizer.friction_area" in html
+    for name in ("fig6_2", "fig6_3"):
+        assert not (out / "figures" / f"{name}.png").exists()
+        assert f"figures/{name}.png" not in html
+    assert not (out / "data" / "table4.csv").exists()
+    assert "tire_slip" not in summary and "ring_yield" not in summary and "table4" not in summary
+    # what does not need the data is still there, with the same numbers
+    assert round(summary["fig5_4"]["t_sync_s"], 7) == 0.0336495
+    assert summary["fig5_4"]["specific_power_w_mm2"] is None
+    assert summary["case_study"]["downshift"]["min_engagement_force_n"] == pytest.approx(2905.0, abs=1.0)
+    assert summary["case_study"]["upshift"]["specific_power_at_min_force_w_mm2"] is None
+    on_disk = json.loads((out / "summary.json").read_text(encoding="utf-8"))
+    assert on_disk["skipped"] == summary["skipped"]
+    for link in re.findall(r"(?:src|href)='([^'#][^']*)'", html):
+        assert (out / link).is_file(), link

@@ -12,11 +12,22 @@ the scenario's unless given) the checks are:
 - ``tire_slip``: the synchronization torque below the torque that makes the
   tires slip (6.1.1);
 - ``ring_yield``: the FEA ring stress (Fig. 6-2) below the yield strength;
-- ``specific_power``: E_dis / (A t_sync) against the literature range
-  (0.09-0.45 W/mm^2, 6.2.1), with the cone friction energy per area.
+- ``specific_power``: E_dis / (A t_sync) (Eq. 20) against the fail limit
+  ``design.specific_power_max``; it warns above the high end of the literature
+  range (``design.specific_power_literature_low``-``_high``, 0.09-0.45 W/mm^2
+  in 6.2.1), with the cone friction energy per area.
 
 Each reads PASS, WARN or FAIL with its value, limit, unit and margin (how far
-the value is inside the limit, positive when it holds).
+the value is inside the limit, positive when it holds): PASS and WARN are
+inside the limit (margin >= 0), FAIL is not.
+
+Checks that need optional data the parameter set does not have are omitted
+(see :func:`unavailable_checks`): ``tire_slip`` without
+``vehicle.tire_slip_wheel_torque``, ``ring_yield`` without
+``synchronizer.ring_stress_per_force`` and ``ring_yield_strength``,
+``specific_power`` without ``synchronizer.friction_area``. The set defines
+no such limit, so there is nothing to pass or fail; a FAIL would be a
+false alarm and a PASS a false assurance.
 """
 
 from __future__ import annotations
@@ -28,11 +39,11 @@ import numpy as np
 
 from .. import physics
 from ..errors import InputError, check_scalar
-from ..model import RPM
+from ..model import RPM, sync_torque_per_force
 from ..params import ParameterSet, load_params
 
 __all__ = ["Check", "design_checks", "gearbox_shifts", "checks_table", "checks_to_json",
-           "minimum_engagement_force_at", "WARN_FRACTION"]
+           "minimum_engagement_force_at", "unavailable_checks", "WARN_FRACTION"]
 
 #: A check warns when the value is within this fraction of its limit.
 WARN_FRACTION = 0.10
@@ -91,6 +102,49 @@ def _lower(name, shift, value, limit, unit, detail="", extra=None, warn=WARN_FRA
     return Check(name, shift, status, float(value), float(limit), unit, float(margin), detail, extra)
 
 
+def unavailable_checks(params) -> dict:
+    """The checks the parameter set lacks optional data for: {name: reason}.
+
+    :func:`design_checks` omits these (see the module docstring).
+    """
+    params = load_params(params)
+    syn, veh = params.synchronizer, params.vehicle
+    out = {}
+    if not veh.tire_slip_wheel_torque:
+        out["tire_slip"] = "the parameter set has no vehicle.tire_slip_wheel_torque"
+    missing = [k for k in ("ring_stress_per_force", "ring_yield_strength") if not getattr(syn, k)]
+    if missing:
+        out["ring_yield"] = "the parameter set has no " + " / ".join(f"synchronizer.{k}" for k in missing)
+    if not syn.friction_area:
+        out["specific_power"] = "the parameter set has no synchronizer.friction_area"
+    return out
+
+
+def _validate_shifts(shifts, n):
+    if isinstance(shifts, (str, bytes)):
+        raise InputError(f"shifts must be a list of (from, to) pairs of gears, got {shifts!r}")
+    try:
+        shifts = list(shifts)
+    except TypeError:
+        raise InputError(f"shifts must be a list of (from, to) pairs of gears, got {shifts!r}") from None
+    out = []
+    for s in shifts:
+        if isinstance(s, (str, bytes)) or not hasattr(s, "__len__") or len(s) != 2:
+            raise InputError(f"shifts: each shift must be a (from, to) pair of gears, got {s!r}")
+        pair = []
+        for g in s:
+            if isinstance(g, bool) or not isinstance(g, (int, np.integer)):
+                raise InputError(f"shifts: gears must be integers, got {g!r} in {s!r}")
+            pair.append(int(g))
+        a, b = pair
+        if not (1 <= a <= n and 1 <= b <= n) or a == b:
+            raise InputError(f"shift {a}->{b}: gears must be different and in [1, {n}]")
+        out.append((a, b))
+    if not out:
+        raise InputError("shifts is empty: give at least one (from, to) pair")
+    return out
+
+
 def minimum_engagement_force_at(params: ParameterSet, gear: int, target_engine_speed):
     """Minimum fork force for full engagement (Eq. 7, Fig. 6-6) into ``gear``. [N]
 
@@ -119,7 +173,11 @@ def design_checks(params=None, *, fork_force_n=None, mu_cone=None, delta_rpm=Non
     delta_rpm : float, optional
         Speed deficit for the specific-power check [rpm] (default: scenario).
     shifts : list of (from, to), optional
-        Default: :func:`gearbox_shifts`.
+        Pairs of integer gears. Default: :func:`gearbox_shifts`.
+
+    Checks the parameter set has no data for are omitted (module docstring,
+    :func:`unavailable_checks`). Raises :class:`InputError` for bad inputs and
+    when a shift is invalid at the design conditions.
 
     Examples
     --------
@@ -136,15 +194,12 @@ def design_checks(params=None, *, fork_force_n=None, mu_cone=None, delta_rpm=Non
     mu = syn.mu_cone if mu_cone is None else check_scalar("mu_cone", mu_cone, lo=0.0, lo_open=True)
     delta = params.scenario.speed_deficit / RPM if delta_rpm is None else check_scalar(
         "delta_rpm", delta_rpm, lo=0.0, unit="rpm")
-    shifts = gearbox_shifts(params) if shifts is None else list(shifts)
     n = params.gearbox.n_gears
-    for a, b in shifts:
-        if not (1 <= a <= n and 1 <= b <= n) or a == b:
-            raise InputError(f"shift {a}->{b}: gears must be different and in [1, {n}]")
+    shifts = gearbox_shifts(params) if shifts is None else _validate_shifts(shifts, n)
+    skip = unavailable_checks(params)
 
     tan_a = math.tan(syn.cone_angle)
-    per_n = float(physics.synchronization_torque_per_force(mu, syn.cone_radius, syn.cone_angle, syn.n_cones,
-                                                           syn.generatrix_half_length))
+    per_n = float(sync_torque_per_force(params, mu_cone=mu))
     tau_s = per_n * force
     has_flank = syn.flank_angle is not None and syn.mu_flank is not None
     tau_i = float(physics.index_torque(force, syn.sleeve_radius, syn.flank_angle, syn.mu_flank)) if has_flank \
@@ -177,33 +232,39 @@ def design_checks(params=None, *, fork_force_n=None, mu_cone=None, delta_rpm=Non
         checks.append(_lower("full_engagement", label, force, f_min, "N",
                              f"Eq. 7: tau_I > tau_D,g at the target engine speed {target / RPM:.0f} rpm "
                              f"needs at least {f_min:.0f} N", extra={"target_engine_rpm": target / RPM}))
-        if veh.tire_slip_wheel_torque:
+        if "tire_slip" not in skip:
             hub_limit = float(physics.tire_slip_hub_torque(veh.tire_slip_wheel_torque, veh.final_drive_ratio))
             f_slip = hub_limit / per_n
             checks.append(_upper("tire_slip", label, force, f_slip, "N",
                                  f"tau_s = {tau_s:.1f} N m against {hub_limit:.1f} N m at the synchronizer "
                                  f"({veh.tire_slip_wheel_torque:g} N m at the wheels)",
                                  extra={"sync_torque_nm": tau_s, "sync_torque_limit_nm": hub_limit}))
-        if syn.ring_stress_per_force and syn.ring_yield_strength:
+        if "ring_yield" not in skip:
             stress = float(physics.ring_stress(force, syn.ring_stress_per_force)) / 1e6
             f_yield = float(physics.ring_yield_force(syn.ring_yield_strength, syn.ring_stress_per_force))
             checks.append(_upper("ring_yield", label, stress, syn.ring_yield_strength / 1e6, "MPa",
                                  f"FEA stress {stress:.2f} MPa at {force:g} N; the ring yields at "
                                  f"{f_yield / 1e3:.2f} kN ({f_yield * per_n:.1f} N m)",
                                  extra={"yield_force_n": f_yield}))
+        if "specific_power" in skip:
+            continue
         row = batch.iloc[k]
         sp = float(row["specific_power_w_mm2"])
         cone_e = float(row["cone_friction_energy_j"]) / area_mm2 if row["status"] == "synced" else math.nan
         lit_lo, lit_hi = des.specific_power_literature_low, des.specific_power_literature_high
-        if row["status"] != "synced":
+        sp_max = des.specific_power_max
+        if row["status"] != "synced" or not math.isfinite(sp):
             detail = f"the shift does not synchronize ({row['status']}): no specific power"
             status_sp = "FAIL"
         else:
-            detail = (f"E_dis/(A t_sync) at {w_start / RPM:.0f} rpm, deficit {delta:g} rpm; literature "
-                      f"{lit_lo:g}-{lit_hi:g} W/mm^2; cone friction energy {cone_e:.4g} J/mm^2")
-            status_sp = "PASS" if sp <= lit_hi else ("WARN" if sp <= des.specific_power_max else "FAIL")
-        checks.append(Check("specific_power", label, status_sp, sp, lit_hi, "W/mm^2", lit_hi - sp, detail,
-                            {"fail_above": des.specific_power_max, "t_sync_s": float(row["t_sync_s"]),
+            status_sp = "PASS" if sp <= lit_hi else ("WARN" if sp <= sp_max else "FAIL")
+            where = {"PASS": "within", "WARN": "above", "FAIL": "above"}[status_sp] if sp >= lit_lo else "below"
+            detail = (f"E_dis/(A t_sync) at {w_start / RPM:.0f} rpm, deficit {delta:g} rpm: {sp:.3g} W/mm^2, "
+                      f"{where} the literature range {lit_lo:g}-{lit_hi:g} W/mm^2 (warns above {lit_hi:g}); "
+                      f"fails above {sp_max:g} W/mm^2; cone friction energy {cone_e:.4g} J/mm^2")
+        checks.append(Check("specific_power", label, status_sp, sp, sp_max, "W/mm^2", sp_max - sp, detail,
+                            {"literature_range_w_mm2": [lit_lo, lit_hi], "warn_above": lit_hi,
+                             "t_sync_s": float(row["t_sync_s"]),
                              "cone_friction_energy_per_area_j_mm2": cone_e,
                              "cone_specific_power_w_mm2": float(row["cone_specific_power_w_mm2"])}))
     return checks

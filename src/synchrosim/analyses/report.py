@@ -3,6 +3,14 @@
 ``reproduce(out_dir)`` writes figures (PNG and SVG), the data behind each as
 CSV, ``summary.json`` and ``index.html``, which sets every result of ours
 beside the thesis's statement and says why they differ where they do.
+
+Every statement under "synchrosim" and "Why" is computed from the results of
+the parameter set given, so it holds for any set; the "Thesis" column quotes
+the thesis verbatim. Items that need optional data the set lacks
+(``synchronizer.friction_area``, ``ring_stress_per_force``,
+``ring_yield_strength``, ``vehicle.tire_slip_wheel_torque``) are skipped, or
+drawn without the missing part, and listed with the reason in index.html and
+under ``"skipped"`` in summary.json.
 """
 
 from __future__ import annotations
@@ -19,8 +27,9 @@ import numpy as np
 from .. import physics
 from ..api import simulate_shift, solve_batch
 from ..io import atomic_savefig, atomic_to_csv, atomic_write_text
-from ..model import RPM
+from ..model import RPM, sync_torque_per_force
 from ..params import load_params
+from ..solvers.closed_form import REASON_TEXT, STATUS_NAMES
 from .limits import minimum_engagement_force_at
 from .sweep import sweep, sweep_to_frame
 
@@ -42,6 +51,49 @@ class Item:
     figure: str = ""
     table_html: str = ""
     data: list = field(default_factory=list)
+
+
+#: The optional parameters each item needs, as (section, field).
+_NEEDS = {
+    "friction_area": ("synchronizer", "friction_area"),
+    "ring_stress_per_force": ("synchronizer", "ring_stress_per_force"),
+    "ring_yield_strength": ("synchronizer", "ring_yield_strength"),
+    "tire_slip_wheel_torque": ("vehicle", "tire_slip_wheel_torque"),
+}
+
+
+def _missing(ps, *names):
+    """The optional parameters among ``names`` the set lacks, as 'section.field'."""
+    out = []
+    for n in names:
+        sec, fld = _NEEDS[n]
+        if not getattr(getattr(ps, sec), fld):
+            out.append(f"{sec}.{fld}")
+    return out
+
+
+def _skip(summary, key, title, missing, what):
+    """Record that ``what`` of item ``key`` was skipped for want of ``missing``."""
+    entry = {"item": key, "title": title, "skipped": what, "missing": list(missing),
+             "reason": "the parameter set has no " + ", ".join(missing)}
+    summary.setdefault("skipped", []).append(entry)
+    return entry
+
+
+def _finite_or_none(x):
+    x = float(x)
+    return x if math.isfinite(x) else None
+
+
+def _outcome(r, fmt="{:.2f} ms"):
+    """A simulate_shift result's time, or why it has none."""
+    if r.status == "synced":
+        return fmt.format(r.t_sync * 1e3)
+    return f"no synchronization ({r.reason})"
+
+
+def _ms(t, fmt="{:.1f} ms"):
+    return fmt.format(t * 1e3) if math.isfinite(t) else "no synchronization"
 
 
 def _plt():
@@ -116,13 +168,16 @@ def _fig5_3(ps, out, summary):
                 out, "fig5_3")
     summary["engine_coast_down"] = {"asymptote_rad_s": asym, "time_constant_s": tau,
                                     "stop_time_from_9000_rpm_s": t_stop}
+    agrees = abs(asym + 229.45) <= 0.005 * 229.45
+    why = ("The asymptote agrees with the printed 229.45 rad/s. " if agrees else
+           f"The asymptote differs from the printed 229.45 rad/s ({asym:.2f} rad/s from this set's drag). ")
+    why += (f"This set gives J_E/c1 = {veh.engine_inertia:g}/{veh.engine_viscous_drag:g} = {tau:.3f} s against "
+            "the printed 1.38 s (Table 3's own 0.1052/0.1526 = 0.689 s is half of it), and the bracket must read "
+            "(w0 + 229.45) (SEED_NOTES 2). Both curves are drawn.")
     return Item("fig5_3", "Fig. 5-3: engine coast-down", "Engine speed under its own drag (Eq. 16) from 9000 rpm.",
                 "w(t) = -229.45 + (w0 - 229.45) e^(-t/1.38 s) [rad/s]",
                 f"asymptote {asym:.2f} rad/s, time constant {tau:.3f} s; from 9000 rpm the engine stops after "
-                f"{t_stop:.2f} s",
-                "The asymptote agrees. Table 3 gives J_E/c1 = 0.1052/0.1526 = 0.689 s, half the printed 1.38 s, "
-                "and the bracket must read (w0 + 229.45) (SEED_NOTES 2). Both curves are drawn.",
-                _save(fig, out, "fig5_3"), data=[data])
+                f"{t_stop:.2f} s", why, _save(fig, out, "fig5_3"), data=[data])
 
 
 def _fig5_4(ps, out, summary):
@@ -134,13 +189,13 @@ def _fig5_4(ps, out, summary):
     ax.legend(fontsize=8)
     ax.set_title("Fig. 5-4: upshift 1\u21922, 9000 rpm, 500 rpm deficit, 1500 N")
     data = _csv(r.to_pandas(), out, "fig5_4")
-    summary["fig5_4"] = {"t_sync_s": r.t_sync, "engine_rpm_end": r.engine_rpm_end,
-                         "specific_power_w_mm2": r.energies.specific_power}
+    summary["fig5_4"] = {"t_sync_s": _finite_or_none(r.t_sync), "engine_rpm_end": r.engine_rpm_end,
+                         "specific_power_w_mm2": _finite_or_none(r.energies.specific_power)}
     return Item("fig5_4", "Fig. 5-4: synchronization event, upshift 1\u21922",
                 "Gear (engine side) and hub (wheel side) speeds from fork engagement to synchronization.",
                 "\u201cuntil around 34 ms the selected gear and the shaft are rotating together\u201d; the engine "
                 "ends \u201cslightly above 6,400 rpm\u201d.",
-                f"t_sync = {r.t_sync * 1e3:.4f} ms; engine at {r.engine_rpm_end:.1f} rpm at the end",
+                f"t_sync = {_outcome(r, '{:.4f} ms')}; engine at {r.engine_rpm_end:.1f} rpm at the end",
                 "", _save(fig, out, "fig5_4"), data=[data])
 
 
@@ -170,6 +225,28 @@ def _grid_item(key, title, what, thesis, ours, why, ds, x, other, out, fmt, unit
     return Item(key, title, what, thesis, ours, why, _save(fig, out, key), data=[data])
 
 
+def _ordering(ds, other, increasing=True):
+    """Whether every curve of ``ds`` lies above the one for the next lower ``other`` (below if not
+    ``increasing``), over the deficits > 0 where both synchronize. Returns (holds, violations, compared)."""
+    vals = ds[other].values
+    t = ds["t_sync_s"]
+    bad, n = [], 0
+    for lo, hi in zip(vals[:-1], vals[1:]):
+        a = t.sel({other: lo}).values[1:]
+        b = t.sel({other: hi}).values[1:]
+        ok = np.isfinite(a) & np.isfinite(b)
+        n += int(ok.sum())
+        wrong = int(np.count_nonzero((b <= a if increasing else b >= a) & ok))
+        if wrong:
+            bad.append((lo, hi, wrong))
+    return not bad and n > 0, bad, n
+
+
+def _status_names(ds, sel):
+    codes = np.unique(ds["status"].sel(sel).values)
+    return [STATUS_NAMES[int(c)] for c in codes]
+
+
 def _fig5_5_to_10(ps, out, summary):
     items = []
     deltas = np.linspace(0.0, 500.0, 51)
@@ -186,33 +263,66 @@ def _fig5_5_to_10(ps, out, summary):
         "The time goes down with increasing force; \u201ceven if the fork force is zero \u2026 the "
         "synchronization is completed naturally\u201d (engine drag). Case study: 100 rpm at 2000 N is "
         "\u201cunder 10 ms\u201d.",
-        f"With F = 0 a 500 rpm deficit closes in {t0 * 1e3:.1f} ms; 100 rpm at 2000 N: "
-        f"{t_cs.t_sync * 1e3:.2f} ms.", "Red marks: the values the thesis states (34 ms at 500 rpm and 1500 N, "
+        f"With F = 0 a 500 rpm deficit: {_ms(t0)}; 100 rpm at 2000 N: {_outcome(t_cs)}.", "Red marks: the values the thesis states (34 ms at 500 rpm and 1500 N, "
         "Fig. 5-4; under 10 ms at 100 rpm and 2000 N, 6.4).", ds, "delta_rpm", "fork_force_n", out, "{:g}", " N",
         legend_title="fork force", marks=[(500.0, 34.0, "~34 ms (1500 N)"), (100.0, 10.0, "< 10 ms (2000 N)", "bound")]))
 
     ds = sweep(down, {"fork_force_n": forces, "delta_rpm": deltas}, params=ps)
     never = [f for f in forces if np.all(np.isnan(ds["t_sync_s"].sel(fork_force_n=f).values[1:]))]
+    partly = [f for f in forces if f not in never
+              and np.any(np.isnan(ds["t_sync_s"].sel(fork_force_n=f).values[1:]))]
     t_cs2 = simulate_shift(2, 1, engine_rpm=2000, delta_rpm=100, fork_force_n=2000, params=ps, traces=False)
+    parts = []
+    if never:
+        # why: the sweep's status at every deficit, and simulate_shift's reason at the largest one
+        by_reason = {}
+        for f in never:
+            r = simulate_shift(2, 1, engine_rpm=2000, delta_rpm=float(deltas[-1]), fork_force_n=float(f),
+                               params=ps, traces=False)
+            status = "/".join(_status_names(ds, {"fork_force_n": f, "delta_rpm": deltas[1:]}))
+            by_reason.setdefault(f"{status}: {r.reason}", []).append(f)
+        parts.append("; ".join(f"forces {', '.join(f'{f:g}' for f in fs)} N never synchronize ({why})"
+                               for why, fs in by_reason.items()))
+    else:
+        parts.append("every force synchronizes at some deficit")
+    if partly:
+        parts.append(f"forces {', '.join(f'{f:g}' for f in partly)} N synchronize at some deficits only")
+    syncing = [f for f in forces if f not in never]
+    if syncing:
+        t_max = {f: np.nanmax(ds["t_sync_s"].sel(fork_force_n=f).values) for f in syncing}
+        slow = max(t_max, key=t_max.get)
+        parts.append(f"the slowest synchronizing curve, {slow:g} N, takes up to {t_max[slow]:.3g} s")
+    parts.append(f"100 rpm at 2000 N: {_outcome(t_cs2)}")
+    ours6 = "; ".join(parts) + "."
+    ours6 = ours6[0].upper() + ours6[1:]
     items.append(_grid_item(
         "fig5_6", "Fig. 5-6: downshift 2\u21921 from 2000 rpm, varying deficit and fork force",
         "As Fig. 5-5 for the downshift; the engine must be accelerated against its drag.",
         "Much more braking power is needed than in an upshift; below a force threshold the shift does not "
         "synchronize. Case study: 100 rpm at 2000 N is \u201cunder 50 ms\u201d.",
-        f"Forces {', '.join(f'{f:g}' for f in never)} N never synchronize (the engine stalls first); at "
-        f"1000 N the shift takes over 4 s (the synchronizer brakes the car down to the engine). "
-        f"100 rpm at 2000 N: {t_cs2.t_sync * 1e3:.2f} ms.",
-        "Log time axis, so that the slow 1000 N curve fits. Red mark: the thesis's bound (6.4).", ds, "delta_rpm",
+        ours6,
+        "Log time axis, so that the slowest curve fits. Red mark: the thesis's bound (6.4).", ds, "delta_rpm",
         "fork_force_n", out, "{:g}", " N", log=True, legend_title="fork force",
         marks=[(100.0, 50.0, "< 50 ms (2000 N)", "bound")]))
 
     ds = sweep({"shift_from": 2, "shift_to": 1, "fork_force_n": 1500.0},
                {"engine_rpm": np.arange(1000.0, 4001.0, 500.0), "delta_rpm": deltas}, params=ps)
+    holds, bad, n = _ordering(ds, "engine_rpm", increasing=True)
+    summary["fig5_7_time_increases_with_engine_speed"] = bool(holds)
+    if holds:
+        ours7 = (f"Reproduced: every curve lies above the one for a lower starting speed ({n} point pairs "
+                 "compared, see data).")
+    elif n == 0:
+        ours7 = "Not checked: no two adjacent curves synchronize at the same deficit."
+    else:
+        ours7 = ("Not reproduced: the curve does not lie above the one for the next lower starting speed at "
+                 + "; ".join(f"{w} deficits ({hi:g} vs {lo:g} rpm)" for lo, hi, w in bad)
+                 + f", of {n} point pairs compared.")
     items.append(_grid_item(
         "fig5_7", "Fig. 5-7: downshift 2\u21921 at 1500 N, varying engine speed at the start",
         "Synchronization time against deficit, one curve per engine speed at the start of the shift.",
         "\u201cThe time goes up with increasing starting engine speed due to drag.\u201d",
-        "Reproduced: every curve lies above the one for a lower starting speed (see data).",
+        ours7,
         "The thesis does not list its starting speeds; 1000-4000 rpm are drawn.", ds, "delta_rpm", "engine_rpm",
         out, "{:g}", " rpm", log=True, legend_title="engine speed at start"))
 
@@ -229,42 +339,64 @@ def _fig5_5_to_10(ps, out, summary):
         "\u201cBy increasing the mean cone diameter from 60 mm to 100 mm, the synchronization time is reduced "
         "by 23 % for any starting engine speed difference.\u201d",
         f"60 \u2192 100 mm cuts the time by {red.min():.1f}-{red.max():.1f} % over 10-500 rpm.",
-        "The thesis reads its 23 % off the figure; the model gives 21.6-21.8 %.", ds, "delta_rpm",
+        f"The thesis reads its 23 % off the figure; the model gives {red.min():.1f}-{red.max():.1f} %.", ds, "delta_rpm",
         "cone_diameter_mm", out, "{:g}", " mm", legend_title="cone diameter"))
 
     ds = sweep(dict(up, fork_force_n=1500.0), {"n_cones": np.arange(1.0, 5.0), "delta_rpm": deltas}, params=ps)
+    d_mm = ps.synchronizer.cone_diameter * 1e3
     t1 = ds["t_sync_s"].sel(n_cones=1.0, delta_rpm=500.0).item()
     t4 = ds["t_sync_s"].sel(n_cones=4.0, delta_rpm=500.0).item()
     items.append(_grid_item(
-        "fig5_9", "Fig. 5-9: upshift 1\u21922 at 1500 N, 84.1 mm, varying number of cones",
+        "fig5_9", f"Fig. 5-9: upshift 1\u21922 at 1500 N, {d_mm:.3g} mm, varying number of cones",
         "Synchronization time against deficit, one curve per number of friction cones.",
         "\u201cThe number of friction cones greatly affects the performance of the synchronizer.\u201d",
-        f"At 500 rpm: {t1 * 1e3:.1f} ms with one cone, {t4 * 1e3:.1f} ms with four.", "", ds, "delta_rpm",
+        f"At 500 rpm: {_ms(t1)} with one cone, {_ms(t4)} with four.", "", ds, "delta_rpm",
         "n_cones", out, "{:g}", " cone(s)", legend_title="cones"))
 
     ds = sweep(dict(up, fork_force_n=1500.0), {"mu_cone": np.round(np.arange(0.06, 0.141, 0.02), 2),
                                                 "delta_rpm": deltas}, params=ps)
+    holds, bad, n = _ordering(ds, "mu_cone", increasing=False)
+    tan_a = math.tan(ps.synchronizer.cone_angle)
+    angle = math.degrees(ps.synchronizer.cone_angle)
+    over = [m for m in ds["mu_cone"].values if m > tan_a]
+    ours10 = ("Reproduced: every curve lies below the one for a lower mu (see data)" if holds else
+              "Not reproduced: " + "; ".join(f"mu = {hi:.2f} is not faster than {lo:.2f} at {w} deficits"
+                                             for lo, hi, w in bad) if n else
+              "Not checked: no two adjacent curves synchronize at the same deficit")
+    if over:
+        ours10 += (f"; mu = {' and '.join(f'{m:.2f}' for m in over)} exceed{'s' if len(over) == 1 else ''} "
+                   f"tan({angle:g} deg) = {tan_a:.4f} and fail the self-locking check (Eq. 5).")
+    else:
+        ours10 += f"; every mu drawn is below tan({angle:g} deg) = {tan_a:.4f} (Eq. 5 holds)."
+    crosses = 0.08 <= tan_a < 0.12
+    why10 = (f"The thesis's own range mu = 0.10 \u00b1 0.02 {'crosses' if crosses else 'does not cross'} the "
+             f"self-locking limit tan({angle:g} deg) = {tan_a:.4f}.")
     items.append(_grid_item(
         "fig5_10", "Fig. 5-10: upshift 1\u21922 at 1500 N, varying cone friction coefficient",
         "Synchronization time against deficit, one curve per cone friction coefficient.",
         "\u201cThe synchronization time increases with decreasing cone coefficient of friction.\u201d",
-        "Reproduced (see data); mu = 0.12 and 0.14 exceed tan(6.55 deg) = 0.1148 and fail the self-locking "
-        "check (Eq. 5).", "The thesis's own range mu = 0.10 \u00b1 0.02 crosses the self-locking limit.",
+        ours10, why10,
         ds, "delta_rpm", "mu_cone", out, "{:.2f}", "", legend_title="mu_cone"))
     return items
 
 
 def _fig6_2(ps, out, summary):
+    title = "Fig. 6-2: ring stress and yield"
+    missing = _missing(ps, "ring_stress_per_force", "ring_yield_strength")
+    if missing:
+        _skip(summary, "fig6_2", title, missing, "the whole item")
+        return []
     plt = _plt()
-    syn, veh = ps.synchronizer, ps.vehicle
-    per_n = float(physics.synchronization_torque_per_force(syn.mu_cone, syn.cone_radius, syn.cone_angle,
-                                                           syn.n_cones))
+    syn = ps.synchronizer
+    per_n = float(sync_torque_per_force(ps))
     f_yield = float(physics.ring_yield_force(syn.ring_yield_strength, syn.ring_stress_per_force))
     forces = np.linspace(0.0, 20000.0, 201)
     stress = physics.ring_stress(forces, syn.ring_stress_per_force) / 1e6
     fig, ax = plt.subplots(figsize=(6.5, 4.0), constrained_layout=True)
-    ax.plot(forces / 1e3, stress, label="FEA max. von Mises stress (linear, 33.69 MPa at 1.5 kN)")
-    ax.axhline(syn.ring_yield_strength / 1e6, color="tab:red", ls="--", label="yield strength 400 MPa")
+    s15 = float(physics.ring_stress(1500.0, syn.ring_stress_per_force)) / 1e6
+    ax.plot(forces / 1e3, stress, label=f"FEA max. von Mises stress (linear, {s15:.2f} MPa at 1.5 kN)")
+    ax.axhline(syn.ring_yield_strength / 1e6, color="tab:red", ls="--",
+               label=f"yield strength {syn.ring_yield_strength / 1e6:g} MPa")
     _thesis_marks(ax, [(1.5, 33.69, "33.69 MPa at 1.5 kN"), (17.8, 400.0, "yield ~17.8 kN")])
     ax.axvline(f_yield / 1e3, color="0.5", lw=0.8)
     ax.annotate(f"yields at {f_yield / 1e3:.2f} kN", (f_yield / 1e3, 200), xytext=(-6, 0),
@@ -277,31 +409,50 @@ def _fig6_2(ps, out, summary):
 
     data = _csv(pd.DataFrame({"fork_force_n": forces, "max_stress_mpa": stress}), out, "fig6_2")
     summary["ring_yield"] = {"fork_force_n": f_yield, "sync_torque_nm": f_yield * per_n}
-    return Item("fig6_2", "Fig. 6-2: ring stress and yield", "Maximum blocker-ring stress (FEA) against fork force.",
+    return Item("fig6_2", title, "Maximum blocker-ring stress (FEA) against fork force.",
                 "33.69 MPa at 1500 N; \u201cthe material would not yield unless the force is around 17,800 N\u201d, "
                 "giving 1968.5 N m.",
-                f"yield at {f_yield:.0f} N, a synchronization torque of {f_yield * per_n:.1f} N m",
+                f"{s15:.2f} MPa at 1500 N; yield at {f_yield:.0f} N, a synchronization torque of "
+                f"{f_yield * per_n:.1f} N m",
                 f"The thesis multiplies the rounded 17.8 kN: 17800 N x {per_n:.5f} N m/N = {17800 * per_n:.1f} N m.",
                 _save(fig, out, "fig6_2"), data=[data])
 
 
 def _fig6_3(ps, out, summary):
+    title = "Fig. 6-3: critical torques"
+    no_slip = _missing(ps, "tire_slip_wheel_torque")
+    no_ring = _missing(ps, "ring_stress_per_force", "ring_yield_strength")
+    if no_slip and no_ring:
+        _skip(summary, "fig6_3", title, no_slip + no_ring, "the whole item")
+        return []
+    if no_slip:
+        _skip(summary, "fig6_3", title, no_slip, "the tire-slip torque")
+    if no_ring:
+        _skip(summary, "fig6_3", title, no_ring, "the ring-yield torque")
     plt = _plt()
     syn, veh = ps.synchronizer, ps.vehicle
-    per_n = float(physics.synchronization_torque_per_force(syn.mu_cone, syn.cone_radius, syn.cone_angle,
-                                                           syn.n_cones))
-    hub_slip = float(physics.tire_slip_hub_torque(veh.tire_slip_wheel_torque, veh.final_drive_ratio))
-    f_slip = hub_slip / per_n
-    f_yield = float(physics.ring_yield_force(syn.ring_yield_strength, syn.ring_stress_per_force))
+    per_n = float(sync_torque_per_force(ps))
     forces = np.linspace(250.0, 20000.0, 80)
     df = solve_batch({"shift_from": 1, "shift_to": 2, "engine_rpm": 9000.0, "delta_rpm": 500.0,
                       "fork_force_n": forces}, params=ps)
     torque = forces * per_n
     fig, ax = plt.subplots(figsize=(6.5, 4.0), constrained_layout=True)
     ax.plot(torque, df["t_sync_s"] * 1e3, label="upshift 1\u21922, 9000 rpm, 500 rpm deficit")
-    ax.axvline(hub_slip, color="tab:orange", ls="--", label=f"tire slip: {hub_slip:.1f} N m ({f_slip:.0f} N)")
-    ax.axvline(f_yield * per_n, color="tab:red", ls="--",
-               label=f"ring yield: {f_yield * per_n:.1f} N m ({f_yield / 1e3:.1f} kN)")
+    ours, why = [], ""
+    if not no_slip:
+        hub_slip = float(physics.tire_slip_hub_torque(veh.tire_slip_wheel_torque, veh.final_drive_ratio))
+        f_slip = hub_slip / per_n
+        ax.axvline(hub_slip, color="tab:orange", ls="--", label=f"tire slip: {hub_slip:.1f} N m ({f_slip:.0f} N)")
+        summary["tire_slip"] = {"sync_torque_nm": hub_slip, "fork_force_n": f_slip,
+                                "wheel_torque_nm": veh.tire_slip_wheel_torque}
+        ours.append(f"tire slip at {hub_slip:.1f} N m = {f_slip:.1f} N")
+        why = (f"{hub_slip:.1f} N m is {veh.tire_slip_wheel_torque:g} N m at the wheels through the final drive "
+               f"r_FD = {veh.final_drive_ratio:g}.")
+    if not no_ring:
+        f_yield = float(physics.ring_yield_force(syn.ring_yield_strength, syn.ring_stress_per_force))
+        ax.axvline(f_yield * per_n, color="tab:red", ls="--",
+                   label=f"ring yield: {f_yield * per_n:.1f} N m ({f_yield / 1e3:.1f} kN)")
+        ours.append(f"ring yield at {f_yield * per_n:.1f} N m")
     t_at = np.interp([816.37, 1968.5], torque, df["t_sync_s"] * 1e3)
     _thesis_marks(ax, [(816.37, t_at[0], "816.37 N m"), (1968.5, t_at[1], "1968.5 N m")])
     ax.set_xlabel("Synchronization torque [N m]")
@@ -309,15 +460,15 @@ def _fig6_3(ps, out, summary):
     ax.set_title("Fig. 6-3: critical torques for wheel slip and ring yield")
     ax.legend(fontsize=8)
     data = _csv(df.assign(sync_torque_nm=torque), out, "fig6_3")
-    summary["tire_slip"] = {"sync_torque_nm": hub_slip, "fork_force_n": f_slip,
-                            "wheel_torque_nm": veh.tire_slip_wheel_torque}
-    return Item("fig6_3", "Fig. 6-3: critical torques", "Synchronization time against synchronization torque, with "
+    if no_slip or no_ring:
+        ours.append("not drawn: the " + " and the ".join(
+            w for w, m in (("tire-slip torque", no_slip), ("ring-yield torque", no_ring)) if m)
+            + " (the parameter set has no " + ", ".join(no_slip + no_ring) + ")")
+    return Item("fig6_3", title, "Synchronization time against synchronization torque, with "
                 "the torque that makes the tires slip and the torque at ring yield.",
                 "\u201cA fork force of 7382.0 N would create a torque of 816.37 N m making the tires slip. And a "
                 "force of 17.8 kN would create a torque of 1968.5 N m.\u201d",
-                f"tire slip at {hub_slip:.1f} N m = {f_slip:.1f} N; ring yield at {f_yield * per_n:.1f} N m",
-                f"816.4 N m is 4371 N m at the wheels through the final drive r_FD = {veh.final_drive_ratio:g}.",
-                _save(fig, out, "fig6_3"), data=[data])
+                "; ".join(ours), why, _save(fig, out, "fig6_3"), data=[data])
 
 
 def _fig6_6(ps, out, summary):
@@ -356,7 +507,8 @@ def _fig6_6(ps, out, summary):
                 "Upshift into 2nd at 6391 rpm: \u201cabout 3.3 kN\u201d; downshift into 1st at "
                 "\u201c\u2248 2800 rpm\u201d: \u201cabout 2800 N\u201d.",
                 f"{f_up:.0f} N at {up_target:.0f} rpm; {f_down:.0f} N at {down_target:.0f} rpm",
-                "The thesis reads both off its figure (and rounds 2816 rpm to 2800).",
+                f"The thesis reads both off its figure and puts the downshift target at \u2248 2800 rpm "
+                f"(2000 rpm x 3.077 / 2.185 = 2816 rpm with its ratios; {down_target:.0f} rpm with this set's).",
                 _save(fig, out, "fig6_6"), data=[data])
 
 
@@ -366,6 +518,11 @@ def _table3(ps, out, summary):
     k2, k1, k0 = physics.reflected_car_drag_coefficients(
         veh.mass, veh.wheel_radius, veh.final_drive_ratio, veh.rolling_resistance_constant,
         veh.rolling_resistance_slope, veh.drag_area, veh.air_density, veh.gravity)
+    reflect = veh.engine_drag_reflection
+    drag_form = (f"{veh.engine_viscous_drag:g} r w_g + {veh.engine_coulomb_drag:g} r" if reflect == "thesis" else
+                 f"{veh.engine_viscous_drag:g} r^2 w_g + {veh.engine_coulomb_drag:g} r")
+    printed = [(jh, 7.2028), (k2, 0.000137), (k1, 0.01045), (k0, 9.5982)]
+    worst = max(abs(v / p - 1.0) for v, p in printed) * 100.0
     rows = [
         ("J_h [kg m^2]", "Eq. 10", "7.2028", f"{jh:.4f}", f"{(jh / 7.2028 - 1) * 100:+.3f} %"),
         ("tau_D,h quadratic [kg m^2]", "Eq. 14", "0.000137", f"{k2:.6f}", f"{(k2 / 0.000137 - 1) * 100:+.3f} %"),
@@ -373,19 +530,21 @@ def _table3(ps, out, summary):
         ("tau_D,h constant [N m]", "Eq. 14", "9.5982", f"{k0:.4f}", f"{(k0 / 9.5982 - 1) * 100:+.3f} %"),
         ("J_g [kg m^2]", "Eq. 15", "0.1052 r^2", f"{veh.engine_inertia:g} r^2", ""),
         ("tau_D,g [N m]", "Table 3", "0.1526 r w_g + 35.0141 r",
-         f"{veh.engine_viscous_drag:g} r w_g + {veh.engine_coulomb_drag:g} r (thesis reflection)", ""),
+         f"{drag_form} ({reflect} reflection)", ""),
     ]
     import pandas as pd
 
     data = _csv(pd.DataFrame(rows, columns=["term", "equation", "thesis", "synchrosim", "difference"]), out, "table3")
     summary["table3"] = {"car_reflected_inertia_kg_m2": jh, "car_drag_quadratic": k2, "car_drag_linear": k1,
-                         "car_drag_constant_nm": k0}
+                         "car_drag_constant_nm": k0, "largest_difference_pct": worst}
     return Item("table3", "Table 3: vehicle parameters, derived from the physical quantities",
                 f"Eqs. 10 and 14 from m = {veh.mass:g} kg, R_w = {veh.wheel_radius:g} m, r_FD = "
                 f"{veh.final_drive_ratio:g}, C_rr = {veh.rolling_resistance_constant * 1e3:g} + "
                 f"{veh.rolling_resistance_slope * 1e3:g} v kg/Mg, C_x A = {veh.drag_area:g} m^2, "
                 f"rho = {veh.air_density:g} kg/m^3.",
-                "Table 3 as printed.", "Within 0.1 % of every printed value (the printed values are rounded).",
+                "Table 3 as printed.",
+                (f"Within {worst:.3f} % of every printed value (the printed values are rounded)." if worst < 0.1
+                 else f"The largest difference from a printed value is {worst:.2f} %."),
                 "The thesis does not print m, R_w, r_FD or C_x A: they are back-calculated (SEED_NOTES).",
                 table_html=_table(["term", "equation", "thesis", "synchrosim", "difference"], rows), data=[data])
 
@@ -394,6 +553,11 @@ TABLE4_THESIS = [0.47, 0.51, 0.56, 0.61, 0.65, 0.70, 0.75, 0.79, 0.84, 0.89, 0.9
 
 
 def _table4(ps, out, summary):
+    title = "Table 4: specific energy dissipation rate against fork force"
+    missing = _missing(ps, "friction_area")
+    if missing:
+        _skip(summary, "table4", title, missing, "the whole item")
+        return []
     forces = np.round(np.arange(1.0, 2.01, 0.1), 1)
     df = solve_batch({"shift_from": 1, "shift_to": 2, "engine_rpm": 9000.0, "delta_rpm": 500.0,
                       "fork_force_n": forces * 1e3}, params=ps)
@@ -409,56 +573,73 @@ def _table4(ps, out, summary):
                           "cone_specific_power_w_mm2": float(c)} for f, s, c in zip(forces, sp, cone)]
     worst = float(np.max(np.abs(sp - TABLE4_THESIS)))
     area = ps.synchronizer.friction_area * 1e6
-    return Item("table4", "Table 4: specific energy dissipation rate against fork force",
+    fits = worst <= 0.01
+    return Item("table4", title,
                 "E_dis / (A t_sync) (Eq. 20) for the upshift 1\u21922 from 9000 rpm with a 500 rpm deficit.",
                 "0.47 \u2026 0.93 W/mm^2 for 1.0 \u2026 2.0 kN.",
                 f"largest difference {worst:.4f} W/mm^2 with A = {area:.0f} mm^2; the cone friction alone "
                 f"(without the fork loss) is {cone[0]:.3f}-{cone[-1]:.3f} W/mm^2.",
-                "The thesis gives neither the friction area nor the deficit: 7250 mm^2 with the 500 rpm shift of "
-                "Fig. 5-4 reproduces the table (SEED_NOTES 6). Eq. (20) counts the fork loss as dissipated "
+                f"The thesis gives neither the friction area nor the deficit: {area:.0f} mm^2 with the 500 rpm shift "
+                f"of Fig. 5-4 {'reproduces the table to its two decimals' if fits else 'does not reproduce the table'}"
+                " (SEED_NOTES 6: 7250 mm^2 does). Eq. (20) counts the fork loss as dissipated "
                 "(SEED_NOTES 5), so the cone column is the heat of the friction surfaces.",
                 table_html=_table(["force [kN]", "thesis [W/mm^2]", "synchrosim [W/mm^2]", "difference",
                                    "cone only [W/mm^2]"], rows), data=[data])
+
+
+CASE_STUDY_TITLE = "Case study 6.4: both shifts worked with our numbers"
 
 
 def _case_study(ps, out, summary):
     cases = {"upshift": (1, 2, 9000.0), "downshift": (2, 1, 2000.0)}
     thesis = {"upshift": ("under 10 ms", "about 3.3 kN", "about 1.5 W/mm^2 (extrapolated from Table 4)"),
               "downshift": ("under 50 ms", "about 2800 N", "about 1.3 W/mm^2 (extrapolated from Table 4)")}
-    rows = []
+    thesis_target = {"upshift": "6391 rpm", "downshift": "\u2248 2800 rpm"}
+    thesis_sp = {"upshift": 1.5, "downshift": 1.3}
+    no_area = _missing(ps, "friction_area")
+    if no_area:
+        _skip(summary, "case_study", CASE_STUDY_TITLE, no_area, "the specific powers")
+    rows, compare = [], []
     summary["case_study"] = {}
     for name, (a, b, rpm) in cases.items():
         r = simulate_shift(a, b, engine_rpm=rpm, delta_rpm=100.0, fork_force_n=2000.0, params=ps, traces=False)
         target = rpm * ps.gearbox.ratio(b) / ps.gearbox.ratio(a)
         f_min = float(minimum_engagement_force_at(ps, b, target * RPM))
         r_min = simulate_shift(a, b, engine_rpm=rpm, delta_rpm=100.0, fork_force_n=f_min, params=ps, traces=False)
+        sp_min = r_min.energies.specific_power
         summary["case_study"][name] = {
-            "t_sync_s": r.t_sync, "specific_power_w_mm2": r.energies.specific_power,
+            "t_sync_s": _finite_or_none(r.t_sync), "specific_power_w_mm2": _finite_or_none(r.energies.specific_power),
             "target_engine_rpm": target, "min_engagement_force_n": f_min,
-            "t_sync_at_min_force_s": r_min.t_sync, "specific_power_at_min_force_w_mm2": r_min.energies.specific_power}
+            "t_sync_at_min_force_s": _finite_or_none(r_min.t_sync),
+            "specific_power_at_min_force_w_mm2": _finite_or_none(sp_min)}
+        if math.isfinite(sp_min):
+            rel = "lower" if sp_min < thesis_sp[name] else "higher"
+            compare.append(f"the {name}'s {sp_min:.3f} W/mm^2 is {rel} than the thesis's ~{thesis_sp[name]:g}")
+        if r_min.status == "synced":
+            compare.append(f"at {f_min / 1e3:.2f} kN the {name} closes 100 rpm in {r_min.t_sync * 1e3:.1f} ms")
+        else:
+            compare.append(f"at {f_min / 1e3:.2f} kN the {name} does not synchronize ({r_min.reason})")
         t_th, f_th, sp_th = thesis[name]
         rows.append((f"{name} {a}\u2192{b} from {rpm:.0f} rpm, 100 rpm deficit", "t_sync at 2000 N", t_th,
-                     f"{r.t_sync * 1e3:.2f} ms"))
-        rows.append(("", "target engine speed", f"{target:.0f} rpm" if name == "upshift" else "\u2248 2800 rpm",
-                     f"{target:.0f} rpm"))
+                     _outcome(r)))
+        rows.append(("", "target engine speed", thesis_target[name], f"{target:.0f} rpm"))
         rows.append(("", "minimum force (Eq. 7)", f_th, f"{f_min:.0f} N"))
-        rows.append(("", "t_sync at the minimum force", "\u201ceven lower\u201d", f"{r_min.t_sync * 1e3:.2f} ms"))
+        rows.append(("", "t_sync at the minimum force", "\u201ceven lower\u201d", _outcome(r_min)))
         rows.append(("", "specific power at the minimum force", sp_th,
-                     f"{r_min.energies.specific_power:.3f} W/mm^2 (cone only "
-                     f"{r_min.energies.cone_specific_power:.3f})"))
+                     f"{sp_min:.3f} W/mm^2 (cone only {r_min.energies.cone_specific_power:.3f})"
+                     if math.isfinite(sp_min) else f"skipped: the parameter set has no {', '.join(no_area)}"))
     import pandas as pd
 
     data = _csv(pd.DataFrame(rows, columns=["case", "quantity", "thesis", "synchrosim"]), out, "case_study")
-    return Item("case_study", "Case study 6.4: both shifts worked with our numbers",
+    return Item("case_study", CASE_STUDY_TITLE,
                 "Upshift 1\u21922 from 9000 rpm and downshift 2\u21921 from 2000 rpm, 100 rpm deficit: the "
                 "time at 2000 N, the minimum force for full engagement, and the time and specific power at "
                 "that force.",
                 "Times read off Figs. 5-5 and 5-6; forces off Fig. 6-6; specific powers extrapolated linearly "
                 "from Table 4.",
                 "See the table.",
-                "The thesis extrapolates Table 4 (an upshift with a 500 rpm deficit) to both shifts; simulated "
-                "at their own 100 rpm deficit and force, the specific powers are lower, far lower for the "
-                "downshift, whose 2.9 kN closes 100 rpm in about 16 ms.",
+                "The thesis extrapolates Table 4 (an upshift with a 500 rpm deficit) to both shifts; here each "
+                "is simulated at its own 100 rpm deficit and minimum force: " + "; ".join(compare) + ".",
                 table_html=_table(["case", "quantity", "thesis", "synchrosim"], rows), data=[data])
 
 
@@ -469,7 +650,7 @@ h1{font-size:1.6em}h2{font-size:1.2em;margin-top:2em;border-bottom:1px solid #cc
 img{max-width:100%;border:1px solid #eee}table{border-collapse:collapse;margin:.6em 0}
 td,th{border:1px solid #ccc;padding:.25em .6em;font-size:.9em;text-align:left}th{background:#f4f4f4}
 .cmp{display:grid;grid-template-columns:8em 1fr;gap:.2em .8em;font-size:.95em}.cmp b{color:#555}
-.why{color:#7a4b00}small{color:#666}"""
+.why{color:#7a4b00}small{color:#666}.skipped{background:#fff6e0;border:1px solid #e0c070;padding:0 1em}"""
 
 
 def _html(items, summary, ps, elapsed):
@@ -482,6 +663,13 @@ def _html(items, summary, ps, elapsed):
              f"{elapsed:.1f} s.</p><ul>"]
     parts += [f"<li><a href='#{it.key}'>{html.escape(it.title)}</a></li>" for it in items]
     parts.append("</ul>")
+    skipped = summary.get("skipped") or []
+    if skipped:
+        parts.append("<div class='skipped' id='skipped'><h2>Skipped</h2><p>The parameter set lacks optional data "
+                     "some results need; these were left out:</p><ul>")
+        parts += [f"<li><b>{html.escape(e['title'])}</b>: {html.escape(e['skipped'])} \u2014 "
+                  f"{html.escape(e['reason'])}.</li>" for e in skipped]
+        parts.append("</ul></div>")
     for it in items:
         parts.append(f"<h2 id='{it.key}'>{html.escape(it.title)}</h2><p>{html.escape(it.what)}</p>")
         if it.figure:
@@ -511,7 +699,7 @@ def reproduce(out_dir, params=None, progress=None) -> dict:
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     ps = load_params(params)
-    summary = {"parameter_set": ps.name}
+    summary = {"parameter_set": ps.name, "skipped": []}
     say = progress or (lambda msg: None)
     items = []
     from ..rig.report import rig_step  # Sections 3-4 on synthetic rig records
