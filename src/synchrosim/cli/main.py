@@ -296,12 +296,17 @@ def _cmd_check(args) -> int:
     checks = design_checks(params, fork_force_n=args.force, mu_cone=args.mu, delta_rpm=args.delta_rpm)
     force = params.scenario.fork_force if args.force is None else args.force
     mu = params.synchronizer.mu_cone if args.mu is None else args.mu
+    from ..analyses.limits import unavailable_checks
+
+    left_out = unavailable_checks(params)
     if args.json:
-        print(json.dumps(checks_to_json(checks, parameter_set=params.name, fork_force_n=force, mu_cone=mu),
-                         indent=2))
+        print(json.dumps(checks_to_json(checks, parameter_set=params.name, fork_force_n=force, mu_cone=mu,
+                                        unavailable=left_out), indent=2))
     else:
         print(f"design checks: parameter set {params.name}, fork force {force:g} N, mu_cone {mu:g}\n")
         print(checks_table(checks))
+        for name, why in left_out.items():
+            print(f"not checked: {name} ({why})")
     failed = any(c.status == "FAIL" for c in checks)
     return 1 if (args.strict and failed) else 0
 
