@@ -479,7 +479,8 @@ def rig_page() -> None:
                           label_visibility="collapsed")
         if source == "Synthetic record":
             config = st.selectbox("Rig configuration, Table 1 [-]", ["low", "high"], key="rig_config",
-                                  format_func=lambda c: f"{c} speed")
+                                  format_func=lambda c: {"low": "low: gearbox disengaged",
+                                                         "high": "high: gearbox engaged"}[c])
             seed = st.number_input("Random seed [-]", min_value=0, max_value=2 ** 31 - 1, value=1, step=1,
                                    key="rig_seed")
             key = ("synthetic", config, int(seed))
