@@ -14,7 +14,7 @@ import numpy as np
 from .errors import InputError, check_scalar, describe_range
 from .model import RPM, shift_coefficients
 from .params import ParameterSet, load_params
-from .result import ShiftResult, energies_from
+from .result import ShiftResult, energies_from, energy_dissipated
 
 __all__ = ["simulate_shift", "solve_batch", "INPUT_COLUMNS", "OUTPUT_COLUMNS"]
 
@@ -119,10 +119,7 @@ def _solve_columns(cols: dict, horizon_s: float, params: ParameterSet, invalid: 
                            safe["delta_rpm"] * RPM, safe["mu_cone"], safe["cone_diameter_mm"] * 1e-3,
                            safe["n_cones"])
     force = safe["fork_force_n"]
-    raw = solve_constant_force(
-        c.gap0, c.omega_hub0, c.gear_drag_linear, c.gear_drag_constant, c.gear_inertia,
-        c.sync_torque_per_force * force, c.hub_inertia, c.hub_drag_quadratic, c.hub_drag_linear,
-        c.hub_drag_constant, c.fork_torque_per_force * force, horizon_s, invalid=invalid)
+    raw = solve_constant_force(c.gap0, c.omega_hub0, *c.kernel_args(force), horizon_s, invalid=invalid)
     return c, raw
 
 
@@ -219,10 +216,8 @@ def simulate_shift(shift_from=None, shift_to=None, *, engine_rpm=None, delta_rpm
         if traces:
             time = np.linspace(0.0, one["t_end"], n_points) if one["t_end"] > 0 else np.zeros(1)
             f = values["fork_force_n"]
-            wg, wh = speed_traces(time, c.omega_gear0[0], c.omega_hub0[0], c.gear_drag_linear[0],
-                                  c.gear_drag_constant[0], c.gear_inertia[0], c.sync_torque_per_force[0] * f,
-                                  c.hub_inertia, c.hub_drag_quadratic, c.hub_drag_linear,
-                                  c.hub_drag_constant, c.fork_torque_per_force * f)
+            wg, wh = speed_traces(time, c.omega_gear0[0], c.omega_hub0[0],
+                                  *[float(np.ravel(x)[0]) for x in c.kernel_args(f)])
             ff = np.full_like(time, f)
         solver_name = "closed_form"
     else:
@@ -366,8 +361,8 @@ def solve_arrays(cols: dict, *, horizon_s: float, params: ParameterSet, messages
     invalid = _validate(cols, params, messages)
     c, raw = _solve_columns(cols, horizon_s, params, invalid)
     t_sync = raw["t_sync"]
-    e_dis = (-raw["engine_kinetic_change"] - raw["engine_drag_energy"]) - (
-        raw["car_kinetic_change"] + raw["car_drag_energy"])
+    e_dis = energy_dissipated(raw["engine_kinetic_change"], raw["engine_drag_energy"],
+                              raw["car_kinetic_change"], raw["car_drag_energy"])
     area = params.synchronizer.friction_area
     with np.errstate(divide="ignore", invalid="ignore"):
         denom = np.where(t_sync > 0, t_sync, np.nan) * (area * 1e6 if area else np.nan)

@@ -47,6 +47,13 @@ class ShiftCoefficients(NamedTuple):
     sync_torque_per_force: np.ndarray  # signed tau_s / F [N m / N]
     fork_torque_per_force: float   # tau_f / F [N m / N]
 
+    def kernel_args(self, fork_force):
+        """The coefficients at a constant fork force [N], in the order of
+        :func:`synchrosim.solvers.closed_form.solve_constant_force` (after gap0 and w_h0)."""
+        return (self.gear_drag_linear, self.gear_drag_constant, self.gear_inertia,
+                self.sync_torque_per_force * fork_force, self.hub_inertia, self.hub_drag_quadratic,
+                self.hub_drag_linear, self.hub_drag_constant, self.fork_torque_per_force * fork_force)
+
 
 def shift_coefficients(params: ParameterSet, shift_from, shift_to, engine_speed, speed_deficit,
                        mu_cone, cone_diameter, n_cones) -> ShiftCoefficients:

@@ -10,6 +10,7 @@ import numpy as np
 
 __all__ = ["ShiftEnergies", "ShiftResult", "STATUSES"]
 
+#: What a shift can end as (the batch solver adds "invalid" for rows it could not run).
 STATUSES = ("synced", "not_synced_within_horizon", "never_synchronizes")
 
 
@@ -223,10 +224,15 @@ def _force_text(inp) -> str:
     return f"{f:g} N" if isinstance(f, (int, float)) else "time-varying force"
 
 
+def energy_dissipated(engine_kinetic_change, engine_drag_energy, car_kinetic_change, car_drag_energy):
+    """Eq. (20): E_dis = (-dE_k,E - E_D,E) - (dE_k,C + E_D,C). [J] (scalars or arrays)"""
+    return (-engine_kinetic_change - engine_drag_energy) - (car_kinetic_change + car_drag_energy)
+
+
 def energies_from(raw: dict, area_m2, t_sync) -> ShiftEnergies:
     """Build :class:`ShiftEnergies` (scalars) from solver outputs."""
-    e_dis = (-raw["engine_kinetic_change"] - raw["engine_drag_energy"]) - (
-        raw["car_kinetic_change"] + raw["car_drag_energy"])
+    e_dis = energy_dissipated(raw["engine_kinetic_change"], raw["engine_drag_energy"],
+                              raw["car_kinetic_change"], raw["car_drag_energy"])
     sp = cone_sp = math.nan
     if t_sync is not None and t_sync > 0 and area_m2:
         area_mm2 = area_m2 * 1e6

@@ -208,11 +208,13 @@ def _cmd_batch(args) -> int:
         raise InputError(f"cases file '{args.cases}' is empty") from None
     except (pd.errors.ParserError, UnicodeDecodeError, OSError) as e:
         raise InputError(f"cannot read cases file '{args.cases}': {str(e).strip()}") from None
+    from ..solvers.closed_form import STATUS_NAMES
+
     out = solve_batch(cases, horizon_s=args.horizon, params=args.params)
     atomic_to_csv(out, args.output)
     counts = out["status"].value_counts()
     parts = [f"{int(counts.get(k, 0))} {k}" for k in
-             ("synced", "not_synced_within_horizon", "never_synchronizes", "invalid")]
+             STATUS_NAMES]
     print(f"solved {len(out)} case(s): " + ", ".join(parts) + f" -> {args.output}")
     bad = out.index[out["status"] == "invalid"]
     for i in bad[:5]:

@@ -40,7 +40,7 @@ __all__ = ["solve_constant_force", "speed_traces", "STATUS_NAMES", "REASON_TEXT"
 
 #: Status codes written by the kernel.
 SYNCED, NOT_WITHIN_HORIZON, NEVER, INVALID = 0, 1, 2, 3
-STATUS_NAMES = ("synced", "not_synced_within_horizon", "never_synchronizes", "invalid")
+STATUS_NAMES = ("synced", "not_synced_within_horizon", "never_synchronizes", "invalid")  # result.STATUSES + invalid
 
 #: Reason codes: why the run ended.
 REASON_TEXT = (
@@ -363,16 +363,13 @@ def _first_bracket(lo, hi, g0, wg0, wh0, ag, bg, cg, qg, pg, s2g, ah, bh, ch, qh
 
 
 @njit(cache=True)
-def _solve_one(g0, wh0, a_g, b_g, j_g, ts, j_h, k2, k1, k0, tf, horizon):
-    """One constant-force shift from hub speed wh0 and initial gap g0 = w_g0 - w_h0.
+def _sides(wg0, wh0, a_g, b_g, j_g, ts, j_h, k2, k1, k0, tf):
+    """Both sides as w' = -(alpha w^2 + beta w + gamma), with q0, p and sigma^2 of each.
 
-    Returns (status, reason, t_sync, t_end, Psi_g, Psi_h, dw_g, dw_h). The
-    gap is carried separately so that a tiny deficit keeps its precision.
+    gear: J_g w' = -Ts - a_g w - b_g                  (Eq. 2, alpha = 0)
+    hub:  J_h w' = Ts - tau_f - (k2 w^2 + k1 w + k0)  (Eq. 1)
     """
-    wg0 = wh0 + g0
-    # gear: J_g w' = -Ts - a_g w - b_g                  (Eq. 2, alpha = 0)
     ag, bg, cg = 0.0, a_g / j_g, (ts + b_g) / j_g
-    # hub:  J_h w' = Ts - tau_f - (k2 w^2 + k1 w + k0)  (Eq. 1)
     ah, bh, ch = k2 / j_h, k1 / j_h, (k0 + tf - ts) / j_h
     qg = (ag * wg0 + bg) * wg0 + cg
     pg = ag * wg0 + 0.5 * bg
@@ -380,6 +377,18 @@ def _solve_one(g0, wh0, a_g, b_g, j_g, ts, j_h, k2, k1, k0, tf, horizon):
     qh = (ah * wh0 + bh) * wh0 + ch
     ph = ah * wh0 + 0.5 * bh
     s2h = 0.25 * bh * bh - ah * ch
+    return ag, bg, cg, qg, pg, s2g, ah, bh, ch, qh, ph, s2h
+
+
+@njit(cache=True)
+def _solve_one(g0, wh0, a_g, b_g, j_g, ts, j_h, k2, k1, k0, tf, horizon):
+    """One constant-force shift from hub speed wh0 and initial gap g0 = w_g0 - w_h0.
+
+    Returns (status, reason, t_sync, t_end, Psi_g, Psi_h, dw_g, dw_h). The
+    gap is carried separately so that a tiny deficit keeps its precision.
+    """
+    wg0 = wh0 + g0
+    ag, bg, cg, qg, pg, s2g, ah, bh, ch, qh, ph, s2h = _sides(wg0, wh0, a_g, b_g, j_g, ts, j_h, k2, k1, k0, tf)
 
     status = NEVER
     reason = 5
@@ -568,14 +577,7 @@ def solve_constant_force(gap0, wh0, a_g, b_g, j_g, ts, j_h, k2, k1, k0, tf, hori
 
 @njit(cache=True)
 def _traces(wg0, wh0, a_g, b_g, j_g, ts, j_h, k2, k1, k0, tf, times, out_g, out_h):
-    bg, cg = a_g / j_g, (ts + b_g) / j_g
-    ah, bh, ch = k2 / j_h, k1 / j_h, (k0 + tf - ts) / j_h
-    qg = bg * wg0 + cg
-    pg = 0.5 * bg
-    s2g = 0.25 * bg * bg
-    qh = (ah * wh0 + bh) * wh0 + ch
-    ph = ah * wh0 + 0.5 * bh
-    s2h = 0.25 * bh * bh - ah * ch
+    _, _, _, qg, pg, s2g, _, _, _, qh, ph, s2h = _sides(wg0, wh0, a_g, b_g, j_g, ts, j_h, k2, k1, k0, tf)
     for i in range(times.shape[0]):
         out_g[i] = wg0 + _delta_speed(qg, pg, s2g, times[i])
         out_h[i] = wh0 + _delta_speed(qh, ph, s2h, times[i])
