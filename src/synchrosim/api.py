@@ -445,5 +445,7 @@ def solve_batch(cases, *, horizon_s=10.0, params=None):
 
     out["status"] = pd.Categorical.from_codes(results.pop("status"), categories=list(STATUS_NAMES))
     out.update(results)
-    out["error"] = messages
+    # keep the messages as Python objects: converting a million empty strings to a string array costs more
+    # than the solve of a tenth of them
+    out["error"] = pd.Series(messages, dtype=object, copy=False)
     return pd.DataFrame(out, copy=False)
