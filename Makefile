@@ -25,7 +25,11 @@ test: $(STAMP)
 	$(PY) -m pytest -q -n 2
 
 bench: $(STAMP)
+	$(PY) benchmarks/accuracy_report.py
 	$(PY) benchmarks/bench_batch.py
+	$(PY) benchmarks/bench_sweep.py
+	$(PY) benchmarks/bench_rig.py
+	$(PY) benchmarks/bench_app.py
 
 clean:
 	rm -rf $(VENV) $(OUT) build src/*.egg-info
