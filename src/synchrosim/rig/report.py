@@ -143,8 +143,8 @@ def rig_items(out_dir, summary=None, *, runs_per_config=8, seed=2016) -> list:
         t_true = truth["t_sync_s"] - v.force_onset
         key = f"rig_fig{figno}"
         fig = v.plot()
-        fig.axes[0].set_title(f"SYNTHETIC record: synchronizer #{sync}, {_LABEL[cfg]}, as thesis Fig. "
-                              f"{figno.replace('_', '-')}", fontsize=10)
+        fig.axes[0].set_title(f"SYNTHETIC record, as thesis Fig. {figno.replace('_', '-')}:\n"
+                              f"synchronizer #{sync}, {_LABEL[cfg]}", fontsize=10)
         figure = _save(fig, out, key)
         data = _csv(pd.DataFrame({"time_s": v.time, "fork_force_n": v.force, "omega_measured_rad_s": v.omega_measured,
                                   "omega_simulated_rad_s": v.omega_simulated,
