@@ -537,7 +537,7 @@ def rig_page() -> None:
     with right:
         import json
 
-        st.caption("Intervals: estimate ± t(0.975, n − p) × standard error (Newey-West), as computed by "
+        st.caption("Intervals: estimate ± t(0.975, n − p) × standard error (speed noise plus propagated force noise), as computed by "
                    "`synchrosim.rig.identify`.")
         st.download_button("Identification JSON", json.dumps(ident.to_dict(), indent=2),
                            f"{Path(rec.name).stem}_identification.json", "application/json", key="rig_json",

@@ -84,6 +84,9 @@ def _config_from_json(path: Path):
     keys = ("inertia_kg_m2", "viscous_drag_n_m_s", "coulomb_torque_n_m")
     if not isinstance(block, dict) or any(k not in block for k in keys):
         raise InputError(f"config file '{path}' lacks {', '.join(keys)} (in 'summary' or at the top level)")
+    for k in keys:
+        if isinstance(block[k], bool):
+            raise InputError(f"config file '{path}': {k} = {block[k]!r} is not a number")
     vals = [check_scalar(f"{path.name}: {k}", block[k], lo=0.0, lo_open=(k == keys[0])) for k in keys]
     return RigConfiguration(inertia=vals[0], viscous_drag=vals[1], coulomb_torque=vals[2])
 
@@ -344,9 +347,15 @@ def _fit_initial_speed(t, force, cfg, k, w_meas, onset):
     n_head = max(3, int(np.searchsorted(t, onset)))
     n_head = min(n_head, t.size)
     w_ref = float(np.median(w_meas[: min(3, t.size)]))
+    if w_ref < 0 and abs(w_ref) > 5.0 * white_noise_sd(w_meas):
+        raise InputError(f"the spindle turns backwards at the start of the record (omega = {w_ref:.3g} rad/s): "
+                         f"is the speed sensor's sign reversed?")
     if w_ref <= max(5.0 * white_noise_sd(w_meas), 0.05 * float(np.max(w_meas))):
         raise InputError("the spindle is at rest at the start of the record: an engagement record starts with "
                          "the spindle turning (was a string-pull record given?)")
+    if float(np.max(force)) < -float(np.min(force)):
+        raise InputError(f"the fork force is mostly negative (down to {float(np.min(force)):.3g} N): the model "
+                         f"takes the force pushing the sleeve as positive; is the force sensor's sign reversed?")
     lam = cfg.viscous_drag / cfg.inertia
     w_sim, _ = simulate_engagement(t[:n_head], force[:n_head], cfg.inertia, cfg.viscous_drag, cfg.coulomb_torque,
                                    k, w_ref)

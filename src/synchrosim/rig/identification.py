@@ -171,7 +171,7 @@ class Identification:
     inertia, viscous_drag, coulomb_torque : float
         J_spdl [kg m^2], D_spdl [N m s] (= kg m^2/s, Table 1), tau_C,spdl [N m].
     inertia_se, viscous_drag_se, coulomb_torque_se : float
-        Standard errors (Newey-West sandwich; see the module docstring).
+        Standard errors (speed noise plus the force noise propagated through Eq. 9; see the module docstring).
     inertia_ci95, viscous_drag_ci95, coulomb_torque_ci95 : float
         95 % half-widths, t(0.975, n - p) x standard error.
     correlation : numpy.ndarray
@@ -478,6 +478,9 @@ def identify(record, initial=None, *, initial_speed="auto", sensor_ratio=None, s
             and -float(np.min(w_meas)) > 10.0 * noise:
         raise InputError(f"record '{record.label}': the spindle turns backwards against the pull (omega down to "
                          f"{float(np.min(w_meas)):.3g} rad/s); is the speed sensor's sign reversed?")
+    if record.kind == "engagement":
+        raise InputError(f"record '{record.label}' is an engagement (braking) record: the fork force does not "
+                         f"drive the spindle as a string pull does; use 'synchrosim rig engage' for it")
     if initial is None:
         start = initial_estimate(record, torque=tau)
         source = "data"
@@ -508,6 +511,15 @@ def identify(record, initial=None, *, initial_speed="auto", sensor_ratio=None, s
     x0 = np.concatenate([log0, [w0_start / w_scale]]) if fit_w0 else log0
     sol = least_squares(residual, x0, method="trf", x_scale=1.0, diff_step=1e-7, xtol=1e-12, ftol=1e-12,
                         gtol=1e-12, max_nfev=max_nfev)
+    if source == "user":
+        # a user's start may lead into a poor local minimum: also start from the data and keep the better fit
+        alt0 = np.log(initial_estimate(record, torque=tau))
+        alt0 = np.concatenate([alt0, [w0_start / w_scale]]) if fit_w0 else alt0
+        alt = least_squares(residual, alt0, method="trf", x_scale=1.0, diff_step=1e-7, xtol=1e-12, ftol=1e-12,
+                            gtol=1e-12, max_nfev=max_nfev)
+        if alt.cost < sol.cost * (1.0 - 1e-9):
+            sol = alt
+            source = "data (the given start led to a worse fit)"
     x = sol.x
     res = sol.fun
     n, p = res.size, x.size

@@ -273,9 +273,23 @@ def _positive(x) -> bool:
     return isinstance(x, (int, float)) and not isinstance(x, bool) and x > 0 and np.isfinite(x)
 
 
+#: Largest MAT variable read (elements): 10 million samples of [time force angle omega].
+MAX_MAT_ELEMENTS = 40_000_000
+
+
 def _load_mat(path: Path, sensor_ratio, spindle_diameter, variable) -> RigRecord:
     import scipy.io
 
+    try:
+        sizes = {name: int(np.prod(shape)) for name, shape, _ in scipy.io.whosmat(str(path))}
+    except NotImplementedError:
+        sizes = {}
+    except Exception as e:
+        raise InputError(f"record '{path}' is not a readable MAT file: {e}") from None
+    too_big = [name for name, size in sizes.items() if size > MAX_MAT_ELEMENTS]
+    if too_big:
+        raise InputError(f"record '{path}': variable '{too_big[0]}' has {sizes[too_big[0]]:,} elements; "
+                         f"at most {MAX_MAT_ELEMENTS:,} are read")
     try:
         mat = scipy.io.loadmat(str(path), squeeze_me=False)
     except NotImplementedError:
@@ -305,6 +319,7 @@ def _load_mat(path: Path, sensor_ratio, spindle_diameter, variable) -> RigRecord
             meta = json.loads(str(np.asarray(mat[_MAT_META]).ravel()[0]))
         except (ValueError, IndexError, TypeError):
             meta = {}
+    meta = _clean_metadata(meta)
     # a file written by synchrosim names the factors it was written with
     if sensor_ratio is None and _positive(meta.get("sensor_ratio")):
         sensor_ratio = float(meta["sensor_ratio"])
@@ -331,6 +346,16 @@ def _csv_metadata(path: Path) -> dict:
                     meta = json.loads(text[len(_META_KEY):])
                 except ValueError:
                     meta = {}
+    return _clean_metadata(meta)
+
+
+def _clean_metadata(meta) -> dict:
+    """Metadata as a dict; 'synthetic' true only when it says so (True or "true")."""
+    if not isinstance(meta, dict):
+        return {}
+    flag = meta.get("synthetic", False)
+    meta = dict(meta)
+    meta["synthetic"] = flag is True or (isinstance(flag, str) and flag.strip().lower() == "true")
     return meta
 
 
