@@ -135,8 +135,14 @@ def _cmd_identify(args) -> int:
     plots = []
     if args.plot:
         out = Path(args.plot)
+        used = set()
         for fit in summary.runs:
-            path = out / f"{Path(fit.record.source).stem}_fit.png"
+            src = Path(fit.record.source)
+            name = f"{src.stem}_fit.png"
+            if name in used:                      # run.csv and run.mat: keep both plots
+                name = f"{src.stem}_{src.suffix.lstrip('.')}_fit.png"
+            used.add(name)
+            path = out / name
             fit.plot(path=path)
             plots.append(str(path))
         if summary.n_runs > 1:
@@ -234,6 +240,7 @@ def _cmd_synth(args) -> int:
         print(f"  true parameters: J = {truth['inertia_kg_m2']:g} kg m^2, D = {truth['viscous_drag_n_m_s']:g} "
               f"N m s, tau_C = {truth['coulomb_torque_n_m']:g} N m (Table 1, '{args.config}')")
         for w in written:
-            extra = f"  t_sync = {w['truth']['t_sync_s']:.4f} s" if "t_sync_s" in w["truth"] else ""
+            extra = (f"  t_sync = {w['truth']['t_sync_s']:.4f} s from the start of the record"
+                     if "t_sync_s" in w["truth"] else "")
             print(f"  {', '.join(w['files'])}{extra}")
     return 0
