@@ -52,6 +52,13 @@ def _add_scenario_options(p):
     p.add_argument("--cones", type=int, metavar="N", help="number of friction cones [-]")
 
 
+def _add_run_options(p, horizon=True):
+    if horizon:
+        p.add_argument("--horizon", type=float, default=10.0, metavar="S",
+                       help="longest time simulated [s] (default 10)")
+    p.add_argument("--params", metavar="FILE", help="parameter file (TOML) or built-in set name")
+
+
 def build_parser() -> argparse.ArgumentParser:
     from .. import __version__
 
@@ -66,9 +73,7 @@ def build_parser() -> argparse.ArgumentParser:
                        description="Simulate one shift (thesis Eqs. 1-2, Appendix C). Defaults come from "
                                    "the parameter set (the thesis's Fig. 5-4 case).")
     _add_scenario_options(p)
-    p.add_argument("--horizon", type=float, default=10.0, metavar="S",
-                   help="longest time simulated [s] (default 10)")
-    p.add_argument("--params", metavar="FILE", help="parameter file (TOML) or built-in set name")
+    _add_run_options(p)
     p.add_argument("--json", action="store_true", help="print the result as JSON")
     p.add_argument("--plot", metavar="FILE.png", help="write both speed traces (as thesis Fig. 5-4)")
     p.set_defaults(func=_cmd_shift)
@@ -81,8 +86,7 @@ def build_parser() -> argparse.ArgumentParser:
                                    "in the 'error' column.")
     p.add_argument("cases", metavar="CASES.csv")
     p.add_argument("-o", "--output", required=True, metavar="RESULTS.csv", help="output CSV (written atomically)")
-    p.add_argument("--horizon", type=float, default=10.0, metavar="S", help="longest time simulated [s]")
-    p.add_argument("--params", metavar="FILE", help="parameter file (TOML) or built-in set name")
+    _add_run_options(p)
     p.set_defaults(func=_cmd_batch)
 
     p = sub.add_parser("sweep", help="solve a grid of shifts over any inputs",
@@ -99,8 +103,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--plot", metavar="FILE.png", help="plot t_sync over the sweep (1-D or 2-D)")
     p.add_argument("--plot-variable", default="t_sync_s", metavar="NAME",
                    help="output to plot (default t_sync_s)")
-    p.add_argument("--horizon", type=float, default=10.0, metavar="S", help="longest time simulated [s]")
-    p.add_argument("--params", metavar="FILE", help="parameter file (TOML) or built-in set name")
+    _add_run_options(p)
     p.add_argument("--no-progress", action="store_true", help="hide the progress bar")
     p.add_argument("--restart", action="store_true", help="discard a partial earlier run of this sweep")
     p.set_defaults(func=_cmd_sweep)
