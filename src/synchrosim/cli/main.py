@@ -52,6 +52,20 @@ def _add_scenario_options(p):
     p.add_argument("--cones", type=int, metavar="N", help="number of friction cones [-]")
 
 
+def emit_result(result, args, notes=()) -> None:
+    """Plot (``--plot``), then print JSON (``--json``) or the summary table with ``notes``."""
+    if args.plot:
+        result.plot(path=args.plot)
+    if args.json:
+        print(json.dumps(result.to_dict(), indent=2))
+        return
+    print(result.summary())
+    for note in notes:
+        print(note)
+    if args.plot:
+        print(f"plot written to {args.plot}")
+
+
 def _add_run_options(p, horizon=True):
     if horizon:
         p.add_argument("--horizon", type=float, default=10.0, metavar="S",
@@ -113,7 +127,7 @@ def build_parser() -> argparse.ArgumentParser:
                                    "set's skip shifts): self-locking (Eq. 5), blocking safety, full engagement "
                                    "(Eq. 7), tire slip, ring yield and specific power. Exit code 0 even when a "
                                    "check fails, unless --strict.")
-    p.add_argument("--params", metavar="FILE", help="parameter file (TOML) or built-in set name")
+    _add_run_options(p, horizon=False)
     p.add_argument("--force", type=float, metavar="N", help="fork force [N] (default: parameter set)")
     p.add_argument("--mu", type=float, metavar="MU", help="cone friction coefficient [-]")
     p.add_argument("--delta-rpm", type=float, metavar="RPM", help="speed deficit for the specific power [rpm]")
@@ -185,14 +199,7 @@ def _cmd_shift(args) -> int:
                             delta_rpm=args.delta_rpm, fork_force_n=force, mu_cone=args.mu,
                             cone_diameter_mm=args.cone_diameter, n_cones=args.cones,
                             horizon_s=args.horizon, params=args.params, traces=bool(args.plot))
-    if args.plot:
-        result.plot(path=args.plot)
-    if args.json:
-        print(json.dumps(result.to_dict(), indent=2))
-    else:
-        print(result.summary())
-        if args.plot:
-            print(f"\nplot written to {args.plot}")
+    emit_result(result, args)
     return 0
 
 

@@ -125,6 +125,14 @@ def _sensors(rng, t_fine, force_fine, omega_fine, oversample, sensor_ratio, forc
     return t, force, sensor_speed * sensor_ratio, sensor_angle * sensor_ratio
 
 
+def _resolutions(force_resolution_n, sensor_speed_resolution_rad_s, encoder_counts_per_rev) -> dict:
+    """Sensor resolutions, each taken from NOISE_DEFAULTS when not given."""
+    given = {"force_resolution_n": force_resolution_n,
+             "sensor_speed_resolution_rad_s": sensor_speed_resolution_rad_s,
+             "encoder_counts_per_rev": encoder_counts_per_rev}
+    return {k: (NOISE_DEFAULTS[k] if v is None else v) for k, v in given.items()}
+
+
 def synth_pull(config="low", *, seed=0, lathe=None, sample_rate_hz=None, pull_duration_s=1.0,
                peak_force_n=None, peak_speed_rad_s=20.0, pre_trigger_s=0.2, tail_s=1.0,
                force_noise_n=None, speed_noise_rad_s=None, force_resolution_n=None,
@@ -203,10 +211,7 @@ def synth_pull(config="low", *, seed=0, lathe=None, sample_rate_hz=None, pull_du
         raise InputError(f"synthetic pull: the spindle did not stop within {horizon:.1f} s; "
                          f"lower peak_force_n ({peak_force_n:g} N)")
     keep = t_fine <= t_stop + tail_s
-    noise = {k: (nd[k] if v is None else v) for k, v in (
-        ("force_resolution_n", force_resolution_n),
-        ("sensor_speed_resolution_rad_s", sensor_speed_resolution_rad_s),
-        ("encoder_counts_per_rev", encoder_counts_per_rev))}
+    noise = _resolutions(force_resolution_n, sensor_speed_resolution_rad_s, encoder_counts_per_rev)
     t, force, omega, angle = _sensors(rng, t_fine[keep], force_fine[keep], omega_fine[keep], int(oversample),
                                       lathe.sensor_ratio, sf, sw, **noise)
     offset = rng.uniform(1.0, 60.0) if time_offset_s is None else float(time_offset_s)
@@ -296,10 +301,7 @@ def synth_engagement(config="low", synchronizer=1, *, seed=0, lathe=None, omega0
     force_fine = force_fine * (1.0 - _smooth_step((t_fine - release) / fall))
     keep = t_fine <= release + fall + tail_s
     # the release comes after synchronization: the spindle is locked at rest, the truth is unchanged
-    noise = {kk: (nd[kk] if v is None else v) for kk, v in (
-        ("force_resolution_n", force_resolution_n),
-        ("sensor_speed_resolution_rad_s", sensor_speed_resolution_rad_s),
-        ("encoder_counts_per_rev", encoder_counts_per_rev))}
+    noise = _resolutions(force_resolution_n, sensor_speed_resolution_rad_s, encoder_counts_per_rev)
     t, force, omega, angle = _sensors(rng, t_fine[keep], force_fine[keep], omega_fine[keep], int(oversample),
                                       lathe.sensor_ratio, sf, sw, **noise)
     offset = rng.uniform(1.0, 60.0) if time_offset_s is None else float(time_offset_s)
