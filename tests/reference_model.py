@@ -79,6 +79,8 @@ THESIS = {
     "k2": 0.000137, "k1": 0.01045, "k0": 9.5982,   # car drag on the hub
     "mu_c": 0.10, "cone_diameter_mm": 84.1, "n_cones": 3,   # default synchronizer
     "friction_area_mm2": 7250.0,  # SEED_NOTES 6: reproduces Table 4 with the Fig. 5-4 shift
+    # the area follows the geometry, A = n_cones pi D_m b_w (issue 8): b_w gives 7250 mm^2 at 3 x 84.1 mm
+    "cone_width_mm": 7250.0 / (3.0 * math.pi * 84.1),
 }
 
 RPM = math.pi / 30.0
@@ -108,6 +110,7 @@ class RefResult:
     hub_inertia: float
     nfev: int = 0
     extra: dict = field(default_factory=dict)
+    friction_area_mm2: float = THESIS["friction_area_mm2"]   # n_cones pi D_m b_w of the run's synchronizer
 
     @property
     def synced(self) -> bool:
@@ -129,8 +132,11 @@ class RefResult:
         conservation, free of its cancellation of large kinetic energies."""
         return self.cone_friction_energy + self.fork_loss_energy
 
-    def specific_power(self, area_mm2: float = THESIS["friction_area_mm2"], *, from_heat=False) -> float:
-        """Eq. (20) energy (or ``heat``) / (area * t_sync) [W/mm^2]; NaN unless synced at t > 0."""
+    def specific_power(self, area_mm2: float = None, *, from_heat=False) -> float:
+        """Eq. (20) energy (or ``heat``) / (area * t_sync) [W/mm^2]; NaN unless synced at t > 0.
+        The area is the run's own n_cones pi D_m b_w unless given."""
+        if area_mm2 is None:
+            area_mm2 = self.friction_area_mm2
         if not self.synced or self.t_event <= 0:
             return math.nan
         e = self.heat if from_heat else self.energy_dissipated
@@ -164,6 +170,7 @@ class ReferenceShift:
         alpha = THESIS["alpha_c_deg"] * math.pi / 180.0
         r_c = float(cone_diameter_mm) / 2.0 / 1000.0
         self.ts_per_n = self.direction * float(n_cones) * float(mu_cone) * r_c / math.sin(alpha)
+        self.friction_area_mm2 = float(n_cones) * math.pi * float(cone_diameter_mm) * THESIS["cone_width_mm"]
         self.tf_per_n = THESIS["mu_s"] * THESIS["sleeve_diameter_mm"] / 2.0 / 1000.0
         self.jg = THESIS["J_E"] * r_et ** 2
         self.jh = THESIS["J_h"]
@@ -314,7 +321,7 @@ class ReferenceShift:
                          engine_drag_energy=e_dg, car_drag_energy=e_dh,
                          engine_kinetic_change=float(dke_e), car_kinetic_change=float(dke_c),
                          energy_dissipated=float(e_dis), gear_inertia=self.jg, hub_inertia=self.jh,
-                         nfev=nfev)
+                         nfev=nfev, friction_area_mm2=self.friction_area_mm2)
 
 
 def _polish_event(rhs, t_node, y_node, te, const, c, t_max, rtol, atol_v):
@@ -550,7 +557,7 @@ def compare_with_library(cases, solve_batch, horizons=(APPENDIX_C_HORIZON, 10.0)
                     en_err[col].append(rel_err(out[col].iloc[i], getattr(r, attr), floor=energy_floor(r, col)))
                 sp = r.specific_power(from_heat=True)
                 lib_sp = float(out["specific_power_w_mm2"].iloc[i])
-                sp_floor = energy_floor(r, "energy_dissipated_j") / (THESIS["friction_area_mm2"] * r.t_event) \
+                sp_floor = energy_floor(r, "energy_dissipated_j") / (r.friction_area_mm2 * r.t_event) \
                     if r.t_event > 0 else 0.0
                 en_err["specific_power_w_mm2"].append(
                     0.0 if (math.isnan(sp) and math.isnan(lib_sp)) else rel_err(lib_sp, sp, floor=sp_floor))

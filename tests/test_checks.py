@@ -26,6 +26,8 @@ from synchrosim.model import RPM
 from synchrosim.params import load_params
 
 NAMES = ("self_locking", "blocking_safety", "full_engagement", "tire_slip", "ring_yield", "specific_power")
+#: Downshifts also check that the engine stays above idle (issue 8, thesis 7.2).
+DOWN_NAMES = NAMES + ("engine_idle",)
 STATUSES = {"PASS", "WARN", "FAIL"}
 TAN_6_55 = 0.1148   # SEED_NOTES: tan(6.55 deg) = 0.1148 (cone angle of thesis 5.1.2)
 
@@ -174,7 +176,8 @@ def test_specific_power_of_a_shift_that_never_synchronizes_fails():
 
 # --------------------------------------------------------------------------- optional data
 
-OPTIONAL_KEYS = ("friction_area", "ring_stress_per_force", "ring_yield_strength", "tire_slip_wheel_torque")
+OPTIONAL_KEYS = ("friction_area", "cone_width", "ring_stress_per_force", "ring_yield_strength",
+                 "tire_slip_wheel_torque")
 
 
 def write_params_without(tmp_path, keys=OPTIONAL_KEYS):
@@ -197,8 +200,8 @@ def test_checks_without_optional_data_are_omitted(tmp_path):
     assert "friction_area" in unavailable_checks(path)["specific_power"]
     assert unavailable_checks(None) == {}
     checks = design_checks(path)
-    assert len(checks) == 12 * 3
-    assert {c.name for c in checks} == {"self_locking", "blocking_safety", "full_engagement"}
+    assert len(checks) == 12 * 3 + 6
+    assert {c.name for c in checks} == {"self_locking", "blocking_safety", "full_engagement", "engine_idle"}
     # the rest are evaluated as with the full set
     full = design_checks()
     for c in checks:
@@ -208,7 +211,7 @@ def test_checks_without_optional_data_are_omitted(tmp_path):
 
 def test_each_optional_datum_omits_only_its_check(tmp_path):
     for keys, gone in [(("tire_slip_wheel_torque",), {"tire_slip"}), (("ring_yield_strength",), {"ring_yield"}),
-                       (("friction_area",), {"specific_power"})]:
+                       (("friction_area", "cone_width"), {"specific_power"})]:
         sub = tmp_path / gone.copy().pop()
         sub.mkdir()
         checks = design_checks(write_params_without(sub, keys), shifts=[(1, 2)])
@@ -221,7 +224,7 @@ def test_cli_check_without_optional_data(tmp_path):
     assert r.returncode == 0, r.stderr
     doc = json.loads(r.stdout)
     names = {c["name"] for c in doc["checks"]}
-    assert names == {"self_locking", "blocking_safety", "full_engagement"}
+    assert names == {"self_locking", "blocking_safety", "full_engagement", "engine_idle"}
     assert all(c["value"] is not None for c in doc["checks"] if c["name"] == "self_locking")
 
 
@@ -232,9 +235,10 @@ def test_every_adjacent_shift_up_and_down_has_every_check(checks):
     assert ps.gearbox.n_gears == 7                      # Appendix C: seven ratios
     shifts = [f"{g}->{g + 1}" for g in range(1, 7)] + [f"{g + 1}->{g}" for g in range(1, 7)]
     assert sorted({c.shift for c in checks}) == sorted(shifts)
-    assert len(checks) == 12 * 6
+    assert len(checks) == 12 * 6 + 6
     for s in shifts:
-        assert sorted(c.name for c in checks if c.shift == s) == sorted(NAMES), s
+        up = int(s[0]) < int(s[-1])
+        assert sorted(c.name for c in checks if c.shift == s) == sorted(NAMES if up else DOWN_NAMES), s
     assert gearbox_shifts(ps) == [(1, 2), (2, 3), (3, 4), (4, 5), (5, 6), (6, 7),
                                   (2, 1), (3, 2), (4, 3), (5, 4), (6, 5), (7, 6)]
 
@@ -247,7 +251,7 @@ def test_skip_shifts_from_a_parameter_file(tmp_path):
         skip_shifts = [[1, 3]]
     """), encoding="utf-8")
     checks = design_checks(path)
-    assert len(checks) == 13 * 6
+    assert len(checks) == 13 * 6 + 6
     skip = [c for c in checks if c.shift == "1->3"]
     assert sorted(c.name for c in skip) == sorted(NAMES)
     fe = pick(checks, "full_engagement", "1->3")
@@ -259,7 +263,7 @@ def test_skip_shifts_from_a_parameter_file(tmp_path):
 
 def test_explicit_shifts_and_bad_shifts():
     checks = design_checks(shifts=[(3, 1)])
-    assert {c.shift for c in checks} == {"3->1"} and len(checks) == 6
+    assert {c.shift for c in checks} == {"3->1"} and len(checks) == 7
     for bad in ([(1, 1)], [(0, 2)], [(1, 8)]):
         with pytest.raises(InputError, match="gears must be different"):
             design_checks(shifts=bad)
@@ -310,11 +314,11 @@ def test_cli_check_json_exits_0_even_with_failures(tmp_path):
     assert r.returncode == 0, r.stderr
     doc = json.loads(r.stdout)
     checks = doc["checks"]
-    assert isinstance(checks, list) and len(checks) == 72
+    assert isinstance(checks, list) and len(checks) == 78
     for c in checks:
         assert {"name", "shift", "status", "value", "limit", "unit", "margin"} <= set(c), c
         assert c["status"] in STATUSES
-    assert {c["name"] for c in checks} == set(NAMES)
+    assert {c["name"] for c in checks} == set(DOWN_NAMES)
     # thesis 6.4: 1500 N is below the minimum force for full engagement -> there are failures
     assert any(c["status"] == "FAIL" for c in checks)
     fe = [c for c in checks if c["name"] == "full_engagement" and c["shift"] == "1->2"][0]

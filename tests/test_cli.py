@@ -208,7 +208,7 @@ def test_shift_force_table_ramp_differs(tmp_path, capsys):
 
 
 @pytest.mark.parametrize("args, parts", [
-    (["--force", "-5"], (("--force", "fork_force"), "-5", ">= 0")),
+    (["--force", "-5"], (("--force", "fork_force"), "-5", "[0, 100000] N")),
     (["--from", "9"], (("--from", "shift_from"), "9", "[1, 7]")),
     (["--mu", "0"], (("--mu", "mu_cone"), "0", "> 0")),
 ])
@@ -222,7 +222,7 @@ def test_shift_bad_value_subprocess(tmp_path, args, parts):
 
 
 @pytest.mark.parametrize("args, parts", [
-    (["--force", "nan"], (("--force", "fork_force"), "nan", ">= 0")),
+    (["--force", "nan"], (("--force", "fork_force"), "nan", "[0, 100000] N")),
     (["--cones", "0"], (("--cones", "n_cones"), "0", "[1, 8]")),
     (["--cone-diameter", "-1"], (("--cone-diameter", "cone_diameter"), "-1", "> 0 mm")),
     (["--cone-diameter", "0"], (("--cone-diameter", "cone_diameter"), "0", "> 0 mm")),
@@ -264,7 +264,7 @@ def test_shift_non_numeric_option(capsys):
     (None, ("missing.csv", "does not exist")),
     ("time,force\n0,1\n", ("time_s", "force_n")),
     ("time_s,force_n\n0,abc\n", ("abc",)),
-    ("time_s,force_n\n0,1500\n0.1,-5\n", ("-5", ">= 0 N")),
+    ("time_s,force_n\n0,1500\n0.1,-5\n", ("-5", "[0, 100000] N")),
     ("time_s,force_n\n0.1,1500\n0,1500\n", ("increasing",)),
 ])
 def test_shift_bad_force_table(tmp_path, capsys, content, parts):
@@ -337,7 +337,7 @@ def test_batch_subprocess(tmp_path):
     assert rows[0]["error"] == "" and rows[3]["error"] == ""
     assert rows[1]["t_sync_s"] == "" and rows[2]["t_sync_s"] == ""
     assert "fork_force_n" in rows[1]["error"] and "abc" in rows[1]["error"]
-    assert "fork_force_n" in rows[2]["error"] and "-1" in rows[2]["error"] and ">= 0 N" in rows[2]["error"]
+    assert "fork_force_n" in rows[2]["error"] and "-1" in rows[2]["error"] and "[0, 100000] N" in rows[2]["error"]
     for key in ("energy_dissipated_j", "cone_friction_energy_j", "fork_loss_energy_j", "specific_power_w_mm2",
                 "omega_gear_end_rad_s", "omega_hub_end_rad_s"):
         assert float(rows[0][key]) > 0, key

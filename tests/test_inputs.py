@@ -61,10 +61,10 @@ def test_reference_case_is_valid():
 
 @pytest.mark.parametrize("kwargs, parts", [
     # name, value, allowed range
-    (dict(fork_force_n=-5), ("fork_force_n", "-5", ">= 0 N")),
-    (dict(fork_force_n=-1e-9), ("fork_force_n", "-1e-09", ">= 0 N")),
-    (dict(fork_force_n=NAN), ("fork_force_n", "nan", ">= 0 N")),
-    (dict(fork_force_n=math.inf), ("fork_force_n", "inf", ">= 0 N")),
+    (dict(fork_force_n=-5), ("fork_force_n", "-5", "[0, 100000] N")),
+    (dict(fork_force_n=-1e-9), ("fork_force_n", "-1e-09", "[0, 100000] N")),
+    (dict(fork_force_n=NAN), ("fork_force_n", "nan", "[0, 100000] N")),
+    (dict(fork_force_n=math.inf), ("fork_force_n", "inf", "[0, 100000] N")),
     (dict(cone_diameter_mm=0), ("cone_diameter_mm", "0", "> 0 mm")),
     (dict(cone_diameter_mm=-84.1), ("cone_diameter_mm", "-84.1", "> 0 mm")),
     (dict(cone_diameter_mm=NAN), ("cone_diameter_mm", "nan", "> 0 mm")),
@@ -129,9 +129,10 @@ def test_unknown_solver():
 
 @pytest.mark.parametrize("table, parts", [
     (([0.0, 0.1], [1.0, 2.0, 3.0]), ("2 times", "3 forces")),
-    (([0.0, 0.1], [1500.0, -2.0]), ("-2", ">= 0 N")),
-    (([0.0, 0.0], [1500.0, 1500.0]), ("times_s", "increasing")),
-    (([0.0, NAN], [1500.0, 1500.0]), ("NaN",)),
+    # two-point tables must be named: a pair of two 2-point sequences is ambiguous (issue 8)
+    ({"time_s": [0.0, 0.1], "force_n": [1500.0, -2.0]}, ("-2", "[0, 100000] N")),
+    ({"time_s": [0.0, 0.0], "force_n": [1500.0, 1500.0]}, ("times_s", "increasing")),
+    ({"time_s": [0.0, NAN], "force_n": [1500.0, 1500.0]}, ("NaN",)),
     (([], []), ("empty",)),
 ])
 def test_bad_force_table(table, parts):
@@ -143,7 +144,7 @@ def test_bad_force_table(table, parts):
 def test_force_function_returning_negative_value():
     with pytest.raises(InputError) as e:
         simulate_shift(1, 2, engine_rpm=9000, delta_rpm=500, fork_force_n=lambda t: -1.0)
-    assert_mentions(_message(e), "-1", ">= 0 N")
+    assert_mentions(_message(e), "-1", "[0, 100000] N")
 
 
 def test_unknown_parameter_set_name():
@@ -200,7 +201,7 @@ def test_batch_invalid_rows_are_marked_and_others_solved(mixed_batch):
 
 @pytest.mark.parametrize("row, parts", [
     (1, ("fork_force_n", "abc")),
-    (2, ("fork_force_n", "-1", ">= 0 N")),
+    (2, ("fork_force_n", "-1", "[0, 100000] N")),
     (3, ("fork_force_n",)),
     (4, ("shift_from", "9", "[1, 7]")),
     (5, ("shift_from", "shift_to", "3")),
@@ -216,7 +217,7 @@ def test_batch_error_messages(mixed_batch, row, parts):
 def test_batch_non_numeric_cell_message_gives_range(mixed_batch):
     # "every bad input gets a message naming the parameter, the value and the allowed range"
     _, out = mixed_batch
-    assert_mentions(out["error"].iloc[1], "fork_force_n", "'abc'", ">= 0 N")
+    assert_mentions(out["error"].iloc[1], "fork_force_n", "'abc'", "[0, 100000] N")
 
 
 def test_batch_non_numeric_cell_from_mapping_is_shown_plainly():

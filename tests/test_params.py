@@ -75,7 +75,10 @@ def test_default_synchronizer_values():
     assert syn.mu_flank == pytest.approx(0.12)
     assert syn.mu_fork == pytest.approx(0.12)
     assert syn.generatrix_half_length == 0.0
-    assert syn.friction_area == pytest.approx(7250e-6, rel=1e-12)   # 7250 mm^2
+    # 7250 mm^2 (SEED_NOTES 6) from the geometry: b_w = 7250 / (3 pi 84.1) mm
+    assert syn.friction_area is None and syn.friction_area_source == "geometry"
+    assert syn.cone_width == pytest.approx(7250.0 / (3 * math.pi * 84.1) * 1e-3, rel=1e-11)
+    assert syn.area() == pytest.approx(7250e-6, rel=1e-12)
 
 
 def test_default_vehicle_gearbox_scenario_values():
@@ -292,9 +295,9 @@ def test_complete_file_without_base(tmp_path):
     ('cone_diameter = "84.1 mm"', 0.0841),
     ('cone_diameter = "8.41 cm"', 0.0841),
     ('cone_diameter = "0.0841 m"', 0.0841),
-    ('cone_diameter = 0.0841', 0.0841),              # bare numbers are SI
+    ('cone_diameter = "84100 um"', 0.0841),
     ('cone_angle = "6.55 deg"', math.radians(6.55)),
-    ('cone_angle = 0.2', 0.2),                      # SI: rad
+    ('cone_angle = "0.2 rad"', 0.2),
     ('friction_area = "72.5 cm^2"', 7250e-6),
     ('ring_yield_strength = "0.4 GPa"', 400e6),
 ])
@@ -341,7 +344,7 @@ def _error(tmp_path, text, name="user.toml") -> str:
     ("synchronizer", 'n_cones = 2.5', ("synchronizer.n_cones", "2.5", "whole number")),
     ("synchronizer", 'flank_angle = "90 deg"', ("flank_angle", "90 deg", "(0, 90) deg")),
     ("vehicle", 'engine_inertia = "0 kg*m^2"', ("vehicle.engine_inertia", "0 kg*m^2", "> 0 kg*m^2")),
-    ("vehicle", 'engine_inertia = -0.1', ("vehicle.engine_inertia", "-0.1", "> 0 kg*m^2")),
+    ("vehicle", 'engine_inertia = "-0.1 kg*m^2"', ("vehicle.engine_inertia", "-0.1", "> 0 kg*m^2")),
     ("vehicle", 'car_reflected_inertia = 0', ("vehicle.car_reflected_inertia", "0", "> 0 kg*m^2")),
     ("vehicle", 'mass = "-1548 kg"', ("vehicle.mass", "-1548 kg", "> 0 kg")),
     ("vehicle", 'engine_coulomb_drag = "-1 N*m"', ("engine_coulomb_drag", "-1 N*m", ">= 0 N*m")),
@@ -355,10 +358,9 @@ def test_value_out_of_range(tmp_path, section, line, parts):
 
 
 def test_bare_number_out_of_range_is_shown_in_the_unit_of_the_range(tmp_path):
-    # cone_angle = 2.0 is 2 rad = 114.6 deg; "2.0 is outside (0, 90) deg" reads as nonsense
+    # cone_angle = 2.0 was read as 2 rad = 114.6 deg; a bare number for an angle is now refused (issue 8)
     msg = _error(tmp_path, BASE + "[synchronizer]\ncone_angle = 2.0\n")
-    assert_mentions(msg, "cone_angle", "(0, 90) deg")
-    assert "rad" in msg or "114.6" in msg, msg
+    assert_mentions(msg, "cone_angle", "2.0", "no unit", '"2.0 deg"')
 
 
 @pytest.mark.parametrize("line, parts", [
@@ -444,7 +446,7 @@ def test_empty_file_without_base_is_an_error(tmp_path):
 
 def test_optional_key_may_be_missing(tmp_path):
     text = "\n".join(line for line in builtin_text().splitlines()
-                     if not line.startswith(("friction_area", "ring_", "tire_slip")))
+                     if not line.startswith(("friction_area", "cone_width", "ring_", "tire_slip")))
     ps = load_text(tmp_path, text)
     assert ps.synchronizer.friction_area is None
     assert ps.vehicle.tire_slip_wheel_torque is None

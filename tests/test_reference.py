@@ -343,7 +343,7 @@ def test_closed_form_energies_match_reference(ode_pairs, name):
     if ref.t_sync > 0 and ODE_CASES[name]["fork_force_n"] > 0:
         assert rel_err(cf.energies.specific_power, ref.specific_power()) <= E_TOL
         assert rel_err(cf.energies.cone_specific_power,
-                       ref.cone_friction_energy / (THESIS["friction_area_mm2"] * ref.t_sync)) <= E_TOL
+                       ref.cone_friction_energy / (ref.friction_area_mm2 * ref.t_sync)) <= E_TOL
 
 
 def test_ode_time_varying_force_matches_reference():

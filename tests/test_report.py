@@ -13,10 +13,13 @@ import math
 import re
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 import pytest
 
+from synchrosim.analyses import report as report_module
 from synchrosim.analyses.report import reproduce
+from synchrosim.analyses.threshold import threshold_force
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 FIGURES = ["fig5_3", "fig5_4", "fig5_5", "fig5_6", "fig5_7", "fig5_8", "fig5_9", "fig5_10",
@@ -30,8 +33,21 @@ TABLE4 = [0.47, 0.51, 0.56, 0.61, 0.65, 0.70, 0.75, 0.79, 0.84, 0.89, 0.93]
 def report(tmp_path_factory):
     out = tmp_path_factory.mktemp("report")
     messages = []
-    summary = reproduce(out, progress=messages.append)
+    figures.clear()
+    save = report_module._save
+
+    def keep(fig, out_dir, name):          # keep each figure object to inspect its artists
+        figures[name] = fig
+        return save(fig, out_dir, name)
+
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(report_module, "_save", keep)
+        summary = reproduce(out, progress=messages.append)
     return out, summary, messages
+
+
+#: name -> matplotlib Figure of the report run (filled by the ``report`` fixture)
+figures = {}
 
 
 @pytest.fixture(scope="module")
@@ -263,7 +279,8 @@ def test_html_statements_follow_the_results(html, summary):
 
 # --------------------------------------------------------------------------- a set without the optional data
 
-OPTIONAL_KEYS = ("friction_area", "ring_stress_per_force", "ring_yield_strength", "tire_slip_wheel_torque")
+OPTIONAL_KEYS = ("friction_area", "cone_width", "ring_stress_per_force", "ring_yield_strength",
+                 "tire_slip_wheel_torque")
 
 
 @pytest.fixture(scope="module")
@@ -304,3 +321,143 @@ def test_report_without_optional_data_skips_what_needs_it(minimal_report):
     assert on_disk["skipped"] == summary["skipped"]
     for link in re.findall(r"(?:src|href)='([^'#][^']*)'", html):
         assert (out / link).is_file(), link
+
+
+# --------------------------------------------------------------------------- issue 8: thesis and report agree
+
+def _line_points(line):
+    """Display coordinates of a plotted line, densified along its segments (about one per pixel)."""
+    xy = line.get_transform().transform(np.asarray(line.get_xydata(), dtype=float))
+    pts = [xy[np.all(np.isfinite(xy), axis=1)]]
+    if line.get_linestyle() not in ("None", "none", "", " "):
+        for p, q in zip(xy[:-1], xy[1:]):
+            if np.all(np.isfinite(p)) and np.all(np.isfinite(q)):
+                n = int(min(np.hypot(*(q - p)), 5000)) + 2
+                pts.append(p + np.linspace(0.0, 1.0, n)[:, None] * (q - p))
+    return np.concatenate(pts) if pts else np.empty((0, 2))
+
+
+def covered(fig):
+    """What a legend or a label covers: [(label, line)] for lines with a point inside a legend or text box,
+    and [(label, label)] for overlapping boxes."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.text import Text
+
+    canvas = FigureCanvasAgg(fig)          # the report closed the figure: give it a canvas again
+    canvas.draw()
+    renderer = canvas.get_renderer()
+    found = []
+    for ax in fig.axes:
+        boxes = []
+        leg = ax.get_legend()
+        if leg is not None:
+            boxes.append(("legend", leg.get_window_extent(renderer)))
+        for t in ax.texts:
+            if t.get_text().strip():   # the text's own box (an annotation's arrow may cross lines)
+                boxes.append((t.get_text(), Text.get_window_extent(t, renderer)))
+        view = ax.get_window_extent(renderer)
+        for line in ax.lines:
+            pts = _line_points(line)
+            pts = pts[(pts[:, 0] >= view.x0) & (pts[:, 0] <= view.x1) & (pts[:, 1] >= view.y0) & (pts[:, 1] <= view.y1)]
+            for name, b in boxes:
+                inside = ((pts[:, 0] > b.x0 + 1) & (pts[:, 0] < b.x1 - 1) & (pts[:, 1] > b.y0 + 1)
+                          & (pts[:, 1] < b.y1 - 1))
+                if inside.any():
+                    found.append((name, line.get_label()))
+        for i, (n1, b1) in enumerate(boxes):
+            for n2, b2 in boxes[i + 1:]:
+                if b1.overlaps(b2):
+                    found.append((n1, n2))
+    return found
+
+
+@pytest.mark.parametrize("name", ["fig5_5", "fig5_6", "fig5_7", "fig5_10", "fig6_2", "fig6_6"])
+def test_legends_and_labels_cover_no_data(report, name):
+    # issue 8: "Figs. 6-2, 6-6 ...: legends and labels must not cover data" (and the figures changed for it)
+    assert covered(figures[name]) == []
+
+
+def _legend_texts(fig):
+    return [t.get_text() for t in fig.axes[0].get_legend().get_texts()]
+
+
+def _lines_labelled(fig, start):
+    return [ln for ln in fig.axes[0].lines if ln.get_label().startswith(start)]
+
+
+def test_fig5_6_marks_the_curve_whose_engine_falls_below_idle(report, summary):
+    fig = figures["fig5_6"]
+    # issue 8: the 1000 N downshift syncs only after the engine has fallen to ~490 rpm (< 800 rpm idle, assumed)
+    assert summary["fig5_6_below_idle_forces_n"] == [1000.0]
+    lines = _lines_labelled(fig, "1000 N")
+    assert len(lines) == 1 and "engine below idle before sync" in lines[0].get_label()
+    assert lines[0].get_linestyle() not in ("-", "solid")                 # a distinct line style
+    for f in ("1500 N", "2000 N", "3000 N"):
+        (ln,) = _lines_labelled(fig, f)
+        assert ln.get_linestyle() == "-" and "idle" not in ln.get_label()
+    texts = _legend_texts(fig)
+    assert "engine below idle before sync" in texts                         # the style key
+    assert "F < F*: the speed gap first grows" in texts
+    notes = " ".join(t.get_text() for t in fig.axes[0].texts)
+    assert "threshold F*" in notes and "idle speed 800 rpm (assumed)" in notes
+    df = pd.read_csv(report[0] / "data" / "fig5_6.csv")
+    row = df[(df["fork_force_n"] == 1000.0) & (df["delta_rpm"] == 100.0)].iloc[0]
+    assert 480.0 < row["engine_rpm_min"] < 500.0
+    assert row["threshold_force_n"] == pytest.approx(threshold_force(2, 1, engine_rpm=2000, delta_rpm=100))
+    ex = summary["downshift_below_threshold"]
+    assert ex["status"] == "synced" and round(ex["t_sync_s"], 2) == 4.46 and ex["engine_below_idle"] is True
+    assert summary["engine_idle_rpm"] == pytest.approx(800.0)
+
+
+def test_threshold_force_in_summary_and_figures(report, summary, html):
+    th = summary["threshold_force"]
+    assert "F* = -A/B" in th["equation"]
+    f6 = th["fig5_6"]
+    assert f6["engine_rpm"] == 2000.0 and len(f6["delta_rpm"]) == 51
+    assert f6["threshold_force_n"] == pytest.approx(
+        list(threshold_force(2, 1, engine_rpm=2000.0, delta_rpm=np.array(f6["delta_rpm"]))), rel=1e-12)
+    f7 = th["fig5_7"]
+    assert f7["fork_force_n"] == 1500.0 and f7["engine_rpm"] == [1000.0 + 500.0 * k for k in range(7)]
+    grid = np.array(f7["threshold_force_n"])
+    assert grid.shape == (7, 51)
+    assert grid[-1, 0] == pytest.approx(threshold_force(2, 1, engine_rpm=4000.0, delta_rpm=0.0), rel=1e-12)
+    # 1500 N lies below F* for the 4000 rpm curve at small deficits only: those points are circled
+    assert grid[-1, 0] > 1500.0 > grid[-1, -1] and grid[:-1].max() < 1500.0
+    fig7 = figures["fig5_7"]
+    texts = _legend_texts(fig7)
+    assert any(t.startswith("4000 rpm, F* 1478-1541 N") for t in texts)
+    assert "F < F*: the speed gap first grows" in texts
+    assert summary["fig5_7_below_idle_engine_rpm"] == []
+    assert "the threshold force below which the speed gap first grows is F* = 1129-1192 N" in html
+    assert "1000 N synchronizes only after the engine has fallen to 425-504 rpm" in html
+    assert "1500 N is below it from 4000 rpm at deficits 10-320 rpm" in html
+
+
+def test_fig5_10_draws_self_locking_curves_differently(report, summary):
+    fig = figures["fig5_10"]
+    # Eq. (5): tan(6.55 deg) = 0.1148 (SEED_NOTES): mu 0.12 and 0.14 self-lock
+    for mu, locks in (("0.06", False), ("0.08", False), ("0.10", False), ("0.12", True), ("0.14", True)):
+        (ln,) = _lines_labelled(fig, mu)
+        assert ("self-locking" in ln.get_label()) is locks, mu
+        assert (ln.get_linestyle() == "-.") is locks, mu
+    assert "tan 6.55\u00b0 = 0.1148" in fig.axes[0].get_legend().get_title().get_text()
+
+
+def test_case_study_specific_powers_thesis_reading_beside_ours(summary, html):
+    cs = summary["case_study"]
+    # SEED_NOTES 9: the thesis extends Table 4 linearly to 3.3 kN and 2.8 kN: 1.54 and 1.31 W/mm^2
+    for case, force, thesis, ext in (("upshift", 3300.0, 1.5, 1.54), ("downshift", 2800.0, 1.3, 1.31)):
+        c = cs[case]
+        assert c["thesis_specific_power_w_mm2"] == thesis and c["table4_extension_force_n"] == force
+        assert round(c["table4_linear_extension_w_mm2"], 2) == ext
+        assert round(c["table4_shift_at_extension_force_w_mm2"], 2) == ext     # simulating Table 4's shift
+        # synchrosim's own value simulates the case-study shift itself (100 rpm, its minimum force): lower
+        assert c["specific_power_at_min_force_w_mm2"] < ext
+        assert 0 < c["cone_specific_power_at_min_force_w_mm2"] < c["specific_power_at_min_force_w_mm2"]
+    assert cs["upshift"]["specific_power_at_min_force_w_mm2"] == pytest.approx(1.09, abs=0.005)
+    assert cs["downshift"]["specific_power_at_min_force_w_mm2"] == pytest.approx(0.333, abs=0.001)
+    assert "extended linearly" in cs["specific_power_readings"]["thesis"]
+    assert "Table 4 extended linearly to 3.3 kN (the thesis&#x27;s reading)" in html
+    assert "specific power of this shift, simulated at the minimum force (synchrosim)" in html
+    assert "are Table 4 extended linearly to 3.3 kN and 2.8 kN (1.54 and 1.31" in html
+    assert "They differ because a 100 rpm deficit leaves less cone heat" in html

@@ -201,24 +201,33 @@ def test_plots_are_marked_synthetic(tmp_path):
 
 # --------------------------------------------------------------------------- bad input
 
+# (issue 8: a record that cannot identify ends with success False and the reason, not an exception,
+# so that the other runs of `rig identify` are still reported and its --json says success: false)
+
+def _not_identified(fit, match):
+    import re
+
+    assert fit.success is False and re.search(match, fit.message), fit.message
+    assert np.all(np.isnan(fit.estimates)) and np.all(np.isnan(fit.half_widths))
+    assert "+-" not in fit.summary()
+
+
 def test_spindle_that_never_turns():
     t = np.linspace(0, 2, 100)
     rec = record_from_arrays(t, np.full(100, 1.0), 0.01 * np.random.default_rng(0).standard_normal(100))
-    with pytest.raises(InputError, match="never turns clearly"):
-        identify(rec)
+    _not_identified(identify(rec), "never turns clearly")
 
 
 def test_reversed_speed_sign_is_named():
     rec = synth_pull("low", seed=0)
     flipped = record_from_arrays(rec.time_s, rec.force_n, -rec.omega_rad_s)
-    with pytest.raises(InputError, match="turns backwards against the pull"):
-        identify(flipped)
+    _not_identified(identify(flipped), "turns backwards against the pull")
 
 
 def test_zero_force():
     t = np.linspace(0, 2, 100)
-    with pytest.raises(InputError, match="force is zero throughout"):
-        identify(record_from_arrays(t, np.zeros(100), np.linspace(5, 0, 100)))
+    _not_identified(identify(record_from_arrays(t, np.zeros(100), np.linspace(5, 0, 100))),
+                    "force is zero throughout")
 
 
 @pytest.mark.parametrize("initial,match", [((0.1, 0.2), "expected 3 values"), ((0.1, -1.0, 0.2), "initial viscous_drag"),

@@ -10,7 +10,8 @@ from __future__ import annotations
 import difflib
 import math
 
-__all__ = ["SynchrosimError", "ParameterError", "InputError", "nearest_key"]
+__all__ = ["SynchrosimError", "ParameterError", "InputError", "nearest_key", "show_value", "check_scalar",
+           "describe_range"]
 
 
 class SynchrosimError(Exception):
@@ -46,21 +47,36 @@ def describe_range(lo=None, hi=None, lo_open=False, hi_open=False, unit="") -> s
     return "any finite value"
 
 
+def show_value(value) -> str:
+    """A value as the user would write it: numbers as numbers (no ``np.float64(...)``), text quoted."""
+    item = getattr(value, "item", None)
+    if callable(item) and getattr(value, "ndim", None) == 0:
+        try:
+            value = item()
+        except (TypeError, ValueError):
+            pass
+    return repr(value)
+
+
 def check_scalar(name: str, value, *, lo=None, hi=None, lo_open=False, hi_open=False,
                  unit="", integer=False, exc=InputError) -> float:
     """Validate one number, raising ``exc`` naming the parameter, value and range."""
     rng = describe_range(lo, hi, lo_open, hi_open, unit)
+    shown = show_value(value)
+    if isinstance(value, (bool, complex, str, bytes)) or type(value).__name__ in (
+            "bool", "bool_", "complex64", "complex128", "clongdouble", "timedelta64", "datetime64"):
+        raise exc(f"{name} = {shown} is not a number; allowed range {rng}")
     try:
         v = float(value)
     except (TypeError, ValueError):
-        raise exc(f"{name} = {value!r} is not a number; allowed range {rng}") from None
+        raise exc(f"{name} = {shown} is not a number; allowed range {rng}") from None
     bad = not math.isfinite(v)
     if not bad and lo is not None:
         bad = v <= lo if lo_open else v < lo
     if not bad and hi is not None:
         bad = v >= hi if hi_open else v > hi
     if not bad and integer and v != int(v):
-        raise exc(f"{name} = {value!r} must be a whole number in {rng}")
+        raise exc(f"{name} = {shown} is not a whole number; allowed range {rng}")
     if bad:
-        raise exc(f"{name} = {value!r}{(' ' + unit) if unit else ''} is outside the allowed range {rng}")
+        raise exc(f"{name} = {shown}{(' ' + unit) if unit else ''} is outside the allowed range {rng}")
     return v

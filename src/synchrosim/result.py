@@ -68,6 +68,15 @@ class ShiftResult:
         Gear and hub speeds at t_end. [rad/s]
     engine_rpm_end : float
         Engine speed at t_end, w_g r_to. [rpm]
+    engine_rpm_min : float
+        Lowest engine speed from t = 0 to t_end, w_g r_to. At constant force
+        the gear side obeys a 1-D autonomous ODE, so its speed is monotone and
+        this is min(start, end); for a time-varying force it is the minimum of
+        the ODE trajectory. A downshift below the threshold force lets the
+        engine fall before the speeds meet (thesis 7.2, SEED_NOTES 10):
+        compare with ``params.vehicle.engine_idle_speed``. [rpm]
+    engine_below_idle : bool
+        Property: ``engine_rpm_min`` below the parameter set's idle speed.
     energies : ShiftEnergies
     time, omega_gear, omega_hub : numpy.ndarray or None
         Speed traces on request. [s], [rad/s], [rad/s]
@@ -92,14 +101,30 @@ class ShiftResult:
     inputs: dict
     params: object = field(repr=False)
     solver: str = "closed_form"
+    engine_rpm_min: float = math.nan
     time: Optional[np.ndarray] = field(default=None, repr=False)
     omega_gear: Optional[np.ndarray] = field(default=None, repr=False)
     omega_hub: Optional[np.ndarray] = field(default=None, repr=False)
     fork_force: Optional[np.ndarray] = field(default=None, repr=False)
+    #: Friction area the specific powers use [mm^2] (None: the set has none), and where it comes
+    #: from: "geometry" (n_cones pi D_m b_w) or "explicit" (the set's friction_area).
+    friction_area_mm2: Optional[float] = None
+    friction_area_source: Optional[str] = None
 
     @property
     def synced(self) -> bool:
         return self.status == "synced"
+
+    @property
+    def engine_idle_rpm(self) -> float:
+        """The parameter set's engine idle speed (NaN if it has none). [rpm]"""
+        idle = getattr(getattr(self.params, "vehicle", None), "engine_idle_speed", None)
+        return math.nan if idle is None else float(idle) * 30.0 / math.pi
+
+    @property
+    def engine_below_idle(self) -> bool:
+        """Whether the engine fell below the idle speed before the end of the run."""
+        return bool(self.engine_rpm_min < self.engine_idle_rpm)
 
     def to_dict(self) -> dict:
         """JSON-ready summary (no traces), units in the key names."""
@@ -119,6 +144,9 @@ class ShiftResult:
             "omega_gear_end_rad_s": num(self.omega_gear_end),
             "omega_hub_end_rad_s": num(self.omega_hub_end),
             "engine_rpm_end": num(self.engine_rpm_end),
+            "engine_rpm_min": num(self.engine_rpm_min),
+            "engine_idle_rpm": num(self.engine_idle_rpm),
+            "engine_below_idle": self.engine_below_idle,
             "energy_dissipated_j": num(e.energy_dissipated),
             "cone_friction_energy_j": num(e.cone_friction_energy),
             "fork_loss_energy_j": num(e.fork_loss_energy),
@@ -128,6 +156,8 @@ class ShiftResult:
             "car_kinetic_change_j": num(e.car_kinetic_change),
             "specific_power_w_mm2": num(e.specific_power),
             "cone_specific_power_w_mm2": num(e.cone_specific_power),
+            "friction_area_mm2": num(self.friction_area_mm2),
+            "friction_area_source": self.friction_area_source,
         }
 
     def to_pandas(self):
@@ -164,6 +194,10 @@ class ShiftResult:
         row("gear speed at end", self.omega_gear_end, "rad/s")
         row("hub speed at end", self.omega_hub_end, "rad/s")
         row("engine speed at end", self.engine_rpm_end, "rpm", "{:.1f}")
+        row("lowest engine speed", self.engine_rpm_min, "rpm", "{:.1f}")
+        if self.engine_below_idle:
+            when = "before sync" if self.synced else "before the end of the run"
+            lines.append(f"  {'':<34}engine below idle ({self.engine_idle_rpm:.0f} rpm) {when}")
         row("energy dissipated (Eq. 20)", e.energy_dissipated, "J")
         row("  cone friction", e.cone_friction_energy, "J")
         row("  fork loss", e.fork_loss_energy, "J")
@@ -171,6 +205,8 @@ class ShiftResult:
         row("car drag energy (Eq. 19)", e.car_drag_energy, "J")
         row("specific power E_dis/(A t)", e.specific_power, "W/mm^2", "{:.4g}")
         row("cone specific power", e.cone_specific_power, "W/mm^2", "{:.4g}")
+        row("friction area A" + (f" ({self.friction_area_source})" if self.friction_area_source else ""),
+            self.friction_area_mm2, "mm^2", "{:.5g}")
         return "\n".join(lines)
 
     def __str__(self) -> str:

@@ -9,6 +9,11 @@ the scenario's unless given) the checks are:
 - ``blocking_safety``: tau_I < tau_s during synchronization;
 - ``full_engagement``: Eq. (7), tau_I > tau_D,g at the target engine speed,
   i.e. the fork force above the minimum of Fig. 6-6;
+- ``engine_idle`` (downshifts only): the lowest engine speed before sync
+  above ``vehicle.engine_idle_speed`` (an assumption: the thesis gives none).
+  Below the threshold force of :mod:`synchrosim.analyses.threshold` the gap
+  first grows and the engine falls, possibly far below idle, before the
+  speeds meet (thesis 7.2, SEED_NOTES 10);
 - ``tire_slip``: the synchronization torque below the torque that makes the
   tires slip (6.1.1);
 - ``ring_yield``: the FEA ring stress (Fig. 6-2) below the yield strength;
@@ -25,7 +30,9 @@ Checks that need optional data the parameter set does not have are omitted
 (see :func:`unavailable_checks`): ``tire_slip`` without
 ``vehicle.tire_slip_wheel_torque``, ``ring_yield`` without
 ``synchronizer.ring_stress_per_force`` and ``ring_yield_strength``,
-``specific_power`` without ``synchronizer.friction_area``. The set defines
+``specific_power`` without a friction area (neither ``synchronizer.friction_area``
+nor ``synchronizer.cone_width``; the area is n_cones pi D_m b_w unless
+``friction_area`` is given, and the check says which). The set defines
 no such limit, so there is nothing to pass or fail; a FAIL would be a
 false alarm and a PASS a false assurance.
 """
@@ -42,11 +49,46 @@ from ..errors import InputError, check_scalar
 from ..model import RPM, sync_torque_per_force
 from ..params import ParameterSet, load_params
 
-__all__ = ["Check", "design_checks", "gearbox_shifts", "checks_table", "checks_to_json",
-           "minimum_engagement_force_at", "unavailable_checks", "WARN_FRACTION"]
+__all__ = ["Check", "design_checks", "gearbox_shifts", "checks_table", "checks_to_json", "checks_report",
+           "check_conditions", "scenario_warnings", "CHECK_MEANINGS", "minimum_engagement_force_at",
+           "unavailable_checks", "WARN_FRACTION"]
 
 #: A check warns when the value is within this fraction of its limit.
 WARN_FRACTION = 0.10
+
+#: What each check's value and limit are, when it holds, and whether it depends on the shift
+#: (``scope`` "synchronizer": the same for every shift, from the geometry, friction and force only).
+CHECK_MEANINGS = {
+    "self_locking": {
+        "scope": "synchronizer", "holds_when": "value < limit",
+        "value_means": "cone friction coefficient mu_c [-]",
+        "limit_means": "tan(alpha_c) of the cone angle; above it the cone locks (Eq. 5)"},
+    "blocking_safety": {
+        "scope": "synchronizer", "holds_when": "value < limit",
+        "value_means": "index torque tau_I at the fork force [N m] (Eq. 6)",
+        "limit_means": "synchronization torque tau_s at the fork force [N m]; above it the ring unblocks early"},
+    "full_engagement": {
+        "scope": "shift", "holds_when": "value > limit",
+        "value_means": "fork force [N]",
+        "limit_means": "least fork force for full engagement at the target engine speed [N] (Eq. 7, Fig. 6-6)"},
+    "engine_idle": {
+        "scope": "shift", "holds_when": "value > limit",
+        "value_means": "lowest engine speed before sync [rpm]",
+        "limit_means": "engine idle speed [rpm] (vehicle.engine_idle_speed, an assumption)"},
+    "tire_slip": {
+        "scope": "synchronizer", "holds_when": "value < limit",
+        "value_means": "fork force [N]",
+        "limit_means": "fork force whose synchronization torque makes the tires slip [N] (6.1.1)"},
+    "ring_yield": {
+        "scope": "synchronizer", "holds_when": "value < limit",
+        "value_means": "FEA blocker-ring stress at the fork force [MPa] (Fig. 6-2)",
+        "limit_means": "yield strength of the ring [MPa]"},
+    "specific_power": {
+        "scope": "shift", "holds_when": "value < limit",
+        "value_means": "E_dis / (A t_sync) of the shift [W/mm^2] (Eq. 20)",
+        "limit_means": "design.specific_power_max [W/mm^2]; warns above the literature range "
+                       "(design.specific_power_literature_high)"},
+}
 
 
 @dataclass(frozen=True)
@@ -66,6 +108,7 @@ class Check:
     def to_dict(self) -> dict:
         d = asdict(self)
         extra = d.pop("extra") or {}
+        d.update(CHECK_MEANINGS.get(self.name, {}))
         d.update(extra)
         return {k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in d.items()}
 
@@ -115,8 +158,9 @@ def unavailable_checks(params) -> dict:
     missing = [k for k in ("ring_stress_per_force", "ring_yield_strength") if not getattr(syn, k)]
     if missing:
         out["ring_yield"] = "the parameter set has no " + " / ".join(f"synchronizer.{k}" for k in missing)
-    if not syn.friction_area:
-        out["specific_power"] = "the parameter set has no synchronizer.friction_area"
+    if syn.area() is None:
+        out["specific_power"] = ("the parameter set has no synchronizer.friction_area and no "
+                                 "synchronizer.cone_width (for A = n_cones pi D_m b_w)")
     return out
 
 
@@ -211,7 +255,8 @@ def design_checks(params=None, *, fork_force_n=None, mu_cone=None, delta_rpm=Non
                          "shift_to": np.array([b for _, b in shifts]),
                          "engine_rpm": np.array(starts) / RPM, "delta_rpm": delta,
                          "fork_force_n": force, "mu_cone": mu}, params=params)
-    area_mm2 = syn.friction_area * 1e6 if syn.friction_area else math.nan
+    area = syn.area()
+    area_mm2 = area * 1e6 if area is not None else math.nan
     bad = batch.index[batch["status"] == "invalid"]
     if len(bad):
         k = bad[0]
@@ -232,6 +277,8 @@ def design_checks(params=None, *, fork_force_n=None, mu_cone=None, delta_rpm=Non
         checks.append(_lower("full_engagement", label, force, f_min, "N",
                              f"Eq. 7: tau_I > tau_D,g at the target engine speed {target / RPM:.0f} rpm "
                              f"needs at least {f_min:.0f} N", extra={"target_engine_rpm": target / RPM}))
+        if b < a:
+            checks.append(_engine_idle_check(params, label, a, b, w_start, delta, force, mu, batch.iloc[k]))
         if "tire_slip" not in skip:
             hub_limit = float(physics.tire_slip_hub_torque(veh.tire_slip_wheel_torque, veh.final_drive_ratio))
             f_slip = hub_limit / per_n
@@ -261,13 +308,33 @@ def design_checks(params=None, *, fork_force_n=None, mu_cone=None, delta_rpm=Non
             where = {"PASS": "within", "WARN": "above", "FAIL": "above"}[status_sp] if sp >= lit_lo else "below"
             detail = (f"E_dis/(A t_sync) at {w_start / RPM:.0f} rpm, deficit {delta:g} rpm: {sp:.3g} W/mm^2, "
                       f"{where} the literature range {lit_lo:g}-{lit_hi:g} W/mm^2 (warns above {lit_hi:g}); "
-                      f"fails above {sp_max:g} W/mm^2; cone friction energy {cone_e:.4g} J/mm^2")
+                      f"fails above {sp_max:g} W/mm^2; cone friction energy {cone_e:.4g} J/mm^2; "
+                      f"{_area_text(syn)}")
         checks.append(Check("specific_power", label, status_sp, sp, sp_max, "W/mm^2", sp_max - sp, detail,
                             {"literature_range_w_mm2": [lit_lo, lit_hi], "warn_above": lit_hi,
                              "t_sync_s": float(row["t_sync_s"]),
                              "cone_friction_energy_per_area_j_mm2": cone_e,
-                             "cone_specific_power_w_mm2": float(row["cone_specific_power_w_mm2"])}))
+                             "cone_specific_power_w_mm2": float(row["cone_specific_power_w_mm2"]),
+                             "friction_area_mm2": area_mm2, "friction_area_source": syn.friction_area_source}))
     return checks
+
+
+def _engine_idle_check(params, label, a, b, w_start, delta, force, mu, row):
+    """The lowest engine speed of a downshift against the idle speed (thesis 7.2)."""
+    from .threshold import threshold_force
+
+    idle = params.vehicle.engine_idle_speed / RPM
+    rpm_min = float(row["engine_rpm_min"])
+    f_star = float(threshold_force(a, b, engine_rpm=w_start / RPM, delta_rpm=delta, mu_cone=mu, params=params))
+    side = "below" if force < f_star else "above"
+    detail = (f"lowest engine speed before sync at {w_start / RPM:.0f} rpm, deficit {delta:g} rpm, {force:g} N: "
+              f"{rpm_min:.0f} rpm; it must stay above the idle speed {idle:.0f} rpm (vehicle.engine_idle_speed, "
+              f"an assumption). The force is {side} the threshold {f_star:.0f} N below which the speed gap "
+              f"first grows (torque balance at t = 0)")
+    if row["status"] != "synced":
+        detail += f"; the shift does not synchronize ({row['status']})"
+    return _lower("engine_idle", label, rpm_min, idle, "rpm", detail,
+                  extra={"threshold_force_n": f_star, "shift_status": str(row["status"])})
 
 
 def checks_to_json(checks, **context) -> dict:
@@ -285,3 +352,173 @@ def checks_table(checks) -> str:
     counts = {s: sum(c.status == s for c in checks) for s in ("PASS", "WARN", "FAIL")}
     lines.append(f"\n{counts['PASS']} PASS, {counts['WARN']} WARN, {counts['FAIL']} FAIL")
     return "\n".join(lines)
+
+
+def _area_text(syn, n_cones=None, cone_diameter=None) -> str:
+    """The friction area and where it comes from, for messages."""
+    area = syn.area(n_cones, cone_diameter)
+    if area is None:
+        return "no friction area (no synchronizer.friction_area or cone_width)"
+    if syn.friction_area_source == "explicit":
+        return f"friction area A = {area * 1e6:.5g} mm^2 (synchronizer.friction_area, given explicitly)"
+    n = syn.n_cones if n_cones is None else n_cones
+    d = syn.cone_diameter if cone_diameter is None else cone_diameter
+    return (f"friction area A = {area * 1e6:.5g} mm^2 from the geometry: n_cones pi D_m b_w = "
+            f"{n:g} x pi x {d * 1e3:g} mm x {syn.cone_width * 1e3:.4g} mm")
+
+
+def check_conditions(params=None, *, fork_force_n=None, mu_cone=None, delta_rpm=None) -> dict:
+    """The conditions :func:`design_checks` uses, in boundary units, with where each comes from.
+
+    Returns a JSON-ready dict: the engine speeds at which upshifts and
+    downshifts start, the speed deficit, the fork force, mu_c, the cone
+    geometry, the friction area (mm^2) and its source, and the idle speed.
+    """
+    params = load_params(params)
+    syn, des, sc, veh = params.synchronizer, params.design, params.scenario, params.vehicle
+    force = sc.fork_force if fork_force_n is None else check_scalar("fork_force_n", fork_force_n, lo=0.0, unit="N")
+    mu = syn.mu_cone if mu_cone is None else check_scalar("mu_cone", mu_cone, lo=0.0, lo_open=True)
+    delta = sc.speed_deficit / RPM if delta_rpm is None else check_scalar("delta_rpm", delta_rpm, lo=0.0, unit="rpm")
+    area = syn.area()
+    idle = getattr(veh, "engine_idle_speed", None)
+    return {
+        "upshift_engine_rpm": des.upshift_engine_speed / RPM,
+        "downshift_engine_rpm": des.downshift_engine_speed / RPM,
+        "delta_rpm": delta,
+        "fork_force_n": force,
+        "mu_cone": mu,
+        "n_cones": syn.n_cones,
+        "cone_diameter_mm": syn.cone_diameter * 1e3,
+        "cone_angle_deg": math.degrees(syn.cone_angle),
+        "cone_width_mm": None if syn.cone_width is None else syn.cone_width * 1e3,
+        "friction_area_mm2": None if area is None else area * 1e6,
+        "friction_area_source": syn.friction_area_source,
+        "engine_idle_rpm": None if idle is None else idle / RPM,
+        "given": {"fork_force_n": "given" if fork_force_n is not None else "scenario.fork_force",
+                  "mu_cone": "given" if mu_cone is not None else "synchronizer.mu_cone",
+                  "delta_rpm": "given" if delta_rpm is not None else "scenario.speed_deficit"},
+    }
+
+
+def _shared(checks) -> list:
+    """Names of the checks that are the same for every shift (scope "synchronizer" and equal values)."""
+    out = []
+    for name, info in CHECK_MEANINGS.items():
+        found = [c for c in checks if c.name == name]
+        if len(found) > 1 and info["scope"] == "synchronizer" and len(
+                {(c.status, repr(c.value), repr(c.limit), c.unit) for c in found}) == 1:
+            out.append(name)
+    return out
+
+
+def checks_report(checks, conditions=None) -> str:
+    """The checks as ``synchrosim check`` prints them.
+
+    The conditions first; then the checks that do not depend on the shift
+    (self-locking, blocking safety, tire slip, ring yield), once; then the
+    per-shift checks; then what value and limit mean for each check.
+    """
+    def f(x):
+        return "-" if not math.isfinite(x) else f"{x:.4g}"
+
+    lines = []
+    if conditions:
+        c = conditions
+        src = c.get("given", {})
+        lines.append("conditions of the checks")
+        lines.append(f"  upshifts start at        {c['upshift_engine_rpm']:g} rpm engine speed "
+                     f"(design.upshift_engine_speed)")
+        lines.append(f"  downshifts start at      {c['downshift_engine_rpm']:g} rpm engine speed "
+                     f"(design.downshift_engine_speed)")
+        lines.append(f"  speed deficit            {c['delta_rpm']:g} rpm ({src.get('delta_rpm', '')})")
+        lines.append(f"  fork force               {c['fork_force_n']:g} N ({src.get('fork_force_n', '')})")
+        lines.append(f"  cone friction mu_c       {c['mu_cone']:g} ({src.get('mu_cone', '')})")
+        lines.append(f"  cones                    {c['n_cones']} x {c['cone_diameter_mm']:g} mm mean diameter, "
+                     f"{c['cone_angle_deg']:g} deg")
+        if c["friction_area_mm2"] is None:
+            lines.append("  friction area            none (no friction_area or cone_width)")
+        elif c["friction_area_source"] == "explicit":
+            lines.append(f"  friction area            {c['friction_area_mm2']:.5g} mm^2 "
+                         f"(synchronizer.friction_area, given explicitly)")
+        else:
+            lines.append(f"  friction area            {c['friction_area_mm2']:.5g} mm^2 from the geometry "
+                         f"(n_cones pi D_m b_w, b_w = {c['cone_width_mm']:.4g} mm)")
+        if c.get("engine_idle_rpm") is not None:
+            lines.append(f"  engine idle speed        {c['engine_idle_rpm']:g} rpm (vehicle.engine_idle_speed, "
+                         f"an assumption)")
+        lines.append("  each shift's target engine speed is its start speed times r_to / r_from")
+        lines.append("")
+    head = f"{'check':<16} {'status':<6} {'value':>11} {'limit':>11} {'margin':>11}  unit"
+    shared = _shared(checks)
+    if shared:
+        lines.append("checks that do not depend on the shift (the same for every shift):")
+        lines.append(head)
+        for name in shared:
+            c = next(c for c in checks if c.name == name)
+            lines.append(f"{c.name:<16} {c.status:<6} {f(c.value):>11} {f(c.limit):>11} {f(c.margin):>11}  {c.unit}")
+        for name in shared:
+            c = next(c for c in checks if c.name == name)
+            if c.detail:
+                lines.append(f"  {c.name}: {c.detail}")
+        lines.append("")
+    rest = [c for c in checks if c.name not in shared]
+    if rest:
+        lines.append("checks of each shift:")
+        lines.append(f"{'shift':<6} {head}")
+        for c in rest:
+            lines.append(f"{c.shift:<6} {c.name:<16} {c.status:<6} {f(c.value):>11} {f(c.limit):>11} "
+                         f"{f(c.margin):>11}  {c.unit}")
+        lines.append("")
+    lines.append("what value and limit mean (PASS and WARN hold the limit, FAIL does not; "
+                 "margin > 0 is inside the limit):")
+    for name in dict.fromkeys(c.name for c in checks):
+        info = CHECK_MEANINGS.get(name)
+        if info:
+            lines.append(f"  {name:<16} value: {info['value_means']}; limit: {info['limit_means']}; "
+                         f"holds when {info['holds_when']}")
+    shown = [c for c in checks if c.name not in shared] + [next(c for c in checks if c.name == n) for n in shared]
+    counts = {s: sum(c.status == s for c in shown) for s in ("PASS", "WARN", "FAIL")}
+    n_shifts = len(dict.fromkeys(c.shift for c in checks))
+    lines.append(f"\n{counts['PASS']} PASS, {counts['WARN']} WARN, {counts['FAIL']} FAIL "
+                 f"({n_shifts} shift(s); the checks that do not depend on the shift counted once)")
+    return "\n".join(lines)
+
+
+def scenario_warnings(params=None, *, shift_from=None, shift_to=None, engine_rpm=None, delta_rpm=None,
+                      fork_force_n=None, mu_cone=None, cone_diameter_mm=None, n_cones=None) -> list:
+    """The design checks that fail for one shift's inputs, one sentence each (empty: none fails).
+
+    Runs :func:`design_checks` for the shift ``shift_from -> shift_to``
+    starting at ``engine_rpm`` with the given deficit, force, mu_c and cone
+    geometry (each defaults to the parameter set's), e.g. ``mu_cone=2``
+    breaks self-locking (Eq. 5). For ``synchrosim shift`` and ``sweep``.
+    Inputs are in boundary units (rpm, N, mm); bad ones raise :class:`InputError`.
+
+    Examples
+    --------
+    >>> scenario_warnings(mu_cone=2.0)[0][:40]
+    'self_locking FAILS for these inputs: Eq.'
+    """
+    params = load_params(params)
+    sc, syn = params.scenario, params.synchronizer
+    a = sc.shift_from if shift_from is None else int(check_scalar("shift_from", shift_from, lo=1, integer=True))
+    b = sc.shift_to if shift_to is None else int(check_scalar("shift_to", shift_to, lo=1, integer=True))
+    rpm = sc.engine_speed / RPM if engine_rpm is None else check_scalar("engine_rpm", engine_rpm, lo=0.0,
+                                                                        lo_open=True, unit="rpm")
+    changes = {}
+    if mu_cone is not None:
+        changes["mu_cone"] = check_scalar("mu_cone", mu_cone, lo=0.0, lo_open=True)
+    if cone_diameter_mm is not None:
+        changes["cone_diameter"] = check_scalar("cone_diameter_mm", cone_diameter_mm, lo=0.0, lo_open=True,
+                                                unit="mm") * 1e-3
+    if n_cones is not None:
+        changes["n_cones"] = int(check_scalar("n_cones", n_cones, lo=1, hi=8, integer=True))
+    key = "upshift_engine_speed" if b > a else "downshift_engine_speed"
+    try:
+        ps = params.replace(synchronizer=changes, design={key: rpm * RPM})
+    except InputError:
+        raise
+    except Exception as e:   # a ParameterError of the replaced values: name them as inputs
+        raise InputError(str(e)) from None
+    checks = design_checks(ps, fork_force_n=fork_force_n, delta_rpm=delta_rpm, shifts=[(a, b)])
+    return [f"{c.name} FAILS for these inputs: {c.detail}" for c in checks if c.status == "FAIL"]

@@ -31,6 +31,7 @@ from ..model import RPM, sync_torque_per_force
 from ..params import load_params
 from ..solvers.closed_form import REASON_TEXT, STATUS_NAMES
 from .limits import minimum_engagement_force_at
+from .threshold import threshold_force
 from .sweep import sweep, sweep_to_frame
 
 __all__ = ["reproduce", "Item"]
@@ -67,6 +68,10 @@ def _missing(ps, *names):
     out = []
     for n in names:
         sec, fld = _NEEDS[n]
+        if n == "friction_area":   # given, or from the geometry (n_cones pi D_m b_w)
+            if ps.synchronizer.area() is None:
+                out.append(f"{sec}.{fld}")
+            continue
         if not getattr(getattr(ps, sec), fld):
             out.append(f"{sec}.{fld}")
     return out
@@ -126,19 +131,70 @@ def _table(headers, rows) -> str:
     return f"<table><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>"
 
 
-def _curves(ds, x, other, ax, scale=1e3, fmt="{:g}", unit="", log=False):
+#: Line style of the points where the engine falls below idle before the speeds meet (thesis 7.2).
+IDLE_STYLE = dict(ls=(0, (6, 3)), lw=2.0)
+IDLE_LABEL = "engine below idle before sync"
+#: Line style and label of the curves whose cone self-locks (Eq. 5 fails: mu_c >= tan alpha_c), Fig. 5-10.
+SELF_LOCKING_STYLE = ("-.", " self-locking (\u03bc \u2265 tan \u03b1)")
+#: Marker of the points whose fork force is below the threshold F*: the speed gap first grows.
+GROWS_STYLE = dict(ls="none", marker="o", mfc="none", mec="0.15", ms=4.0, mew=0.8)
+GROWS_LABEL = "F < F*: the speed gap first grows"
+
+
+def _curves(ds, x, other, ax, scale=1e3, fmt="{:g}", unit="", log=False, below_idle=None, grows=None,
+            styles=None, suffix=None):
+    """One curve of t_sync per value of ``other``.
+
+    ``below_idle`` and ``grows`` are boolean arrays (n_other, n_x): those points
+    are drawn in :data:`IDLE_STYLE` / marked with :data:`GROWS_STYLE`.
+    ``styles`` maps a value of ``other`` to (line style, label suffix);
+    ``suffix`` maps a value to extra label text. Returns the style-key handles
+    for the legend.
+    """
     plt = _plt()
+    from matplotlib.lines import Line2D
+
     colors = plt.cm.viridis(np.linspace(0.0, 0.9, ds.sizes[other]))
     xs = ds[x].values
     keep = xs > 0 if log else np.ones(xs.size, dtype=bool)   # t = 0 at zero deficit has no log
-    for c, val in zip(colors, ds[other].values):
+    any_idle = any_grows = False
+    for i, (c, val) in enumerate(zip(colors, ds[other].values)):
         y = ds["t_sync_s"].sel({other: val}).values * scale
-        label = f"{fmt.format(val)}{unit}"
+        ls, extra = (styles or {}).get(val, ("-", ""))
+        label = f"{fmt.format(val)}{unit}{extra}"
+        if suffix and val in suffix:
+            label += suffix[val]
         if np.all(np.isnan(y[keep])):
             label += " (never syncs)"
-        ax.plot(xs[keep], y[keep], "-", color=c, label=label)
+        idle = np.zeros(xs.size, dtype=bool) if below_idle is None else np.asarray(below_idle[i], dtype=bool)
+        idle &= np.isfinite(y) & keep
+        if idle.any():
+            label += f" ({IDLE_LABEL})"
+            any_idle = True
+        normal = keep & ~idle
+        # the idle part is drawn over the normal one, sharing the boundary point
+        y_normal = np.where(normal, y, np.nan)
+        first = True
+        if np.isfinite(y_normal).any() or not idle.any():
+            ax.plot(xs[keep], y_normal[keep], ls=ls, color=c, label=label)
+            first = False
+        if idle.any():
+            edge = idle | np.r_[idle[1:], False] | np.r_[False, idle[:-1]]
+            ax.plot(xs, np.where(edge & keep, y, np.nan), color=c, label=label if first else None,
+                    **IDLE_STYLE)
+        if grows is not None:
+            g = np.asarray(grows[i], dtype=bool) & np.isfinite(y) & keep
+            if g.any():
+                any_grows = True
+                ax.plot(xs[g], y[g], color=c, markevery=3 if g.sum() > 12 else 1, **GROWS_STYLE)
     if log:
         ax.set_yscale("log")
+    keys = []
+    if any_idle:
+        keys.append(Line2D([], [], color="0.3", label=IDLE_LABEL, **IDLE_STYLE))
+    if any_grows:
+        keys.append(Line2D([], [], color="0.3", label=GROWS_LABEL, **GROWS_STYLE))
+    return keys
 
 
 # --------------------------------------------------------------------------- items
@@ -200,29 +256,89 @@ def _fig5_4(ps, out, summary):
 
 
 def _thesis_marks(ax, marks):
-    """Mark the values the thesis states: (x, y, text) points, or (x, y, text, 'below') for upper bounds."""
+    """Mark the values the thesis states: (x, y, text) points, or (x, y, text, 'bound') for upper bounds.
+
+    A dict as the last element of a mark is passed to ``annotate`` (e.g. another ``xytext``, ``ha``), so
+    that the text can be put where it covers no data.
+    """
     for k, m in enumerate(marks):
         x, y, text = m[:3]
-        bound = len(m) > 3
+        kw = dict(xytext=(6, 6), textcoords="offset points", fontsize=7.5, color="tab:red")
+        if isinstance(m[-1], dict):
+            kw.update(m[-1])
+        bound = "bound" in m[3:]
         ax.plot([x], [y], marker="v" if bound else "*", color="tab:red", ms=9, ls="none",
                 label="thesis" if k == 0 else None, zorder=5)
-        ax.annotate(text, (x, y), xytext=(6, 6), textcoords="offset points", fontsize=7.5, color="tab:red")
+        if text:
+            ax.annotate(text, (x, y), **kw)
+
+
+#: A thin leader from a thesis mark to its label, when the label sits away from the lines.
+_MARK_ARROW = dict(arrowstyle="-", color="tab:red", lw=0.7, shrinkB=5)
 
 
 def _grid_item(key, title, what, thesis, ours, why, ds, x, other, out, fmt, unit, log=False, legend_title="",
-               marks=()):
+               marks=(), below_idle=None, grows=None, styles=None, suffix=None, note=None, legend_outside=False):
     plt = _plt()
-    fig, ax = plt.subplots(figsize=(6.5, 4.0), constrained_layout=True)
-    _curves(ds, x, other, ax, fmt=fmt, unit=unit, log=log)
+    fig, ax = plt.subplots(figsize=(8.6 if legend_outside else 6.5, 4.0), constrained_layout=True)
+    keys = _curves(ds, x, other, ax, fmt=fmt, unit=unit, log=log, below_idle=below_idle, grows=grows,
+                   styles=styles, suffix=suffix)
     _thesis_marks(ax, marks)
     from .plots import LABELS
 
     ax.set_xlabel(LABELS[x])
     ax.set_ylabel("Synchronization time [ms]" + (" (log scale)" if log else ""))
     ax.set_title(title, fontsize=10)
-    ax.legend(title=legend_title, fontsize=8, ncol=2 if ds.sizes[other] > 5 else 1)
+    handles, labels = ax.get_legend_handles_labels()
+    handles += keys
+    labels += [k.get_label() for k in keys]
+    if legend_outside:
+        ax.legend(handles, labels, title=legend_title, fontsize=7.5, loc="upper left", bbox_to_anchor=(1.02, 1.0),
+                  borderaxespad=0.0, handlelength=3.2)
+    else:
+        ax.legend(handles, labels, title=legend_title, fontsize=8, ncol=2 if ds.sizes[other] > 5 else 1,
+                  handlelength=3.2 if styles else 2.0)
+    if note:
+        ax.text(0.98, 0.03, note, transform=ax.transAxes, ha="right", va="bottom", fontsize=7.5,
+                bbox=dict(boxstyle="round,pad=0.3", fc="white", ec="0.7", alpha=0.95))
     data = _csv(sweep_to_frame(ds), out, key)
     return Item(key, title, what, thesis, ours, why, _save(fig, out, key), data=[data])
+
+
+THRESHOLD_EQUATION = ("F* = -A/B with d(w_g - w_h)/dt at t = 0 = A + B F, A = -tau_D,g(w_g0)/J_g + "
+                      "tau_D,h(w_h0)/J_h, B = -dir c_s (1/J_g + 1/J_h) + c_f/J_h (Eqs. 1-2, 4, 8; "
+                      "tau_s = dir c_s F, tau_f = c_f F)")
+_THRESHOLD_WHY = ("F* solves the torque balance at t = 0 (Eqs. 1-2) for the force at which the gap's rate is zero: "
+                  + THRESHOLD_EQUATION + ". Below F* the engine side slows faster than the wheels at first; the "
+                  "speeds may still meet once the car has slowed, after the engine has fallen far below any idle "
+                  "speed: the thesis's \u201cdoes not synchronize\u201d (7.2). The idle speed, {idle:.0f} rpm, is "
+                  "an assumption (vehicle.engine_idle_speed; the thesis gives none).")
+
+
+def _downshift_extras(ds, fixed, x, other, ps):
+    """Add the lowest engine speed and the threshold force F* to a 2-D downshift sweep ``ds`` (dims other, x).
+
+    Returns the new Dataset and masks (n_other, n_x): ``below_idle`` (the engine falls below idle before the
+    end of the run) and ``grows`` (the force is below F*: the speed gap first grows).
+    """
+    from .threshold import threshold_force
+
+    o, xx = np.meshgrid(ds[other].values, ds[x].values, indexing="ij")
+    cases = dict(fixed)
+    cases[other] = o.ravel()
+    cases[x] = xx.ravel()
+    df = solve_batch(cases, params=ps)
+    rpm_min = df["engine_rpm_min"].to_numpy(dtype=float).reshape(o.shape)
+    f_star = np.asarray(threshold_force(cases["shift_from"], cases["shift_to"],
+                                        engine_rpm=np.broadcast_to(cases["engine_rpm"], o.size),
+                                        delta_rpm=np.broadcast_to(cases["delta_rpm"], o.size), params=ps),
+                        dtype=float).reshape(o.shape)
+    force = np.broadcast_to(np.asarray(cases["fork_force_n"], dtype=float), o.size).reshape(o.shape)
+    ds = ds.assign(engine_rpm_min=((other, x), rpm_min, {"units": "rpm"}),
+                   threshold_force_n=((other, x), f_star, {"units": "N"}))
+    idle = ps.vehicle.engine_idle_speed / RPM
+    synced = np.isfinite(ds["t_sync_s"].transpose(other, x).values)
+    return ds, {"below_idle": (rpm_min < idle) & synced, "grows": (force < f_star) & (xx > 0)}
 
 
 def _ordering(ds, other, increasing=True):
@@ -265,7 +381,11 @@ def _fig5_5_to_10(ps, out, summary):
         "\u201cunder 10 ms\u201d.",
         f"With F = 0 a 500 rpm deficit: {_ms(t0)}; 100 rpm at 2000 N: {_outcome(t_cs)}.", "Red marks: the values the thesis states (34 ms at 500 rpm and 1500 N, "
         "Fig. 5-4; under 10 ms at 100 rpm and 2000 N, 6.4).", ds, "delta_rpm", "fork_force_n", out, "{:g}", " N",
-        legend_title="fork force", marks=[(500.0, 34.0, "~34 ms (1500 N)"), (100.0, 10.0, "< 10 ms (2000 N)", "bound")]))
+        legend_title="fork force",
+        marks=[(500.0, 34.0, "~34 ms (1500 N)", dict(xytext=(0.97, 0.08), textcoords="axes fraction", ha="right",
+                                                     arrowprops=_MARK_ARROW)),
+               (100.0, 10.0, "< 10 ms (2000 N)", "bound",
+                dict(xytext=(0.24, 0.5), textcoords="axes fraction", arrowprops=_MARK_ARROW))]))
 
     ds = sweep(down, {"fork_force_n": forces, "delta_rpm": deltas}, params=ps)
     never = [f for f in forces if np.all(np.isnan(ds["t_sync_s"].sel(fork_force_n=f).values[1:]))]
@@ -293,17 +413,50 @@ def _fig5_5_to_10(ps, out, summary):
         slow = max(t_max, key=t_max.get)
         parts.append(f"the slowest synchronizing curve, {slow:g} N, takes up to {t_max[slow]:.3g} s")
     parts.append(f"100 rpm at 2000 N: {_outcome(t_cs2)}")
+    ds, ex = _downshift_extras(ds, down, "delta_rpm", "fork_force_n", ps)
+    idle_rpm = ps.vehicle.engine_idle_speed / RPM
+    f_star = ds["threshold_force_n"].values[0]          # F* does not depend on the force: one row
+    lo_f, hi_f = float(np.min(f_star)), float(np.max(f_star))
+    parts.append(f"the threshold force below which the speed gap first grows is F* = {lo_f:.0f}-{hi_f:.0f} N "
+                 f"({hi_f:.0f} N as the deficit goes to 0, {f_star[-1]:.0f} N at {deltas[-1]:g} rpm)")
+    idle_forces = [f for i, f in enumerate(forces) if ex["below_idle"][i].any()]
+    for f in idle_forces:
+        i = list(forces).index(f)
+        m = ex["below_idle"][i]
+        rpm = ds["engine_rpm_min"].values[i][m]
+        parts.append(f"{f:g} N synchronizes only after the engine has fallen to {rpm.min():.0f}-{rpm.max():.0f} rpm, "
+                     f"below its {idle_rpm:.0f} rpm idle speed: {IDLE_LABEL} (dashed)")
+    r_ex = simulate_shift(2, 1, engine_rpm=2000, delta_rpm=100, fork_force_n=1000, params=ps, traces=False)
+    summary["threshold_force"] = {
+        "equation": THRESHOLD_EQUATION,
+        "fig5_6": {"shift_from": 2, "shift_to": 1, "engine_rpm": 2000.0, "delta_rpm": [float(d) for d in deltas],
+                   "threshold_force_n": [float(f) for f in f_star]},
+    }
+    summary["engine_idle_rpm"] = idle_rpm
+    summary["downshift_below_threshold"] = {
+        "shift_from": 2, "shift_to": 1, "engine_rpm": 2000.0, "delta_rpm": 100.0, "fork_force_n": 1000.0,
+        "threshold_force_n": float(threshold_force(2, 1, engine_rpm=2000.0, delta_rpm=100.0, params=ps)),
+        "status": r_ex.status, "t_sync_s": _finite_or_none(r_ex.t_sync if r_ex.t_sync is not None else math.nan),
+        "engine_rpm_min": r_ex.engine_rpm_min, "engine_below_idle": r_ex.engine_below_idle}
+    summary["fig5_6_below_idle_forces_n"] = [float(f) for f in idle_forces]
     ours6 = "; ".join(parts) + "."
     ours6 = ours6[0].upper() + ours6[1:]
+    note6 = (f"threshold F* (torque balance at t = 0): {hi_f:.0f} N at \u0394 \u2192 0,\n"
+             f"{f_star[-1]:.0f} N at \u0394 = {deltas[-1]:g} rpm; below it the gap first grows\n"
+             f"idle speed {idle_rpm:.0f} rpm (assumed)")
     items.append(_grid_item(
         "fig5_6", "Fig. 5-6: downshift 2\u21921 from 2000 rpm, varying deficit and fork force",
         "As Fig. 5-5 for the downshift; the engine must be accelerated against its drag.",
         "Much more braking power is needed than in an upshift; below a force threshold the shift does not "
         "synchronize. Case study: 100 rpm at 2000 N is \u201cunder 50 ms\u201d.",
         ours6,
-        "Log time axis, so that the slowest curve fits. Red mark: the thesis's bound (6.4).", ds, "delta_rpm",
+        "Log time axis, so that the slowest curve fits. Red mark: the thesis's bound (6.4). "
+        + _THRESHOLD_WHY.format(idle=idle_rpm), ds, "delta_rpm",
         "fork_force_n", out, "{:g}", " N", log=True, legend_title="fork force",
-        marks=[(100.0, 50.0, "< 50 ms (2000 N)", "bound")]))
+        marks=[(100.0, 50.0, "< 50 ms (2000 N)", "bound",
+                dict(xytext=(0.04, 0.62), textcoords="axes fraction", va="bottom", arrowprops=_MARK_ARROW))],
+        below_idle=ex["below_idle"], grows=ex["grows"],
+        note=note6, legend_outside=True))
 
     ds = sweep({"shift_from": 2, "shift_to": 1, "fork_force_n": 1500.0},
                {"engine_rpm": np.arange(1000.0, 4001.0, 500.0), "delta_rpm": deltas}, params=ps)
@@ -318,13 +471,38 @@ def _fig5_5_to_10(ps, out, summary):
         ours7 = ("Not reproduced: the curve does not lie above the one for the next lower starting speed at "
                  + "; ".join(f"{w} deficits ({hi:g} vs {lo:g} rpm)" for lo, hi, w in bad)
                  + f", of {n} point pairs compared.")
+    fixed7 = {"shift_from": 2, "shift_to": 1, "fork_force_n": 1500.0}
+    ds, ex = _downshift_extras(ds, fixed7, "delta_rpm", "engine_rpm", ps)
+    f_star7 = ds["threshold_force_n"].values
+    speeds7 = ds["engine_rpm"].values
+    summary["threshold_force"]["fig5_7"] = {
+        "shift_from": 2, "shift_to": 1, "fork_force_n": 1500.0, "engine_rpm": [float(v) for v in speeds7],
+        "delta_rpm": [float(d) for d in deltas], "threshold_force_n": [[float(f) for f in row] for row in f_star7]}
+    grows7 = [(v, ds["delta_rpm"].values[ex["grows"][i]]) for i, v in enumerate(speeds7) if ex["grows"][i].any()]
+    idle7 = [v for i, v in enumerate(speeds7) if ex["below_idle"][i][1:].any()]
+    summary["fig5_7_below_idle_engine_rpm"] = [float(v) for v in idle7]
+    ours7 += (f" The threshold force F* rises with the starting speed, from {f_star7.min():.0f} N to "
+              f"{f_star7.max():.0f} N")
+    if grows7:
+        ours7 += "; 1500 N is below it " + "; ".join(
+            f"from {v:g} rpm at deficits {d.min():g}-{d.max():g} rpm (circles: the gap first grows)" for v, d in grows7)
+    else:
+        ours7 += "; 1500 N is above it everywhere (the gap closes from the start)"
+    ours7 += ("; " + ", ".join(f"{v:g}" for v in idle7) + f" rpm: {IDLE_LABEL}." if idle7 else
+              f"; the engine stays above its {idle_rpm:.0f} rpm idle speed on every curve.")
+    suffix7 = {v: f", F* {row.min():.0f}-{row.max():.0f} N" for v, row in zip(speeds7, f_star7)}
+    note7 = ("F = 1500 N; F* = threshold force (torque balance at t = 0),\n"
+             "given per curve in the legend; below it the gap first grows\n"
+             f"idle speed {idle_rpm:.0f} rpm (assumed)")
     items.append(_grid_item(
         "fig5_7", "Fig. 5-7: downshift 2\u21921 at 1500 N, varying engine speed at the start",
         "Synchronization time against deficit, one curve per engine speed at the start of the shift.",
         "\u201cThe time goes up with increasing starting engine speed due to drag.\u201d",
         ours7,
-        "The thesis does not list its starting speeds; 1000-4000 rpm are drawn.", ds, "delta_rpm", "engine_rpm",
-        out, "{:g}", " rpm", log=True, legend_title="engine speed at start"))
+        "The thesis does not list its starting speeds; 1000-4000 rpm are drawn. "
+        + _THRESHOLD_WHY.format(idle=idle_rpm), ds, "delta_rpm", "engine_rpm",
+        out, "{:g}", " rpm", log=True, legend_title="engine speed at start", below_idle=ex["below_idle"],
+        grows=ex["grows"], suffix=suffix7, note=note7, legend_outside=True))
 
     ds = sweep(dict(up, fork_force_n=1500.0), {"cone_diameter_mm": np.arange(60.0, 101.0, 10.0),
                                                 "delta_rpm": deltas}, params=ps)
@@ -358,14 +536,15 @@ def _fig5_5_to_10(ps, out, summary):
     holds, bad, n = _ordering(ds, "mu_cone", increasing=False)
     tan_a = math.tan(ps.synchronizer.cone_angle)
     angle = math.degrees(ps.synchronizer.cone_angle)
-    over = [m for m in ds["mu_cone"].values if m > tan_a]
+    over = [m for m in ds["mu_cone"].values if m >= tan_a]     # Eq. 5 fails: the cone self-locks
     ours10 = ("Reproduced: every curve lies below the one for a lower mu (see data)" if holds else
               "Not reproduced: " + "; ".join(f"mu = {hi:.2f} is not faster than {lo:.2f} at {w} deficits"
                                              for lo, hi, w in bad) if n else
               "Not checked: no two adjacent curves synchronize at the same deficit")
     if over:
         ours10 += (f"; mu = {' and '.join(f'{m:.2f}' for m in over)} exceed{'s' if len(over) == 1 else ''} "
-                   f"tan({angle:g} deg) = {tan_a:.4f} and fail the self-locking check (Eq. 5).")
+                   f"tan({angle:g} deg) = {tan_a:.4f} and fail the self-locking check (Eq. 5): drawn dash-dotted "
+                   f"and labelled self-locking.")
     else:
         ours10 += f"; every mu drawn is below tan({angle:g} deg) = {tan_a:.4f} (Eq. 5 holds)."
     crosses = 0.08 <= tan_a < 0.12
@@ -376,7 +555,8 @@ def _fig5_5_to_10(ps, out, summary):
         "Synchronization time against deficit, one curve per cone friction coefficient.",
         "\u201cThe synchronization time increases with decreasing cone coefficient of friction.\u201d",
         ours10, why10,
-        ds, "delta_rpm", "mu_cone", out, "{:.2f}", "", legend_title="mu_cone"))
+        ds, "delta_rpm", "mu_cone", out, "{:.2f}", "", legend_title=f"mu_cone (tan {angle:g}\u00b0 = {tan_a:.4f})",
+        styles={m: SELF_LOCKING_STYLE for m in over}))
     return items
 
 
@@ -394,17 +574,21 @@ def _fig6_2(ps, out, summary):
     stress = physics.ring_stress(forces, syn.ring_stress_per_force) / 1e6
     fig, ax = plt.subplots(figsize=(6.5, 4.0), constrained_layout=True)
     s15 = float(physics.ring_stress(1500.0, syn.ring_stress_per_force)) / 1e6
-    ax.plot(forces / 1e3, stress, label=f"FEA max. von Mises stress (linear, {s15:.2f} MPa at 1.5 kN)")
+    ax.plot(forces / 1e3, stress, label="FEA max. von Mises stress (linear)")
     ax.axhline(syn.ring_yield_strength / 1e6, color="tab:red", ls="--",
                label=f"yield strength {syn.ring_yield_strength / 1e6:g} MPa")
-    _thesis_marks(ax, [(1.5, 33.69, "33.69 MPa at 1.5 kN"), (17.8, 400.0, "yield ~17.8 kN")])
+    # labels sit where no line runs: below-right of the rising stress line, left of the yield force
+    _thesis_marks(ax, [(1.5, 33.69, "33.69 MPa at 1.5 kN", dict(xytext=(10, -4), va="top")),
+                       (17.8, 400.0, "yield ~17.8 kN", dict(xytext=(-10, 8), ha="right", va="bottom"))])
     ax.axvline(f_yield / 1e3, color="0.5", lw=0.8)
-    ax.annotate(f"yields at {f_yield / 1e3:.2f} kN", (f_yield / 1e3, 200), xytext=(-6, 0),
+    ax.annotate(f"yields at {f_yield / 1e3:.2f} kN", (f_yield / 1e3, 120), xytext=(-6, 0),
                 textcoords="offset points", ha="right")
+    ax.set_ylim(-40.0, 480.0)
     ax.set_xlabel("Fork force [kN]")
     ax.set_ylabel("Maximum ring stress [MPa]")
     ax.set_title("Fig. 6-2: maximum ring stress against fork force")
-    ax.legend()
+    # in the empty corner below the stress line, left of the yield force
+    ax.legend(loc="lower right", fontsize=8, bbox_to_anchor=(0.84, 0.01))
     import pandas as pd
 
     data = _csv(pd.DataFrame({"fork_force_n": forces, "max_stress_mpa": stress}), out, "fig6_2")
@@ -489,15 +673,22 @@ def _fig6_6(ps, out, summary):
     f_up = float(minimum_engagement_force_at(ps, 2, up_target * RPM))
     f_down = float(minimum_engagement_force_at(ps, 1, down_target * RPM))
     ax.plot([up_target, down_target], [f_up / 1e3, f_down / 1e3], "ko", ms=4)
-    ax.annotate(f"1\u21922 from 9000 rpm: {f_up:.0f} N", (up_target, f_up / 1e3), xytext=(-8, 8),
-                textcoords="offset points", ha="right", fontsize=8)
-    ax.annotate(f"2\u21921 from 2000 rpm: {f_down:.0f} N", (down_target, f_down / 1e3), xytext=(8, -12),
-                textcoords="offset points", fontsize=8)
-    _thesis_marks(ax, [(6391.0, 3.3, "about 3.3 kN"), (2800.0, 2.8, "about 2800 N")])
+    _thesis_marks(ax, [(6391.0, 3.3, ""), (2800.0, 2.8, "")])
+    # the lines fill a band from lower left to upper right: labels go in the empty corners, with arrows
+    lo_all = min(float(np.min(v)) for k, v in cols.items() if k != "target_engine_rpm") / 1e3
+    hi_all = max(float(np.max(v)) for k, v in cols.items() if k != "target_engine_rpm") / 1e3
+    arrow = dict(arrowstyle="-", color="0.3", lw=0.7, shrinkA=2, shrinkB=4)
+    ax.annotate(f"1\u21922 from 9000 rpm: {f_up:.0f} N\n(thesis: about 3.3 kN)", (up_target, f_up / 1e3),
+                xytext=(0.97, 0.06), textcoords="axes fraction", ha="right", va="bottom", fontsize=8,
+                arrowprops=arrow)
+    ax.annotate(f"2\u21921 from 2000 rpm: {f_down:.0f} N\n(thesis: about 2800 N)", (down_target, f_down / 1e3),
+                xytext=(0.03, 0.62), textcoords="axes fraction", ha="left", va="bottom", fontsize=8,
+                arrowprops=arrow)
+    ax.set_ylim(lo_all - 0.65, hi_all + 1.45)
     ax.set_xlabel("Target engine speed [rpm]")
     ax.set_ylabel("Minimum fork force for full engagement [kN]")
     ax.set_title("Fig. 6-6: minimum force for full engagement (Eq. 7)")
-    ax.legend(fontsize=7.5, ncol=2)
+    ax.legend(fontsize=7.5, ncol=2, loc="upper left")
     data = _csv(pd.DataFrame(cols), out, "fig6_6")
     summary["minimum_engagement_force"] = {"upshift_1_2_n": f_up, "upshift_target_rpm": up_target,
                                            "downshift_2_1_n": f_down, "downshift_target_rpm": down_target}
@@ -572,7 +763,7 @@ def _table4(ps, out, summary):
     summary["table4"] = [{"fork_force_kn": float(f), "specific_power_w_mm2": float(s),
                           "cone_specific_power_w_mm2": float(c)} for f, s, c in zip(forces, sp, cone)]
     worst = float(np.max(np.abs(sp - TABLE4_THESIS)))
-    area = ps.synchronizer.friction_area * 1e6
+    area = ps.synchronizer.area() * 1e6
     fits = worst <= 0.01
     return Item("table4", title,
                 "E_dis / (A t_sync) (Eq. 20) for the upshift 1\u21922 from 9000 rpm with a 500 rpm deficit.",
@@ -590,6 +781,17 @@ def _table4(ps, out, summary):
 CASE_STUDY_TITLE = "Case study 6.4: both shifts worked with our numbers"
 
 
+#: The forces to which the thesis extends Table 4 for the case study (6.4: "about 3.3 kN", "about 2800 N"). [N]
+CASE_STUDY_EXTENSION_FORCE = {"upshift": 3300.0, "downshift": 2800.0}
+
+
+def _table4_line():
+    """Least-squares line through the printed Table 4: (intercept [W/mm^2], slope [W/mm^2 per kN])."""
+    forces = np.round(np.arange(1.0, 2.01, 0.1), 1)
+    slope, intercept = np.polyfit(forces, TABLE4_THESIS, 1)
+    return float(intercept), float(slope)
+
+
 def _case_study(ps, out, summary):
     cases = {"upshift": (1, 2, 9000.0), "downshift": (2, 1, 2000.0)}
     thesis = {"upshift": ("under 10 ms", "about 3.3 kN", "about 1.5 W/mm^2 (extrapolated from Table 4)"),
@@ -599,7 +801,14 @@ def _case_study(ps, out, summary):
     no_area = _missing(ps, "friction_area")
     if no_area:
         _skip(summary, "case_study", CASE_STUDY_TITLE, no_area, "the specific powers")
-    rows, compare = [], []
+    intercept, slope = _table4_line()
+    ext = CASE_STUDY_EXTENSION_FORCE
+    # Table 4's own shift (upshift 1->2 from 9000 rpm, 500 rpm deficit) simulated at the extension forces
+    t4 = solve_batch({"shift_from": 1, "shift_to": 2, "engine_rpm": 9000.0, "delta_rpm": 500.0,
+                      "fork_force_n": np.array([ext["upshift"], ext["downshift"]])}, params=ps)
+    t4_sp = dict(zip(("upshift", "downshift"), t4["specific_power_w_mm2"].to_numpy(dtype=float)))
+    t4_cone = dict(zip(("upshift", "downshift"), t4["cone_specific_power_w_mm2"].to_numpy(dtype=float)))
+    rows, compare, why_parts = [], [], {}
     summary["case_study"] = {}
     for name, (a, b, rpm) in cases.items():
         r = simulate_shift(a, b, engine_rpm=rpm, delta_rpm=100.0, fork_force_n=2000.0, params=ps, traces=False)
@@ -607,14 +816,25 @@ def _case_study(ps, out, summary):
         f_min = float(minimum_engagement_force_at(ps, b, target * RPM))
         r_min = simulate_shift(a, b, engine_rpm=rpm, delta_rpm=100.0, fork_force_n=f_min, params=ps, traces=False)
         sp_min = r_min.energies.specific_power
+        cone_min = r_min.energies.cone_specific_power
+        lin = intercept + slope * ext[name] / 1e3
         summary["case_study"][name] = {
             "t_sync_s": _finite_or_none(r.t_sync), "specific_power_w_mm2": _finite_or_none(r.energies.specific_power),
             "target_engine_rpm": target, "min_engagement_force_n": f_min,
             "t_sync_at_min_force_s": _finite_or_none(r_min.t_sync),
-            "specific_power_at_min_force_w_mm2": _finite_or_none(sp_min)}
+            "specific_power_at_min_force_w_mm2": _finite_or_none(sp_min),
+            "cone_specific_power_at_min_force_w_mm2": _finite_or_none(cone_min),
+            # the thesis's reading: Table 4 (a 500 rpm upshift) extended linearly in force (SEED_NOTES 9)
+            "thesis_specific_power_w_mm2": thesis_sp[name],
+            "table4_extension_force_n": ext[name],
+            "table4_linear_extension_w_mm2": lin,
+            "table4_shift_at_extension_force_w_mm2": _finite_or_none(t4_sp[name]),
+            "table4_shift_cone_at_extension_force_w_mm2": _finite_or_none(t4_cone[name]),
+            "hub_speed_rad_s": rpm * RPM / ps.gearbox.ratio(a)}
         if math.isfinite(sp_min):
             rel = "lower" if sp_min < thesis_sp[name] else "higher"
             compare.append(f"the {name}'s {sp_min:.3f} W/mm^2 is {rel} than the thesis's ~{thesis_sp[name]:g}")
+            why_parts[name] = (sp_min, cone_min, lin, t4_sp[name], t4_cone[name], rpm * RPM / ps.gearbox.ratio(a))
         if r_min.status == "synced":
             compare.append(f"at {f_min / 1e3:.2f} kN the {name} closes 100 rpm in {r_min.t_sync * 1e3:.1f} ms")
         else:
@@ -625,22 +845,46 @@ def _case_study(ps, out, summary):
         rows.append(("", "target engine speed", thesis_target[name], f"{target:.0f} rpm"))
         rows.append(("", "minimum force (Eq. 7)", f_th, f"{f_min:.0f} N"))
         rows.append(("", "t_sync at the minimum force", "\u201ceven lower\u201d", _outcome(r_min)))
-        rows.append(("", "specific power at the minimum force", sp_th,
-                     f"{sp_min:.3f} W/mm^2 (cone only {r_min.energies.cone_specific_power:.3f})"
-                     if math.isfinite(sp_min) else f"skipped: the parameter set has no {', '.join(no_area)}"))
+        skipped = f"skipped: the parameter set has no {', '.join(no_area)}"
+        rows.append(("", f"specific power, Table 4 extended linearly to {ext[name] / 1e3:g} kN (the thesis's reading)",
+                     sp_th,
+                     f"{lin:.2f} W/mm^2 on the least-squares line through the printed Table 4; "
+                     + (f"{t4_sp[name]:.2f} W/mm^2 simulating Table 4's shift (1\u21922 from 9000 rpm, 500 rpm "
+                        f"deficit) at {ext[name]:.0f} N" if math.isfinite(t4_sp[name]) else skipped)))
+        rows.append(("", "specific power of this shift, simulated at the minimum force (synchrosim)",
+                     "not computed",
+                     f"{sp_min:.3f} W/mm^2 at {f_min:.0f} N (cone only {cone_min:.3f})"
+                     if math.isfinite(sp_min) else skipped))
     import pandas as pd
 
     data = _csv(pd.DataFrame(rows, columns=["case", "quantity", "thesis", "synchrosim"]), out, "case_study")
+    why = ("The thesis's ~1.5 and ~1.3 W/mm^2 are Table 4 extended linearly to 3.3 kN and 2.8 kN "
+           f"({intercept + slope * ext['upshift'] / 1e3:.2f} and {intercept + slope * ext['downshift'] / 1e3:.2f} "
+           "on the line through the printed table): the specific power of Table 4's shift, an upshift with a "
+           "500 rpm deficit, not of the case-study shifts (SEED_NOTES 9).")
+    if len(why_parts) == 2:
+        (su, cu, _lu, tu, ctu, whu), (sd, cd, _ld, td, ctd, whd) = why_parts["upshift"], why_parts["downshift"]
+        why += (f" Simulating that shift at those forces gives {tu:.2f} and {td:.2f} W/mm^2, so the linear "
+                f"extension is sound for it. synchrosim's own values simulate each case-study shift at its 100 rpm "
+                f"deficit and its minimum force: {su:.2f} and {sd:.2f} W/mm^2. They differ because a 100 rpm "
+                f"deficit leaves less cone heat (cone part {cu:.3f} and {cd:.3f} W/mm^2 against {ctu:.2f} and "
+                f"{ctd:.2f} for Table 4's shift), and Eq. (20) also counts the fork loss tau_f w_h (SEED_NOTES 5), "
+                f"{(su - cu) / su * 100:.0f} % and {(sd - cd) / sd * 100:.0f} % of these values, which grows with the "
+                f"fork force and the hub speed: {whu:.0f} rad/s in Table 4's shift and in the upshift from 9000 rpm, "
+                f"{whd:.0f} rad/s in the downshift from 2000 rpm, so the downshift's value is the furthest from the "
+                f"thesis's.")
+    summary["case_study"]["specific_power_readings"] = {
+        "thesis": "Table 4 (upshift 1->2, 9000 rpm, 500 rpm deficit) extended linearly to 3.3 kN and 2.8 kN",
+        "table4_line_intercept_w_mm2": intercept, "table4_line_slope_w_mm2_per_kn": slope,
+        "synchrosim": "each case-study shift simulated at its 100 rpm deficit and its minimum force (Eq. 7)"}
     return Item("case_study", CASE_STUDY_TITLE,
                 "Upshift 1\u21922 from 9000 rpm and downshift 2\u21921 from 2000 rpm, 100 rpm deficit: the "
                 "time at 2000 N, the minimum force for full engagement, and the time and specific power at "
                 "that force.",
                 "Times read off Figs. 5-5 and 5-6; forces off Fig. 6-6; specific powers extrapolated linearly "
                 "from Table 4.",
-                "See the table.",
-                "The thesis extrapolates Table 4 (an upshift with a 500 rpm deficit) to both shifts; here each "
-                "is simulated at its own 100 rpm deficit and minimum force: " + "; ".join(compare) + ".",
-                table_html=_table(["case", "quantity", "thesis", "synchrosim"], rows), data=[data])
+                "See the table: " + "; ".join(compare) + ".",
+                why, table_html=_table(["case", "quantity", "thesis", "synchrosim"], rows), data=[data])
 
 
 # --------------------------------------------------------------------------- html

@@ -5,17 +5,28 @@ point with the exact batch solver. Scenario inputs (the batch columns) are
 vectorized; a synchronizer or vehicle parameter makes one batch per value.
 Results are an :class:`xarray.Dataset` with the varied inputs as coordinates.
 
-Long sweeps run in chunks with a progress bar. With a checkpoint folder every
-finished chunk is saved, so an interrupted sweep resumes where it stopped.
+Long sweeps run in chunks with a progress bar. With a checkpoint folder the
+solved points are saved in chunk files (at most ``chunk_size`` points each,
+and at least every few seconds, so a parameter-only grid does not write one
+file per point); an interrupted sweep resumes where it stopped, reading what
+was saved. Each chunk carries the hash of its sweep's specification and is
+checked when read: a damaged or foreign chunk is solved again. The folder is
+locked while a sweep uses it, and a sweep too large for the free memory is
+refused before it starts.
 """
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import itertools
 import json
+import math
 import os
 import shutil
+import socket
+import time
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -27,7 +38,8 @@ from ..params import schema
 from ..params.sets import _check_range
 from ..params.units import _factor
 
-__all__ = ["sweep", "parse_range", "sweep_to_frame", "write_sweep", "RESULT_VARIABLES", "UNITS"]
+__all__ = ["sweep", "parse_range", "sweep_to_frame", "write_sweep", "checkpoint_for", "memory_needed",
+           "RESULT_VARIABLES", "UNITS"]
 
 #: Units of the batch columns when swept.
 UNITS = {"shift_from": "", "shift_to": "", "engine_rpm": "rpm", "delta_rpm": "rpm", "fork_force_n": "N",
@@ -120,14 +132,363 @@ def _param_variant(params: ParameterSet, section: str, key: str, field, value) -
     return params.replace(**{section: {key: si}})
 
 
-def _spec_hash(base, vary, params, horizon_s, chunk_size) -> str:
-    spec = {"base": base, "vary": {k: np.asarray(v).tolist() for k, v in vary.items()},
-            "params": repr(params), "horizon_s": horizon_s, "chunk_size": chunk_size}
+def _spec_hash(base, vary, params, horizon_s) -> str:
+    spec = {"format": 2, "base": base, "vary": {k: np.asarray(v).tolist() for k, v in vary.items()},
+            "params": repr(params), "horizon_s": horizon_s}
     return hashlib.sha256(json.dumps(spec, sort_keys=True, default=str).encode()).hexdigest()[:16]
 
 
+# --------------------------------------------------------------------------- sizes and memory
+
+#: Bytes held per grid point while a sweep runs: the result variables (float64), the status (int8)
+#: and the map of finished points (bool).
+BYTES_PER_POINT = 8 * len(RESULT_VARIABLES) + 1 + 1
+#: Solver work space per point of a chunk (its input columns and intermediate arrays). [B]
+_BYTES_PER_CHUNK_POINT = 1024
+#: A checkpointed sweep saves what it has solved at least this often. [s]
+_FLUSH_S = 10.0
+#: Batch columns that count things (gears, cones): swept values must be whole.
+_INTEGER_COLUMNS = {"shift_from": "a gear number", "shift_to": "a gear number", "n_cones": "a number of cones"}
+
+
+def _available_memory():
+    """Bytes of memory the sweep can still get (MemAvailable, within a cgroup limit), or None if unknown."""
+    avail = None
+    try:
+        with open("/proc/meminfo", encoding="ascii") as f:
+            for line in f:
+                if line.startswith("MemAvailable:"):
+                    avail = int(line.split()[1]) * 1024
+                    break
+    except (OSError, ValueError, IndexError):
+        pass
+    if avail is None:
+        try:
+            avail = os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+        except (OSError, ValueError, AttributeError):
+            return None
+    for limit_file in ("/sys/fs/cgroup/memory.max", "/sys/fs/cgroup/memory/memory.limit_in_bytes"):  # v2, v1
+        try:
+            limit = Path(limit_file).read_text(encoding="ascii").strip()
+            if limit != "max":
+                avail = min(avail, int(limit))
+        except (OSError, ValueError):
+            pass
+    return avail
+
+
+def _gib(n: float) -> str:
+    return f"{n / 2**30:,.1f} GiB" if n >= 2**30 else f"{n / 2**20:,.0f} MiB"
+
+
+def memory_needed(n_points: int, n_dims: int, chunk_points: int, output_suffix=None) -> int:
+    """Bytes a sweep of ``n_points`` needs: results, solver work space and writing. [B]"""
+    per = BYTES_PER_POINT
+    if output_suffix == ".csv":      # the tidy table: coordinates, results, status as float64 (built twice)
+        per += 2 * 8 * (len(RESULT_VARIABLES) + 1 + n_dims)
+    elif output_suffix == ".nc":     # one variable made contiguous at a time
+        per += 8
+    return n_points * per + chunk_points * _BYTES_PER_CHUNK_POINT
+
+
+def _check_memory(n_total, n_dims, chunk_points, output_suffix) -> None:
+    need = memory_needed(n_total, n_dims, chunk_points, output_suffix)
+    avail = _available_memory()
+    if avail is not None and need > avail:
+        raise InputError(f"the sweep has {n_total:,} points and would need about {_gib(need)} of memory "
+                         f"({need // max(n_total, 1)} bytes per point); about {_gib(avail)} is available: "
+                         f"sweep fewer points or split the grid into several sweeps")
+
+
+def _check_chunk_size(chunk_size) -> int:
+    shown = chunk_size.item() if isinstance(chunk_size, np.generic) else chunk_size
+    if isinstance(chunk_size, (bool, np.bool_)) or not isinstance(chunk_size, (int, np.integer)) or chunk_size < 1:
+        raise InputError(f"chunk_size = {shown!r}: expected a whole number of grid points >= 1 "
+                         f"(default {_CHUNK})")
+    return int(chunk_size)
+
+
+def _check_output(output) -> Path:
+    from ..io import check_output_path
+
+    check_output_path(output, example="sweep.nc")
+    path = Path(output)
+    if path.suffix not in (".nc", ".csv"):
+        raise InputError(f"output '{output}': use a .nc or .csv file name")
+    return path
+
+
+def checkpoint_for(output) -> Path:
+    """The checkpoint folder of a sweep written to ``output``: ``OUTPUT.partial`` beside it.
+
+    A name too long for the file system is shortened (with a hash that keeps it unique).
+    """
+    from ..io import name_max
+
+    output = Path(output)
+    name = output.name + ".partial"
+    folder = output.parent if str(output.parent) else Path(".")
+    limit = name_max(folder if folder.is_dir() else Path("."))
+    if len(os.fsencode(name)) > limit:
+        tag = hashlib.sha256(os.fsencode(output.name)).hexdigest()[:8]
+        stem = output.name
+        while stem and len(os.fsencode(f"{stem}-{tag}.partial")) > limit:
+            stem = stem[:-1]
+        name = f"{stem}-{tag}.partial"
+    return output.with_name(name)
+
+
+# --------------------------------------------------------------------------- checkpoint folder
+
+def _remove(p: Path) -> None:
+    if p.is_dir() and not p.is_symlink():
+        shutil.rmtree(p, ignore_errors=True)
+    else:
+        with contextlib.suppress(FileNotFoundError):
+            p.unlink()
+
+
+def _pid_alive(pid: int) -> bool:
+    if pid == os.getpid():
+        return True
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:          # it exists, under another user
+        return True
+    except (OSError, OverflowError, ValueError):
+        return False
+    return True
+
+
+class _Checkpoint:
+    """The folder of one sweep's finished chunks, locked while a sweep uses it.
+
+    Each chunk file ``chunk_START_STOP.npz`` holds the results of the grid
+    points START..STOP-1 (flat order) and the specification hash of its sweep,
+    so a chunk is checked on its own when read: a damaged or foreign chunk is
+    removed and its points solved again. ``lock`` holds the process id of the
+    sweep using the folder (an advisory ``flock`` where the system has it, so
+    a lock left by a process that died never blocks).
+    """
+
+    _OURS = ("chunk_", ".chunk_", ".manifest.json.", "manifest.json")
+
+    def __init__(self, folder, spec, meta, tell):
+        self.folder = Path(folder)
+        self.spec = spec
+        self.meta = meta
+        self.tell = tell
+        self.lock_fd = None
+        self.lock_path = self.folder / "lock"
+
+    # ---------------------------------------------------------------- open / close
+    def open(self, restart: bool) -> None:
+        f = self.folder
+        if os.path.lexists(f) and not f.is_dir():
+            if restart and (f.is_symlink() or f.is_file()):
+                f.unlink()
+                self.tell(f"removed the file '{f}' that stood where the checkpoint folder goes")
+            else:
+                from ..io import _kind
+
+                what = "file" if f.is_file() or f.is_symlink() else _kind(os.stat(f).st_mode)
+                raise InputError(f"the checkpoint '{f}' is a {what}, not a folder: remove it, or run again "
+                                 f"with --restart (restart=True) to replace it")
+        try:
+            f.mkdir(parents=True, exist_ok=True)
+        except OSError as e:
+            raise InputError(f"cannot create the checkpoint folder '{f}': {e.strerror or e}") from None
+        self._lock()
+        try:
+            if restart:
+                self._discard()
+            self._manifest()
+        except BaseException:
+            self.close(remove=False)
+            raise
+
+    def close(self, remove: bool) -> None:
+        """Release the lock; with ``remove`` delete the chunks, the manifest and the folder if then empty."""
+        if remove:
+            self._discard()
+        if self.lock_fd is not None:
+            with contextlib.suppress(OSError):
+                self.lock_path.unlink()
+            with contextlib.suppress(OSError):
+                os.close(self.lock_fd)
+            self.lock_fd = None
+        if remove:
+            with contextlib.suppress(OSError):
+                self.folder.rmdir()          # only when nothing else is left in it
+
+    def _discard(self) -> None:
+        for p in self.folder.iterdir():
+            if p.name.startswith(self._OURS):
+                _remove(p)
+
+    # ---------------------------------------------------------------- lock
+    def _holder(self) -> dict:
+        try:
+            text = self.lock_path.read_text(encoding="utf-8")
+            holder = json.loads(text)
+            return holder if isinstance(holder, dict) else {}
+        except (OSError, ValueError):
+            return {}
+
+    def _busy(self, holder: dict):
+        pid = holder.get("pid", "unknown")
+        host = holder.get("host")
+        where = f" on {host}" if host and host != socket.gethostname() else ""
+        return InputError(f"another sweep (process {pid}{where}) is using the checkpoint '{self.folder}' for the "
+                          f"same output: wait for it to finish or stop it, then run again"
+                          + (f" (if no sweep runs on {host}, delete '{self.lock_path}')" if where else ""))
+
+    def _lock(self) -> None:
+        try:
+            import fcntl
+        except ImportError:  # pragma: no cover - systems without flock
+            fcntl = None
+        me = json.dumps({"pid": os.getpid(), "host": socket.gethostname()}).encode()
+        for _ in range(10):
+            if fcntl is not None:
+                try:
+                    fd = os.open(self.lock_path, os.O_RDWR | os.O_CREAT, 0o644)
+                except OSError as e:
+                    raise InputError(f"cannot create the lock file '{self.lock_path}': {e.strerror or e}") from None
+                try:
+                    fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+                except BlockingIOError:
+                    os.close(fd)
+                    raise self._busy(self._holder()) from None
+                except OSError:      # no flock on this file system: fall back on the process id
+                    os.close(fd)
+                    fcntl = None
+                    continue
+                try:                 # the holder may have removed the file between open and flock
+                    same = os.stat(self.lock_path).st_ino == os.fstat(fd).st_ino
+                except FileNotFoundError:
+                    same = False
+                if not same:
+                    os.close(fd)
+                    continue
+                os.ftruncate(fd, 0)
+                os.write(fd, me)
+                self.lock_fd = fd
+                return
+            try:
+                fd = os.open(self.lock_path, os.O_RDWR | os.O_CREAT | os.O_EXCL, 0o644)
+            except FileExistsError:
+                holder = self._holder()
+                pid = holder.get("pid")
+                here = holder.get("host") in (None, socket.gethostname())
+                if isinstance(pid, int) and (not here or _pid_alive(pid)):
+                    raise self._busy(holder) from None
+                self.tell(f"removed a stale lock of process {pid} (no longer running) from '{self.folder}'")
+                with contextlib.suppress(FileNotFoundError):
+                    self.lock_path.unlink()
+                continue
+            except OSError as e:
+                raise InputError(f"cannot create the lock file '{self.lock_path}': {e.strerror or e}") from None
+            os.write(fd, me)
+            self.lock_fd = fd
+            return
+        raise InputError(f"could not take the lock '{self.lock_path}' of the checkpoint: run again")
+
+    # ---------------------------------------------------------------- manifest
+    def _manifest(self) -> None:
+        from ..io import atomic_write_text
+
+        m = self.folder / "manifest.json"
+        old = None
+        if os.path.lexists(m):
+            try:
+                old = json.loads(m.read_text(encoding="utf-8"))
+                if not isinstance(old, dict):
+                    raise ValueError
+            except (OSError, ValueError):
+                self.tell(f"the checkpoint's manifest '{m}' is damaged: it is written again and every chunk "
+                          f"is checked on its own", warn=True)
+                _remove(m)
+                old = None
+        if old is not None and old.get("spec") != self.spec:
+            self.tell(f"the checkpoint '{self.folder}' belongs to another sweep (other inputs): it is discarded")
+            self._discard()
+        atomic_write_text(m, json.dumps({"spec": self.spec, **self.meta}))
+
+    # ---------------------------------------------------------------- chunks
+    def load(self, n_total, out, status, done, examples) -> None:
+        for p in self.folder.glob(".chunk_*"):      # temporary files of a run that was killed
+            _remove(p)
+        for p in sorted(self.folder.glob("chunk_*")):
+            why = self._read(p, n_total, out, status, done, examples)
+            if why:
+                self.tell(f"checkpoint chunk '{p.name}' is damaged ({why}): its points are solved again", warn=True)
+                _remove(p)
+
+    def _read(self, p, n_total, out, status, done, examples):
+        from ..solvers.closed_form import STATUS_NAMES
+
+        try:
+            with np.load(p, allow_pickle=False) as z:
+                need = {"spec", "start", "stop", "status", "err_index", "err_text", *RESULT_VARIABLES}
+                if not need <= set(z.files):
+                    return "it is not a chunk of a synchrosim sweep"
+                if str(z["spec"]) != self.spec:
+                    return "it belongs to another sweep"
+                start, stop = int(z["start"]), int(z["stop"])
+                if not 0 <= start < stop <= n_total:
+                    return "its points lie outside the grid"
+                if done[start:stop].any():
+                    return "it overlaps another chunk"
+                n = stop - start
+                data = {k: z[k] for k in RESULT_VARIABLES}
+                st = z["status"]
+                err_index, err_text = z["err_index"], z["err_text"]
+        except Exception:  # noqa: BLE001 - a damaged archive raises many kinds (zip, zlib, EOF, value errors)
+            return "it cannot be read: empty, truncated or not a chunk file"
+        if any(a.shape != (n,) or a.dtype != np.float64 for a in data.values()) or st.shape != (n,):
+            return "its arrays do not have the chunk's size"
+        if st.dtype != np.int8 or ((st < 0) | (st >= len(STATUS_NAMES))).any():
+            return "its status codes are not valid"
+        if err_index.ndim != 1 or err_index.shape != err_text.shape or err_index.dtype.kind != "i" \
+                or err_text.dtype.kind != "U":
+            return "its messages are not valid"
+        for k in RESULT_VARIABLES:
+            out[k][start:stop] = data[k]
+        status[start:stop] = st
+        done[start:stop] = True
+        examples.extend(zip(err_index.tolist(), err_text.tolist()))
+        return None
+
+    def save(self, start, stop, out, status, examples) -> None:
+        from ..io import atomic_path
+
+        ex = sorted(examples)[:5]
+        part = self.folder / f"chunk_{start}_{stop}.npz"
+        with atomic_path(part, suffix=".npz") as tmp:
+            np.savez(tmp, spec=np.array(self.spec), start=np.int64(start), stop=np.int64(stop),
+                     status=status[start:stop], err_index=np.array([i for i, _ in ex], dtype=np.int64),
+                     err_text=np.array([m for _, m in ex], dtype=str),
+                     **{k: out[k][start:stop] for k in RESULT_VARIABLES})
+
+
+def _jobs(done, n_col, chunk_size):
+    """(variant, lo, hi) of the unfinished points, at most ``chunk_size`` points each, in flat order."""
+    missing = np.diff(np.concatenate(([0], (~done).view(np.int8), [0])))
+    starts, stops = np.flatnonzero(missing == 1), np.flatnonzero(missing == -1)
+    for s, e in zip(starts.tolist(), stops.tolist()):
+        pos = s
+        while pos < e:
+            v, lo = divmod(pos, n_col)
+            hi = min(lo + chunk_size, n_col, e - v * n_col)
+            yield v, lo, hi
+            pos = v * n_col + hi
+
+
 def sweep(base=None, vary=None, *, params=None, horizon_s=10.0, progress=None, checkpoint=None,
-          chunk_size=_CHUNK):
+          chunk_size=_CHUNK, restart=False, output=None, notes=None):
     """Solve a grid of shifts; return an xarray Dataset labelled by the varied inputs.
 
     Parameters
@@ -141,16 +502,30 @@ def sweep(base=None, vary=None, *, params=None, horizon_s=10.0, progress=None, c
         rpm, N, mm) or a synchronizer or vehicle parameter, as ``key`` or
         ``section.key`` (values in the unit of the parameter files, e.g.
         ``cone_angle`` in deg). The grid is the Cartesian product, in order.
+        Gears (``shift_from``, ``shift_to``) and ``n_cones`` take whole values only.
     params : str, path or ParameterSet, optional
     horizon_s : float
         Longest time simulated. [s]
     progress : bool, optional
         Show a progress bar (default: when the sweep has more than 4 chunks).
+        A resumed sweep's bar starts at the points read from the checkpoint.
     checkpoint : path, optional
         Folder for finished chunks; an interrupted sweep with the same
-        specification resumes from it. It is removed when the sweep completes.
+        specification resumes from it. A damaged chunk is solved again (with a
+        warning); a checkpoint of another sweep is discarded. While a sweep
+        runs the folder is locked: a second sweep on it is refused. The folder
+        is removed when the sweep completes (after ``output`` is written).
     chunk_size : int
-        Grid points per chunk.
+        Grid points per chunk (solved together, and the most points per
+        checkpoint file). A whole number >= 1.
+    restart : bool
+        Discard what ``checkpoint`` holds and solve every point.
+    output : path, optional
+        Also write the result (``.nc`` or ``.csv``, see :func:`write_sweep`),
+        before the checkpoint is removed: an interrupted write keeps it.
+    notes : callable, optional
+        Called with each message about the checkpoint (resumed points, damaged
+        chunks); by default damage is reported as a warning.
 
     Returns
     -------
@@ -159,6 +534,9 @@ def sweep(base=None, vary=None, *, params=None, horizon_s=10.0, progress=None, c
         names in its ``flag_meanings`` attribute), dimensions in the order of
         ``vary``. ``attrs["n_invalid"]`` counts invalid points and
         ``attrs["invalid_examples"]`` quotes a few messages.
+
+    A sweep that would not fit in the available memory is refused before it
+    starts, naming the size it needs (:func:`memory_needed`).
 
     Examples
     --------
@@ -169,8 +547,17 @@ def sweep(base=None, vary=None, *, params=None, horizon_s=10.0, progress=None, c
     """
     import xarray as xr
 
+    def tell(message, warn=False):
+        if notes is not None:
+            notes(message)
+        elif warn:
+            warnings.warn(message, stacklevel=3)
+
     params = load_params(params)
     horizon_s = check_scalar("horizon_s", horizon_s, lo=0.0, lo_open=True, unit="s")
+    chunk_size = _check_chunk_size(chunk_size)
+    if output is not None:
+        output = _check_output(output)
     if not vary:
         raise InputError("vary must name at least one input to sweep, e.g. {'fork_force_n': [0, 1500, 3000]}")
     base = dict(base or {})
@@ -200,6 +587,17 @@ def sweep(base=None, vary=None, *, params=None, horizon_s=10.0, progress=None, c
                                  f"car_terms = '{params.vehicle.car_terms}'"
                                  + (" (set car_terms = 'derived' to use the physical car quantities)"
                                     if params.vehicle.car_terms == "published" else ""))
+    for k in names:
+        kind = kinds[k]
+        whole = (_INTEGER_COLUMNS.get(kind[1]) if kind[0] == "column"
+                 else ("a whole number" if kind[3].kind == "int" else None))
+        if whole:
+            v = values[k]
+            bad = v[~(np.isfinite(v) & (v == np.round(v)))]
+            if bad.size:
+                listed = ", ".join(f"{x:g}" for x in bad[:5].tolist()) + (f" and {bad.size - 5} more"
+                                                                          if bad.size > 5 else "")
+                raise InputError(f"'{k}' takes whole values only (it is {whole}); not whole: {listed}")
     cols_seen = {}
     for k in names:
         if kinds[k][0] == "column":
@@ -212,83 +610,118 @@ def sweep(base=None, vary=None, *, params=None, horizon_s=10.0, progress=None, c
     col_dims = [k for k in names if kinds[k][0] == "column"]
     par_dims = [k for k in names if kinds[k][0] == "param"]
     shape = tuple(values[k].size for k in names)
-    n_total = int(np.prod(shape))
+    n_total = math.prod(shape)
+    col_shape = tuple(values[k].size for k in col_dims)
+    n_col = math.prod(col_shape)
+    _check_memory(n_total, len(names), min(chunk_size, n_col), output.suffix if output is not None else None)
     defaults = _defaults(params)
     fixed = {k: float(base.get(k, defaults[k])) for k in INPUT_COLUMNS}
 
-    # the column grid (same for every parameter variant), flattened in C order
-    col_shape = tuple(values[k].size for k in col_dims)
-    n_col = int(np.prod(col_shape)) if col_dims else 1
-    par_combos = list(itertools.product(*[range(values[k].size) for k in par_dims]))
-    variants = []
-    for combo in par_combos:
-        ps = params
-        for k, idx in zip(par_dims, combo):
-            _, section, key, field = kinds[k]
-            ps = _param_variant(ps, section, key, field, values[k][idx])
-        variants.append(ps)
+    # every parameter value is checked before the work; the variants are made when needed
+    for k in par_dims:
+        _, section, key, field = kinds[k]
+        for x in values[k]:
+            _param_variant(params, section, key, field, x)
+    par_shape = tuple(values[k].size for k in par_dims)
+    cache = {}
 
-    ckpt = Path(checkpoint) if checkpoint else None
-    chunk_size = max(1, int(chunk_size))
-    spec = _spec_hash(fixed, values, params, horizon_s, chunk_size)
-    if ckpt is not None:
-        manifest = ckpt / "manifest.json"
-        if manifest.exists():
-            old = json.loads(manifest.read_text())
-            if old.get("spec") != spec:
-                shutil.rmtree(ckpt)
-        ckpt.mkdir(parents=True, exist_ok=True)
-        (ckpt / "manifest.json").write_text(json.dumps({"spec": spec, "shape": shape, "names": names}))
+    def variant(v):
+        if v not in cache:
+            cache.clear()
+            ps = params
+            for k, idx in zip(par_dims, np.unravel_index(v, par_shape) if par_dims else ()):
+                _, section, key, field = kinds[k]
+                ps = _param_variant(ps, section, key, field, values[k][int(idx)])
+            cache[v] = ps
+        return cache[v]
 
-    jobs = [(v, lo, min(lo + chunk_size, n_col)) for v in range(len(variants))
-            for lo in range(0, n_col, chunk_size)]
-    show = progress if progress is not None else len(jobs) > 4
-    bar = None
-    if show:
-        from tqdm import tqdm
-
-        bar = tqdm(total=n_total, unit="pt", desc="sweep", unit_scale=True, leave=False)
-
+    spec = _spec_hash(fixed, values, params, horizon_s)
     out = {k: np.empty(n_total) for k in RESULT_VARIABLES}
     status = np.empty(n_total, dtype=np.int8)
-    examples = []
-    n_invalid = 0
+    done = np.zeros(n_total, dtype=bool)
+    examples = []                       # (flat index, message) of invalid points, the first few kept
+    ck = None
+    if checkpoint is not None:
+        ck = _Checkpoint(checkpoint, spec, {"shape": list(shape), "names": names}, tell)
+        ck.open(restart)
     try:
-        for v, lo, hi in jobs:
-            dest = slice(v * n_col + lo, v * n_col + hi)
-            part = ckpt / f"chunk_{v}_{lo}.npz" if ckpt is not None else None
-            if part is not None and part.exists():
-                with np.load(part, allow_pickle=False) as z:
-                    for k in RESULT_VARIABLES:
-                        out[k][dest] = z[k]
-                    status[dest] = z["status"]
-                    msgs = [str(m) for m in z["errors"]]
-            else:
+        if ck is not None:
+            ck.load(n_total, out, status, done, examples)
+        n_done = int(np.count_nonzero(done))
+        if n_done:
+            tell(f"resuming: {n_done:,} of {n_total:,} point(s) read from the checkpoint '{ck.folder}'")
+        jobs = _jobs(done, n_col, chunk_size)          # made as needed: a parameter grid has one per point
+        head = list(itertools.islice(jobs, 5))
+        jobs = itertools.chain(head, jobs)
+        show = progress if progress is not None else len(head) > 4
+        bar = None
+        if show:
+            from tqdm import tqdm
+
+            bar = tqdm(total=n_total, initial=n_done, unit="pt", desc="sweep", unit_scale=True, leave=False)
+        buf = {"start": None, "stop": None, "examples": [], "saved": time.monotonic()}
+
+        def flush():
+            if ck is not None and buf["start"] is not None:
+                ck.save(buf["start"], buf["stop"], out, status, buf["examples"])
+            buf.update(start=None, stop=None, examples=[], saved=time.monotonic())
+
+        try:
+            for v, lo, hi in jobs:
+                start, stop = v * n_col + lo, v * n_col + hi
+                if buf["start"] is not None and start != buf["stop"]:
+                    flush()
                 idx = np.unravel_index(np.arange(lo, hi), col_shape) if col_dims else ()
                 cols = {k: np.full(hi - lo, fixed[k]) for k in INPUT_COLUMNS}
                 for d, k in enumerate(col_dims):
                     cols[kinds[k][1]] = values[k][idx[d]]
-                res = solve_arrays(cols, horizon_s=horizon_s, params=variants[v])
+                res = solve_arrays(cols, horizon_s=horizon_s, params=variant(v))
                 for k in RESULT_VARIABLES:
-                    out[k][dest] = res[k]
-                status[dest] = res["status"]
+                    out[k][start:stop] = res[k]
+                status[start:stop] = res["status"]
                 bad = np.flatnonzero(res["status"] == 3)
-                msgs = [f"point {v * n_col + lo + i}: {res['error'][i]}" for i in bad[:5]]
-                if part is not None:
-                    tmp = part.with_suffix(".tmp.npz")
-                    np.savez(tmp, status=res["status"], errors=np.array(msgs, dtype=str),
-                             **{k: res[k] for k in RESULT_VARIABLES})
-                    os.replace(tmp, part)
-            n_bad = int(np.count_nonzero(status[dest] == 3))
-            n_invalid += n_bad
-            if len(examples) < 5:
-                examples.extend(msgs[: 5 - len(examples)])
+                msgs = [(start + int(i), f"point {start + int(i)}: {res['error'][i]}") for i in bad[:5]]
+                examples.extend(msgs)
+                if len(examples) > 64:
+                    examples[:] = sorted(examples)[:5]
+                buf["examples"] = sorted(buf["examples"] + msgs)[:5]
+                if buf["start"] is None:
+                    buf["start"] = start
+                buf["stop"] = stop
+                if buf["stop"] - buf["start"] >= chunk_size or time.monotonic() - buf["saved"] >= _FLUSH_S:
+                    flush()
+                if bar is not None:
+                    bar.update(hi - lo)
+            if output is not None:
+                flush()                 # all of it in the checkpoint before the output is written
+        except KeyboardInterrupt:
+            flush()                     # keep what was solved since the last chunk file
+            raise
+        finally:
             if bar is not None:
-                bar.update(hi - lo)
-    finally:
-        if bar is not None:
-            bar.close()
+                bar.close()
 
+        ds = _dataset(xr, names, par_dims, col_dims, values, kinds, out, status)
+        ds.attrs.update({
+            "title": "synchrosim sweep",
+            "parameter_set": params.name,
+            "horizon_s": float(horizon_s),
+            "fixed_inputs": json.dumps({k: fixed[k] for k in INPUT_COLUMNS if k not in cols_seen}),
+            "n_invalid": int(np.count_nonzero(status == 3)),
+            "invalid_examples": "; ".join(m for _, m in sorted(examples)[:5]),
+        })
+        if output is not None:
+            write_sweep(ds, output)
+    except BaseException:
+        if ck is not None:
+            ck.close(remove=False)
+        raise
+    if ck is not None:
+        ck.close(remove=True)
+    return ds
+
+
+def _dataset(xr, names, par_dims, col_dims, values, kinds, out, status):
     # flat order is (parameter dims..., column dims...); reorder to the order of `vary`
     flat_dims = par_dims + col_dims
     flat_shape = tuple(values[k].size for k in flat_dims)
@@ -308,18 +741,7 @@ def sweep(base=None, vary=None, *, params=None, horizon_s=10.0, progress=None, c
         kind = kinds[k]
         unit = UNITS[kind[1]] if kind[0] == "column" else kind[3].display_unit
         coords[k] = (k, values[k], {"units": unit or "1"})
-    ds = xr.Dataset(data, coords=coords)
-    ds.attrs.update({
-        "title": "synchrosim sweep",
-        "parameter_set": params.name,
-        "horizon_s": float(horizon_s),
-        "fixed_inputs": json.dumps({k: fixed[k] for k in INPUT_COLUMNS if k not in cols_seen}),
-        "n_invalid": n_invalid,
-        "invalid_examples": "; ".join(examples),
-    })
-    if ckpt is not None:
-        shutil.rmtree(ckpt, ignore_errors=True)
-    return ds
+    return xr.Dataset(data, coords=coords)
 
 
 def sweep_to_frame(ds):
@@ -334,16 +756,18 @@ def sweep_to_frame(ds):
 
 
 def write_sweep(ds, path) -> None:
-    """Write a sweep atomically: ``.nc`` (NetCDF4 via h5netcdf) or ``.csv`` (tidy)."""
+    """Write a sweep atomically: ``.nc`` (NetCDF4 via h5netcdf) or ``.csv`` (tidy).
+
+    ``path`` names a file (a link is written through; a folder or device is
+    refused), see :mod:`synchrosim.io`.
+    """
     from ..io import atomic_path, atomic_to_csv
 
-    path = Path(path)
+    path = _check_output(path)
     if path.suffix == ".nc":
         with atomic_path(path) as tmp:
             ds.to_netcdf(tmp, engine="h5netcdf")
-    elif path.suffix == ".csv":
-        atomic_to_csv(sweep_to_frame(ds), path)
     else:
-        raise InputError(f"output '{path}': use a .nc or .csv file name")
+        atomic_to_csv(sweep_to_frame(ds), path)
 
 

@@ -36,7 +36,7 @@ class _Parser(argparse.ArgumentParser):
         self.exit(EXIT_USAGE, f"{self.prog}: error: {message}\n")
 
 
-def _add_scenario_options(p):
+def _add_scenario_options(p, force_table=True):
     p.add_argument("--from", dest="shift_from", type=int, metavar="GEAR",
                    help="gear engaged before the shift (default: parameter set)")
     p.add_argument("--to", dest="shift_to", type=int, metavar="GEAR", help="target gear")
@@ -45,19 +45,21 @@ def _add_scenario_options(p):
     p.add_argument("--delta-rpm", type=float, metavar="RPM",
                    help="engine speed still to synchronize when the fork engages [rpm]")
     p.add_argument("--force", type=float, metavar="N", help="constant fork force [N]")
-    p.add_argument("--force-table", metavar="CSV",
-                   help="time-varying fork force: CSV with columns time_s, force_n (linear between rows)")
+    if force_table:
+        p.add_argument("--force-table", metavar="CSV",
+                       help="time-varying fork force: CSV with columns time_s, force_n (linear between rows)")
     p.add_argument("--mu", type=float, metavar="MU", help="cone friction coefficient [-]")
     p.add_argument("--cone-diameter", type=float, metavar="MM", help="mean cone diameter [mm]")
     p.add_argument("--cones", type=int, metavar="N", help="number of friction cones [-]")
 
 
-def emit_result(result, args, notes=()) -> None:
-    """Plot (``--plot``), then print JSON (``--json``) or the summary table with ``notes``."""
+def emit_result(result, args, notes=(), json_extra=None) -> None:
+    """Plot (``--plot``), then print JSON (``--json``, with the keys of ``json_extra`` added) or the
+    summary table with ``notes``."""
     if args.plot:
         result.plot(path=args.plot)
     if args.json:
-        print(json.dumps(result.to_dict(), indent=2))
+        print(json.dumps({**result.to_dict(), **(json_extra or {})}, indent=2))
         return
     print(result.summary())
     for note in notes:
@@ -107,19 +109,22 @@ def build_parser() -> argparse.ArgumentParser:
                        description="Vary scenario inputs (engine_rpm [rpm], delta_rpm [rpm], fork_force_n [N], "
                                    "mu_cone, cone_diameter_mm [mm], n_cones, shift_to) or synchronizer/vehicle "
                                    "parameters (e.g. cone_angle [deg], engine_inertia [kg*m^2], in the units of "
-                                   "the parameter files) over a grid, START:STOP:COUNT or a,b,c. An interrupted "
-                                   "sweep resumes when run again with the same arguments.")
-    _add_scenario_options(p)
+                                   "the parameter files) over a grid, START:STOP:COUNT or a,b,c (gears and "
+                                   "n_cones: whole values). Finished chunks are kept in OUTPUT.partial/ until the "
+                                   "output is written: an interrupted sweep resumes when run again with the same "
+                                   "arguments, and a second sweep on the same output is refused while one runs.")
+    _add_scenario_options(p, force_table=False)   # a sweep solves constant-force shifts
     p.add_argument("--vary", action="append", default=[], metavar="NAME=RANGE", required=True,
                    help="input to vary, e.g. fork_force_n=0:3000:7 (repeat for more dimensions)")
     p.add_argument("-o", "--output", required=True, metavar="FILE.nc|FILE.csv",
-                   help="results: NetCDF (.nc) or tidy CSV (.csv), written atomically")
-    p.add_argument("--plot", metavar="FILE.png", help="plot t_sync over the sweep (1-D or 2-D)")
+                   help="results: NetCDF (.nc) or tidy CSV (.csv), written atomically (a file name, not a folder)")
+    p.add_argument("--plot", metavar="FILE.png", help="plot t_sync over the sweep (1-D or 2-D sweeps only)")
     p.add_argument("--plot-variable", default="t_sync_s", metavar="NAME",
                    help="output to plot (default t_sync_s)")
     _add_run_options(p)
     p.add_argument("--no-progress", action="store_true", help="hide the progress bar")
-    p.add_argument("--restart", action="store_true", help="discard a partial earlier run of this sweep")
+    p.add_argument("--restart", action="store_true",
+                   help="discard the checkpoint (OUTPUT.partial) of an earlier run and solve every point")
     p.set_defaults(func=_cmd_sweep)
 
     p = sub.add_parser("check", help="design checks of every shift (PASS/WARN/FAIL)",
@@ -164,24 +169,37 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _read_force_table(path):
+    """The CSV ``path`` (columns time_s [s], force_n [N]) as ``{"time_s": [...], "force_n": [...]}``.
+
+    The file is read strictly (every row has the header's field count, no
+    repeated columns, comma-separated, UTF-8); a cell that is not a number is
+    named with its line.
+    """
     import pandas as pd
 
     from ..errors import InputError
+    from ..tables import read_csv_strict
 
-    try:
-        df = pd.read_csv(path)
-    except FileNotFoundError:
-        raise InputError(f"force table '{path}' does not exist") from None
-    except Exception as e:  # pandas raises many kinds for unreadable files
-        raise InputError(f"cannot read force table '{path}': {e}") from None
-    missing = [c for c in ("time_s", "force_n") if c not in df.columns]
+    columns = ("time_s", "force_n")
+    df = read_csv_strict(path, what="force table", dtype=str, keep_default_na=False, expected=columns)
+    missing = [c for c in columns if c not in df.columns]
     if missing:
         raise InputError(f"force table '{path}' lacks column(s) {', '.join(missing)}; "
                          f"it has: {', '.join(map(str, df.columns))}")
-    try:
-        return df["time_s"].astype(float).to_numpy(), df["force_n"].astype(float).to_numpy()
-    except ValueError as e:
-        raise InputError(f"force table '{path}' has a non-numeric value: {e}") from None
+    if len(df) == 0:
+        raise InputError(f"force table '{path}' has a header but no rows: give at least one (time_s, force_n) row")
+    lines = df.attrs.get("lines") or list(range(2, len(df) + 2))
+    table = {}
+    for c in columns:
+        text = df[c].astype(str).str.strip()
+        values = pd.to_numeric(text, errors="coerce").to_numpy(dtype=float, na_value=float("nan"))
+        bad = [i for i, v in enumerate(values) if v != v and text.iloc[i].lower() not in ("nan",)]
+        if bad:
+            i = bad[0]
+            raise InputError(f"force table '{path}', line {lines[i]}: {c} = '{df[c].iloc[i]}' is not a number"
+                             f"{' [s]' if c == 'time_s' else ' [N]'}")
+        table[c] = values
+    return table
 
 
 def _cmd_shift(args) -> int:
@@ -199,25 +217,41 @@ def _cmd_shift(args) -> int:
                             delta_rpm=args.delta_rpm, fork_force_n=force, mu_cone=args.mu,
                             cone_diameter_mm=args.cone_diameter, n_cones=args.cones,
                             horizon_s=args.horizon, params=args.params, traces=bool(args.plot))
-    emit_result(result, args)
+    from ..analyses.limits import scenario_warnings
+    from ..params import plausibility_warnings
+
+    inp = result.inputs
+    # a force table is checked at the force it ends on and holds (the one that engages the sleeve)
+    held = float(force["force_n"][-1]) if args.force_table else inp["fork_force_n"]
+    from ..errors import SynchrosimError
+
+    try:
+        failing = scenario_warnings(result.params, shift_from=inp["shift_from"], shift_to=inp["shift_to"],
+                                    engine_rpm=inp["engine_rpm"], delta_rpm=inp["delta_rpm"], fork_force_n=held,
+                                    mu_cone=inp["mu_cone"], cone_diameter_mm=inp["cone_diameter_mm"],
+                                    n_cones=inp["n_cones"])
+        unchecked = []
+    except SynchrosimError as e:      # the shift ran, but its inputs do not make a design check
+        failing, unchecked = [], [f"the design checks could not be run for these inputs: {e}"]
+    if args.force_table and failing:
+        failing = [f"{w} (checked at the table's final force {held:g} N)" for w in failing]
+    odd = plausibility_warnings(result.params)
+    notes = [f"warning: design check {w}" for w in failing] + [f"warning: {w}" for w in odd + unchecked]
+    emit_result(result, args, notes=notes,
+                json_extra={"design_check_failures": failing, "plausibility_warnings": odd})
     return 0
 
 
 def _cmd_batch(args) -> int:
-    import pandas as pd
-
     from ..api import solve_batch
-    from ..errors import InputError
     from ..io import atomic_to_csv
+    from ..tables import read_csv_strict
 
-    try:
-        cases = pd.read_csv(args.cases)
-    except FileNotFoundError:
-        raise InputError(f"cases file '{args.cases}' does not exist") from None
-    except pd.errors.EmptyDataError:
-        raise InputError(f"cases file '{args.cases}' is empty") from None
-    except (pd.errors.ParserError, UnicodeDecodeError, OSError) as e:
-        raise InputError(f"cannot read cases file '{args.cases}': {str(e).strip()}") from None
+    # every cell as its text: pass-through columns come back exactly as written ('007', 'NA', '1');
+    # solve_batch converts the known input columns to numbers
+    cases = read_csv_strict(args.cases, what="cases file", dtype=str, keep_default_na=False,
+                            expected=("shift_from", "shift_to"))
+    lines = cases.attrs.get("lines")
     from ..solvers.closed_form import STATUS_NAMES
 
     out = solve_batch(cases, horizon_s=args.horizon, params=args.params)
@@ -228,26 +262,20 @@ def _cmd_batch(args) -> int:
     print(f"solved {len(out)} case(s): " + ", ".join(parts) + f" -> {args.output}")
     bad = out.index[out["status"] == "invalid"]
     for i in bad[:5]:
-        print(f"  row {i + 1}: {out.at[i, 'error']}", file=sys.stderr)
+        where = f" (line {lines[i]})" if lines and i < len(lines) else ""
+        print(f"  row {i + 1}{where}: {out.at[i, 'error']}", file=sys.stderr)
     if len(bad) > 5:
         print(f"  ... and {len(bad) - 5} more invalid row(s); see the 'error' column", file=sys.stderr)
     return 0
 
 
 def _cmd_sweep(args) -> int:
-    import shutil
-
     import numpy as np
-    from pathlib import Path
 
-    from ..analyses.sweep import parse_range, sweep, write_sweep
-    from ..errors import InputError
+    from ..analyses.sweep import RESULT_VARIABLES, _check_output, checkpoint_for, parse_range, sweep
+    from ..errors import InputError, nearest_key
 
-    if args.force_table:
-        raise InputError("sweep solves constant-force shifts: use --force, not --force-table")
-    out = Path(args.output)
-    if out.suffix not in (".nc", ".csv"):
-        raise InputError(f"--output '{out}': use a .nc or .csv file name")
+    out = _check_output(args.output)
     base = {k: v for k, v in {
         "shift_from": args.shift_from, "shift_to": args.shift_to, "engine_rpm": args.engine_rpm,
         "delta_rpm": args.delta_rpm, "fork_force_n": args.force, "mu_cone": args.mu,
@@ -263,23 +291,26 @@ def _cmd_sweep(args) -> int:
         if name in base:
             raise InputError(f"{name} is both varied (--vary) and fixed by its own option; give one of them")
         vary[name] = parse_range(text, f"--vary {name}")
-    if args.plot:
+    if args.plot:  # everything the plot needs is checked before the work
         from ..io import check_plot_path
 
         check_plot_path(args.plot)
-    ckpt = out.with_name(out.name + ".partial")
-    if args.restart and ckpt.exists():
-        shutil.rmtree(ckpt)
-    if ckpt.exists():
-        print(f"resuming from {ckpt}", file=sys.stderr)
+        plottable = list(RESULT_VARIABLES) + ["status"]
+        if args.plot_variable not in plottable:
+            raise InputError(f"--plot-variable '{args.plot_variable}' is not a sweep output: "
+                             f"{nearest_key(args.plot_variable, plottable)}")
+        if len(vary) > 2:
+            raise InputError(f"--plot draws 1-D or 2-D sweeps; this one has {len(vary)} dimensions "
+                             f"({', '.join(vary)}): leave out --plot or vary at most two inputs")
+    ckpt = checkpoint_for(out)
     try:
         ds = sweep(base, vary, params=args.params, horizon_s=args.horizon,
-                   progress=False if args.no_progress else None, checkpoint=ckpt)
+                   progress=False if args.no_progress else None, checkpoint=ckpt, restart=args.restart,
+                   output=out, notes=lambda m: print(f"synchrosim: {m}", file=sys.stderr))
     except KeyboardInterrupt:
         print(f"synchrosim: interrupted; finished chunks are kept in {ckpt}: run the same command to resume",
               file=sys.stderr)
         return 130
-    write_sweep(ds, out)
     from ..solvers.closed_form import STATUS_NAMES
 
     counts = np.bincount(ds["status"].values.ravel(), minlength=len(STATUS_NAMES))
@@ -290,42 +321,57 @@ def _cmd_sweep(args) -> int:
     if args.plot:
         from ..analyses.plots import plot_sweep
 
-        if args.plot_variable not in ds:
-            raise InputError(f"--plot-variable '{args.plot_variable}' is not a sweep output")
-        if len(vary) > 2:
-            raise InputError("--plot draws 1-D or 2-D sweeps; this one has "
-                             f"{len(vary)} dimensions (the data file is written)")
         plot_sweep(ds, args.plot_variable, path=args.plot)
         print(f"plot written to {args.plot}")
     return 0
 
 
 def _cmd_check(args) -> int:
-    from ..analyses.limits import checks_table, checks_to_json, design_checks
+    from ..analyses.limits import checks_to_json, design_checks
     from ..params import load_params
 
     params = load_params(args.params)
     checks = design_checks(params, fork_force_n=args.force, mu_cone=args.mu, delta_rpm=args.delta_rpm)
     force = params.scenario.fork_force if args.force is None else args.force
     mu = params.synchronizer.mu_cone if args.mu is None else args.mu
-    from ..analyses.limits import unavailable_checks
+    from ..analyses.limits import CHECK_MEANINGS, check_conditions, checks_report, unavailable_checks
+    from ..params import plausibility_warnings
 
     left_out = unavailable_checks(params)
+    conditions = check_conditions(params, fork_force_n=args.force, mu_cone=args.mu, delta_rpm=args.delta_rpm)
+    odd = plausibility_warnings(params)
     if args.json:
+        names = list(dict.fromkeys(c.name for c in checks))
         print(json.dumps(checks_to_json(checks, parameter_set=params.name, fork_force_n=force, mu_cone=mu,
-                                        unavailable=left_out), indent=2))
+                                        unavailable=left_out, conditions=conditions,
+                                        meanings={n: CHECK_MEANINGS[n] for n in names if n in CHECK_MEANINGS},
+                                        plausibility_warnings=odd), indent=2))
     else:
-        print(f"design checks: parameter set {params.name}, fork force {force:g} N, mu_cone {mu:g}\n")
-        print(checks_table(checks))
+        print(f"design checks: parameter set {params.name}\n")
+        print(checks_report(checks, conditions))
         for name, why in left_out.items():
             print(f"not checked: {name} ({why})")
+        for w in odd:
+            print(f"warning: {w}")
     failed = any(c.status == "FAIL" for c in checks)
     return 1 if (args.strict and failed) else 0
 
 
 def _cmd_reproduce(args) -> int:
-    from ..analyses.report import reproduce
+    import os
+    from pathlib import Path
 
+    from ..analyses.report import reproduce
+    from ..errors import InputError
+
+    out = Path(args.out)
+    for p in (out, *out.parents):  # the report is a folder: no file may stand at it or above it
+        if os.path.lexists(p):
+            if not p.is_dir():
+                where = "" if p == out else f" ('{p}' is a file)"
+                raise InputError(f"--out '{args.out}'{where}: reproduce writes a folder (index.html, figures/, "
+                                 f"data/), and a file stands there: give a folder name")
+            break
     summary = reproduce(args.out, params=args.params, progress=lambda m: print(m, file=sys.stderr))
     print(f"report written to {args.out}/index.html in {summary['elapsed_s']:.1f} s")
     f54 = summary["fig5_4"]
@@ -345,6 +391,16 @@ def _cmd_params(args) -> int:
         print("\n".join(builtin_sets()))
         return 0
     print(describe(args.name))
+    from ..params import plausibility_warnings
+
+    if (args.name or "antonini2016") != "antonini2016_lathe":
+        from ..params.sets import _merged_raw
+        from ..params import schema
+
+        _, raw = _merged_raw(args.name or "antonini2016", {**schema.SECTIONS, **schema.LATHE_SECTIONS})
+        if not any(k in schema.LATHE_SECTIONS for k in raw):    # shift sets only
+            for w in plausibility_warnings(args.name):
+                print(f"warning: {w}")
     return 0
 
 

@@ -50,7 +50,10 @@ def describe(source=None) -> str:
         lines.append(f"\n[{section}]")
         for key, f in fields.items():
             value = obj[key] if isinstance(obj, dict) else getattr(obj, key)
-            lines.append(_row(key, _show(value, f), f.doc))
+            shown = _show(value, f)
+            if key == "friction_area" and value is None and hasattr(obj, "area") and obj.area() is not None:
+                shown = f"{obj.area() * 1e6:.6g} mm^2 (from the geometry)"
+            lines.append(_row(key, shown, f.doc))
     return "\n".join(lines)
 
 

@@ -10,7 +10,7 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 from typing import Optional
 
-__all__ = ["Field", "SECTIONS", "SOURCE_KEYS"]
+__all__ = ["Field", "SECTIONS", "SOURCE_KEYS", "PLAUSIBLE"]
 
 
 @dataclass(frozen=True)
@@ -54,6 +54,7 @@ VEHICLE = {
     "car_drag_linear": Field("N*m*s", "N*m*s", "Linear car drag coefficient on the hub (Table 3)", symbol="k_1", **_nonneg),
     "car_drag_constant": Field("N*m", "N*m", "Constant car drag torque on the hub (Table 3)", symbol="k_0", **_nonneg),
     "tire_slip_wheel_torque": Field("N*m", "N*m", "Wheel torque at which the tires slip (thesis 6.1.1)", required=False, **_pos),
+    "engine_idle_speed": Field("rad/s", "rpm", "Engine idle speed; the engine must stay above it until sync. ASSUMPTION: the thesis gives none, default 800 rpm (a typical petrol engine)", lo=100.0, hi=5000.0, required=False, symbol="w_idle"),
 }
 
 GEARBOX = {
@@ -71,7 +72,8 @@ SYNCHRONIZER = {
     "mu_cone": Field("", "", "Cone friction coefficient", symbol="mu_c", **_pos),
     "mu_flank": Field("", "", "Friction coefficient between the teeth flanks", symbol="mu_s", **_nonneg),
     "mu_fork": Field("", "", "Friction coefficient between fork and sleeve", symbol="mu_f", **_nonneg),
-    "friction_area": Field("m^2", "mm^2", "Total friction area of the cones", required=False, symbol="A", **_pos),
+    "cone_width": Field("m", "mm", "Width of one cone's friction surface along the generatrix; the friction area is A = n_cones pi D_m b_w", required=False, symbol="b_w", **_pos),
+    "friction_area": Field("m^2", "mm^2", "Total friction area of the cones; when given it is used instead of n_cones pi D_m b_w", required=False, symbol="A", **_pos),
     "ring_stress_per_force": Field("Pa/N", "MPa/N", "Maximum ring stress per newton of fork force (FEA, Fig. 6-2)", required=False, **_pos),
     "ring_yield_strength": Field("Pa", "MPa", "Yield strength of the blocker ring", required=False, **_pos),
 }
@@ -126,4 +128,39 @@ LATHE_SECTIONS = {
     "rig_high": RIG_CONFIG,
     "synchronizer_1": LATHE_SYNCHRONIZER,
     "synchronizer_2": LATHE_SYNCHRONIZER,
+}
+
+#: Ranges of what road cars and their synchronizers have, in display units, per (section, key).
+#: A value outside is not refused (a study may go there on purpose) but
+#: :func:`synchrosim.params.plausibility_warnings` names it: far outside usually means a wrong unit
+#: (a cone diameter of metres). Chosen wide around the thesis's values (Table 3, 5.1.2, Appendix C)
+#: and common passenger-car and light-truck practice.
+PLAUSIBLE = {
+    ("vehicle", "mass"): (500.0, 5000.0),                    # kg: small car to light truck (thesis 1548)
+    ("vehicle", "wheel_radius"): (0.2, 0.6),                 # m: 13" to 24" wheels with tires (0.365)
+    ("vehicle", "final_drive_ratio"): (1.5, 8.0),            # (5.354)
+    ("vehicle", "drag_area"): (0.2, 2.0),                    # m^2 (0.719)
+    ("vehicle", "air_density"): (0.7, 1.5),                  # kg/m^3: high altitude to cold sea level (1.2)
+    ("vehicle", "gravity"): (9.7, 9.9),                      # m/s^2 on Earth (9.81)
+    ("vehicle", "engine_inertia"): (0.01, 1.0),              # kg m^2 (0.1052)
+    ("vehicle", "engine_coulomb_drag"): (0.0, 200.0),        # N m (35)
+    ("vehicle", "engine_idle_speed"): (500.0, 1500.0),       # rpm (assumed 800)
+    ("vehicle", "tire_slip_wheel_torque"): (500.0, 20000.0),  # N m (4371)
+    ("gearbox", "ratios"): (0.3, 7.0),                       # each gear (0.69 to 3.077)
+    ("synchronizer", "n_cones"): (1, 4),                     # single, double, triple cone (3); 4 is rare
+    ("synchronizer", "cone_diameter"): (30.0, 200.0),        # mm (84.1)
+    ("synchronizer", "cone_angle"): (4.0, 15.0),             # deg (6.55)
+    ("synchronizer", "cone_width"): (2.0, 25.0),             # mm (9.15)
+    ("synchronizer", "generatrix_half_length"): (0.0, 15.0),  # mm (0, neglected)
+    ("synchronizer", "sleeve_diameter"): (40.0, 250.0),      # mm (112.17)
+    ("synchronizer", "flank_angle"): (20.0, 70.0),           # deg (40)
+    ("synchronizer", "mu_cone"): (0.03, 0.3),                # brass to carbon linings (0.10)
+    ("synchronizer", "mu_flank"): (0.02, 0.3),               # (0.12)
+    ("synchronizer", "mu_fork"): (0.02, 0.3),                # (0.12)
+    ("synchronizer", "friction_area"): (200.0, 40000.0),     # mm^2 (7250)
+    ("scenario", "engine_speed"): (500.0, 12000.0),          # rpm (9000)
+    ("scenario", "speed_deficit"): (0.0, 5000.0),            # rpm (500)
+    ("scenario", "fork_force"): (0.0, 10000.0),              # N (1500; the ring yields at 17.8 kN)
+    ("design", "upshift_engine_speed"): (500.0, 12000.0),    # rpm (9000)
+    ("design", "downshift_engine_speed"): (500.0, 12000.0),  # rpm (2000)
 }

@@ -1,8 +1,13 @@
 """Parameter sets: frozen, validated data named after their source.
 
-A parameter file is TOML with the sections of :data:`schema.SECTIONS`. Values
-may carry units ("84.1 mm"); bare numbers are SI. A file may start from a
-built-in set with ``base = "antonini2016"`` and override only some keys.
+A parameter file is TOML with the sections of :data:`schema.SECTIONS`. A
+quantity with a unit is written with it ("84.1 mm", "6.55 deg"); a bare
+number is refused for it (``cone_diameter = 95`` would otherwise be 95 m),
+except 0. Dimensionless values (ratios, friction coefficients, n_cones) are
+bare numbers. A file may start from a built-in set with
+``base = "antonini2016"`` and override only some keys; :func:`load_params_text`
+reads a file's text (an upload). :func:`plausibility_warnings` lists values
+far outside what cars and synchronizers have.
 """
 
 from __future__ import annotations
@@ -22,10 +27,13 @@ from . import schema
 from .units import from_si, to_si
 
 __all__ = ["Vehicle", "Gearbox", "Synchronizer", "Scenario", "Design", "ParameterSet", "RigConfiguration",
-           "LatheParameters", "load_params", "load_lathe", "builtin_sets", "DEFAULT_SET"]
+           "LatheParameters", "load_params", "load_params_text", "load_lathe", "builtin_sets", "DEFAULT_SET"]
 
 DEFAULT_SET = "antonini2016"
 DEFAULT_LATHE_SET = "antonini2016_lathe"
+#: Engine idle speed used when a parameter file gives none [rad/s] (800 rpm).
+#: ASSUMPTION: the thesis gives no idle speed; 800 rpm is typical of a petrol engine.
+DEFAULT_ENGINE_IDLE_SPEED = 800.0 * 2.0 * math.pi / 60.0
 
 
 @dataclass(frozen=True)
@@ -50,6 +58,8 @@ class Vehicle:
     car_drag_linear: float
     car_drag_constant: float
     tire_slip_wheel_torque: Optional[float] = None
+    #: Engine idle speed [rad/s]. ASSUMPTION: the thesis gives none; 800 rpm by default.
+    engine_idle_speed: float = DEFAULT_ENGINE_IDLE_SPEED
 
     def hub_terms(self):
         """(J_h [kg m^2], k2 [N m s^2], k1 [N m s], k0 [N m]) used on the hub side."""
@@ -96,10 +106,38 @@ class Synchronizer:
     friction_area: Optional[float] = None
     ring_stress_per_force: Optional[float] = None
     ring_yield_strength: Optional[float] = None
+    cone_width: Optional[float] = None
 
     @property
     def cone_radius(self) -> float:
         return self.cone_diameter / 2.0
+
+    @property
+    def friction_area_source(self) -> Optional[str]:
+        """Where the friction area comes from: ``"explicit"`` (``friction_area`` given, it wins),
+        ``"geometry"`` (A = n_cones pi D_m b_w from ``cone_width``) or None (no area)."""
+        if self.friction_area:
+            return "explicit"
+        if self.cone_width:
+            return "geometry"
+        return None
+
+    def area(self, n_cones=None, cone_diameter=None):
+        """Friction area [m^2] of this synchronizer, or of its variant with ``n_cones`` cones of mean
+        diameter ``cone_diameter`` [m] (scalars or arrays).
+
+        An explicit ``friction_area`` is returned as is (it does not follow the geometry); otherwise
+        A = n_cones pi D_m b_w. None when the set has neither.
+        """
+        if self.friction_area:
+            return self.friction_area
+        if not self.cone_width:
+            return None
+        from ..physics import cone_friction_area
+
+        a = cone_friction_area(self.n_cones if n_cones is None else n_cones,
+                               self.cone_diameter if cone_diameter is None else cone_diameter, self.cone_width)
+        return float(a) if a.ndim == 0 else a
 
     @property
     def sleeve_radius(self) -> float:
@@ -155,7 +193,8 @@ class ParameterSet:
                 for k in value:
                     if k not in schema.SECTIONS[key]:
                         raise ParameterError(f"unknown key '{key}.{k}': {nearest_key(k, schema.SECTIONS[key])}")
-                value = dataclasses.replace(current, **value)
+                value = dataclasses.replace(current, **{k: _whole_if_int(schema.SECTIONS[key][k], _plain(v))
+                                                        for k, v in value.items()})
             _validate_object(key, value)
             changes[key] = value
         new = dataclasses.replace(self, **changes)
@@ -207,10 +246,11 @@ def _check_range(name: str, value: float, f: schema.Field, raw) -> None:
 
 def _validate_object(section: str, obj) -> None:
     """Check every field of a section object (SI values) against the schema."""
+    defaults = {d.name: d.default for d in dataclasses.fields(obj)}
     for key, f in schema.SECTIONS[section].items():
         value = getattr(obj, key)
         if value is None:
-            if f.required:
+            if f.required or defaults.get(key, None) not in (None, dataclasses.MISSING):
                 raise ParameterError(f"{section}.{key} is required")
             continue
         if f.kind == "choice":
@@ -221,8 +261,11 @@ def _validate_object(section: str, obj) -> None:
             if not isinstance(value, (tuple, list)) or len(value) < 2:
                 raise ParameterError(f"{section}.{key} must hold at least 2 gear ratios, got {value!r}")
             for k, r in enumerate(value, 1):
-                if isinstance(r, bool) or not isinstance(r, (int, float)) or not (math.isfinite(r) and r > 0):
-                    raise ParameterError(f"{section}.{key}[{k}] = {r!r} is outside the allowed range > 0")
+                if isinstance(r, bool) or not isinstance(r, (int, float)):
+                    raise ParameterError(f"{section}.{key}[{k}] = {_plain(r)!r} is not a number")
+                if not (math.isfinite(r) and r > 0):
+                    raise ParameterError(f"{section}.{key}[{k}] = {float(r)!r} is outside the allowed range > 0")
+            _check_decreasing(f"{section}.{key}", value)
         elif f.kind == "pairs":
             if not isinstance(value, (tuple, list)) or not all(
                     isinstance(p, (tuple, list)) and len(p) == 2 and all(isinstance(g, int) for g in p)
@@ -230,50 +273,123 @@ def _validate_object(section: str, obj) -> None:
                 raise ParameterError(f"{section}.{key} must be a list of (from, to) gear pairs, got {value!r}")
         elif f.kind in ("float", "int"):
             if isinstance(value, bool) or not isinstance(value, (int, float)):
-                raise ParameterError(f"{section}.{key} = {value!r} is not a number")
+                raise ParameterError(f"{section}.{key} = {_plain(value)!r} is not a number")
+            if f.kind == "int" and math.isfinite(value) and value != int(value):
+                rng = describe_range(f.lo, f.hi, f.lo_open, f.hi_open, f.display_unit)
+                raise ParameterError(f"{section}.{key} = {float(value):g} is not a whole number; "
+                                     f"allowed: whole numbers in {rng}")
             shown = from_si(float(value), f.si_unit, f.display_unit) if f.display_unit else float(value)
             _check_range(f"{section}.{key}", float(value), f,
-                         f"{shown:g} {f.display_unit}".strip() if math.isfinite(shown) else value)
-            if f.kind == "int" and value != int(value):
-                raise ParameterError(f"{section}.{key} = {value!r} must be a whole number")
+                         f"{shown:g} {f.display_unit}".strip() if math.isfinite(shown) else float(value))
 
 
-def _parse_field(name: str, raw, f: schema.Field):
-    if f.kind == "choice":
-        if raw not in f.choices:
-            raise ParameterError(f"{name} = {raw!r} is not allowed; choose one of: {', '.join(f.choices)}")
-        return raw
-    if f.kind == "ratios":
-        if not isinstance(raw, list) or len(raw) < 2:
-            raise ParameterError(f"{name} must be a list of at least 2 gear ratios, got {raw!r}")
-        out = []
-        for i, r in enumerate(raw, 1):
-            v = to_si(r, "", f"{name}[{i}]")
-            if not (math.isfinite(v) and v > 0):
-                raise ParameterError(f"{name}[{i}] = {r!r} is outside the allowed range > 0")
-            out.append(v)
-        return tuple(out)
-    if f.kind == "pairs":
-        if not isinstance(raw, list) or not all(isinstance(p, list) and len(p) == 2 for p in raw):
-            raise ParameterError(f"{name} must be a list of [from, to] gear pairs, got {raw!r}")
-        return tuple((int(a), int(b)) for a, b in raw)
-    value = to_si(raw, f.si_unit, name)
-    _check_range(name, value, f, raw)
-    if f.kind == "int":
-        if value != int(value):
-            raise ParameterError(f"{name} = {raw!r} must be a whole number")
+def _whole_if_int(f: schema.Field, value):
+    """2.0 for a whole-number field is stored as 2 (n_cones, gears)."""
+    if f.kind == "int" and isinstance(value, float) and value.is_integer():
         return int(value)
     return value
 
 
-def _parse_section(section: str, data, fields: dict, *, partial=False) -> dict:
+def _plain(value):
+    """A numpy scalar as the Python number it holds (for values and messages); anything else as is."""
+    if type(value).__module__ == "numpy" and getattr(value, "ndim", None) == 0 and hasattr(value, "item"):
+        return value.item()
+    return value
+
+
+def _toml(raw) -> str:
+    """A value of a file as messages show it."""
+    if hasattr(raw, "isoformat"):
+        return raw.isoformat()
+    return repr(raw)
+
+
+def _check_decreasing(name: str, ratios) -> None:
+    """Gear ratios must fall strictly from 1st gear up: the shift direction is taken from the gear index."""
+    for k in range(1, len(ratios)):
+        if not ratios[k] < ratios[k - 1]:
+            raise ParameterError(
+                f"{name} must decrease strictly from 1st gear to the top gear: {name}[{k}] = {ratios[k - 1]:g} "
+                f"(gear {k}) is followed by {name}[{k + 1}] = {ratios[k]:g} (gear {k + 1}), which is not smaller")
+
+
+def _gear(name: str, pair, raw) -> int:
+    """A gear of a [from, to] pair written in a file (3 or 3.0), else a clear error."""
+    if isinstance(raw, bool) or not isinstance(raw, (int, float)):
+        raise ParameterError(f"{name} = {_toml(pair)}: {_toml(raw)} is not a gear; gears are whole numbers, "
+                             f"e.g. [[1, 3], [3, 1]]")
+    if not math.isfinite(raw) or raw != int(raw):
+        raise ParameterError(f"{name} = {_toml(pair)}: {_toml(raw)} is not a whole number; gears are whole "
+                             f"numbers, e.g. [[1, 3], [3, 1]]")
+    return int(raw)
+
+
+def _has_unit(f: schema.Field) -> bool:
+    return bool(f.si_unit or f.display_unit)
+
+
+def _parse_field(name: str, raw, f: schema.Field, *, require_units: bool = True):
+    if f.kind == "choice":
+        if raw not in f.choices:
+            raise ParameterError(f"{name} = {_toml(raw)} is not allowed; choose one of: {', '.join(f.choices)}")
+        return raw
+    if f.kind == "ratios":
+        if not isinstance(raw, list) or len(raw) < 2:
+            raise ParameterError(f"{name} must be a list of at least 2 gear ratios, 1st gear first, "
+                                 f"e.g. [3.077, 2.185, 1.626]; got {_toml(raw)}")
+        out = []
+        for i, r in enumerate(raw, 1):
+            v = to_si(r, "", f"{name}[{i}]")
+            if not (math.isfinite(v) and v > 0):
+                raise ParameterError(f"{name}[{i}] = {_toml(r)} is outside the allowed range > 0")
+            out.append(v)
+        _check_decreasing(name, out)
+        return tuple(out)
+    if f.kind == "pairs":
+        if not isinstance(raw, list):
+            raise ParameterError(f"{name} must be a list of [from, to] gear pairs, e.g. [[1, 3], [3, 1]]; "
+                                 f"got {_toml(raw)}")
+        out = []
+        for i, p in enumerate(raw, 1):
+            if not isinstance(p, list) or len(p) != 2:
+                raise ParameterError(f"{name}[{i}] = {_toml(p)} is not a [from, to] pair of gears, "
+                                     f"e.g. [[1, 3], [3, 1]]")
+            out.append(tuple(_gear(f"{name}[{i}]", p, g) for g in p))
+        return tuple(out)
+    if require_units and _has_unit(f):
+        bare = not isinstance(raw, bool) and isinstance(raw, (int, float))
+        if isinstance(raw, str) and len(raw.split()) == 1:
+            try:
+                float(raw)
+                bare = True
+            except ValueError:
+                pass
+        number = float(raw) if bare else None
+        if bare and number != 0.0:     # zero is zero in any unit
+            unit = f.display_unit or f.si_unit
+            shown = raw if isinstance(raw, str) else _toml(raw)
+            raise ParameterError(f"{name} = {_toml(raw)} has no unit; write it with one, e.g. \"{shown} {unit}\"")
+    value = to_si(raw, f.si_unit, name)
+    if f.kind == "int":
+        if math.isfinite(value) and value != int(value):
+            rng = describe_range(f.lo, f.hi, f.lo_open, f.hi_open, f.display_unit)
+            raise ParameterError(f"{name} = {_toml(raw)} is not a whole number; allowed: whole numbers in {rng}")
+        _check_range(name, value, f, raw)
+        return int(value)
+    _check_range(name, value, f, raw)
+    return value
+
+
+def _parse_section(section: str, data, fields: dict, *, partial=False, require_units=False) -> dict:
+    """Parse one table of a file. ``require_units`` refuses a bare number for a quantity with a unit
+    (the parameter sets do; rig configuration files still read bare numbers as SI)."""
     if not isinstance(data, dict):
         raise ParameterError(f"[{section}] must be a table of key = value pairs")
     out = {}
     for key, raw in data.items():
         if key not in fields:
             raise ParameterError(f"unknown key '{section}.{key}': {nearest_key(key, fields)}")
-        out[key] = _parse_field(f"{section}.{key}", raw, fields[key])
+        out[key] = _parse_field(f"{section}.{key}", raw, fields[key], require_units=require_units)
     if not partial:
         missing = [k for k, f in fields.items() if f.required and k not in out]
         if missing:
@@ -308,6 +424,14 @@ def _builtin_text(name: str) -> str:
     return resources.files(__package__).joinpath("data", name + ".toml").read_text(encoding="utf-8")
 
 
+@dataclass(frozen=True)
+class _TextSource:
+    """A parameter file given as its text (an upload), not as a path."""
+
+    name: str
+    text: str
+
+
 def _resolve(source, relative_to: Optional[Path] = None) -> tuple:
     """Return (name, raw dict, folder or None) for a built-in name or a file path.
 
@@ -315,6 +439,11 @@ def _resolve(source, relative_to: Optional[Path] = None) -> tuple:
     relative to ``relative_to`` (the folder of the file that names it as its
     ``base``) when given.
     """
+    if isinstance(source, _TextSource):
+        return source.name, _read_toml(Path(source.name), source.text), None
+    if not isinstance(source, (str, Path)):
+        raise ParameterError(f"base = {source!r}: give the name of a built-in set (e.g. base = \"{DEFAULT_SET}\") "
+                             f"or the path of a parameter file, in quotes")
     if isinstance(source, str) and source in builtin_sets():
         return source, _read_toml(Path(f"<built-in {source}>"), _builtin_text(source)), None
     path = Path(source)
@@ -375,7 +504,8 @@ def _load_builtin(name: str) -> ParameterSet:
 def _load(source) -> ParameterSet:
     name, raw = _merged_raw(source, schema.SECTIONS)
     info = _source_info(raw, name)
-    parsed = {sec: _parse_section(sec, raw.get(sec, {}), fields) for sec, fields in schema.SECTIONS.items()}
+    parsed = {sec: _parse_section(sec, raw.get(sec, {}), fields, require_units=True)
+              for sec, fields in schema.SECTIONS.items()}
     ps = ParameterSet(name=name, vehicle=Vehicle(**parsed["vehicle"]), gearbox=Gearbox(**parsed["gearbox"]),
                       synchronizer=_build_synchronizer(parsed["synchronizer"]),
                       scenario=Scenario(**parsed["scenario"]), design=Design(**parsed["design"]), source=info)
@@ -428,11 +558,36 @@ def load_params(source=None) -> ParameterSet:
     return _load(source)
 
 
+def load_params_text(text, *, name: str = "<text>") -> ParameterSet:
+    """Load and validate a shift parameter set from the text of a TOML file.
+
+    For an uploaded file: no temporary file is needed. ``text`` may be ``str``
+    or UTF-8 ``bytes``; ``name`` names the set in messages and results. A
+    ``base`` it names is a built-in set or a path (a relative path is taken
+    from the current folder: the text has no folder of its own).
+
+    Raises
+    ------
+    ParameterError
+        As :func:`load_params`, and for bytes that are not UTF-8 text.
+    """
+    if isinstance(text, (bytes, bytearray, memoryview)):
+        try:
+            text = bytes(text).decode("utf-8")
+        except UnicodeDecodeError:
+            raise ParameterError(f"parameter file '{name}' is not UTF-8 text") from None
+    if not isinstance(text, str):
+        raise ParameterError(f"parameter text of '{name}' must be str or bytes, got {type(text).__name__}")
+    if text.startswith("\ufeff"):
+        text = text[1:]          # a byte-order mark written by some editors
+    return _load(_TextSource(str(name), text))
+
+
 def load_lathe(source=None) -> LatheParameters:
     """Load the lathe test-rig parameter set (thesis Tables 1-2, Appendix A)."""
     name, raw = _merged_raw(source or DEFAULT_LATHE_SET, schema.LATHE_SECTIONS)
     info = _source_info(raw, name)
-    parsed = {sec: _parse_section(sec, raw.get(sec, {}), fields)
+    parsed = {sec: _parse_section(sec, raw.get(sec, {}), fields, require_units=True)
               for sec, fields in schema.LATHE_SECTIONS.items()}
     return LatheParameters(
         name=name, spindle_diameter=parsed["rig"]["spindle_diameter"],

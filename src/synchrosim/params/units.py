@@ -4,10 +4,14 @@ from __future__ import annotations
 
 import functools
 import math
+import re
 
 from ..errors import ParameterError
 
 __all__ = ["to_si", "from_si"]
+
+#: A number followed by a unit with no space between ("84.1mm").
+_NUMBER_UNIT = re.compile(r"^([+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?)([A-Za-z].*)$")
 
 
 @functools.lru_cache(maxsize=1)
@@ -35,9 +39,14 @@ def to_si(value, si_unit: str, name: str) -> float:
     if isinstance(value, (int, float)):
         return float(value)
     if not isinstance(value, str):
-        raise ParameterError(f"{name} = {value!r} is not a number or a 'number unit' string")
+        example = f"'1.5 {si_unit}'" if si_unit else "1.5"
+        raise ParameterError(f"{name} = {value!r} is a {_kind(value)}, not a number or a 'number unit' "
+                             f"text such as {example}")
     text = value.strip()
     parts = text.split(None, 1)
+    glued = _NUMBER_UNIT.match(text)
+    if glued and len(parts) == 1 and glued.group(2):      # "84.1mm": number and unit without a space
+        parts = [glued.group(1), glued.group(2)]
     try:
         number = float(parts[0])
     except (ValueError, IndexError):
@@ -57,6 +66,15 @@ def to_si(value, si_unit: str, name: str) -> float:
     except Exception:
         raise ParameterError(f"{name} = {value!r}: unknown unit '{unit}'") from None
     return number * factor
+
+
+def _kind(value) -> str:
+    """What a TOML value is, in the file's terms."""
+    if isinstance(value, list):
+        return "list"
+    if isinstance(value, dict):
+        return "table"
+    return "date or time" if hasattr(value, "isoformat") else "value of another kind"
 
 
 def from_si(value: float, si_unit: str, display_unit: str) -> float:

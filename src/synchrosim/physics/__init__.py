@@ -19,6 +19,7 @@ from .synchronizer import (
     fork_torque,
     full_engagement_margin,
     minimum_engagement_force,
+    cone_friction_area,
 )
 from .vehicle import (
     reflected_car_inertia,
@@ -39,7 +40,7 @@ from .limits import ring_stress, ring_yield_force, tire_slip_hub_torque
 __all__ = [
     "synchronization_torque", "synchronization_torque_per_force", "self_locking_margin",
     "is_self_locking", "index_torque", "blocking_safety_margin", "fork_torque",
-    "full_engagement_margin", "minimum_engagement_force",
+    "full_engagement_margin", "minimum_engagement_force", "cone_friction_area",
     "reflected_car_inertia", "rolling_resistance_coefficient", "rolling_resistance_force",
     "air_drag_force", "reflected_car_drag", "reflected_car_drag_coefficients",
     "reflected_engine_inertia", "reflected_engine_drag", "reflected_engine_drag_coefficients",

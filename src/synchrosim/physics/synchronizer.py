@@ -13,8 +13,30 @@ import numpy as np
 __all__ = [
     "synchronization_torque", "synchronization_torque_per_force", "self_locking_margin",
     "is_self_locking", "index_torque", "blocking_safety_margin", "fork_torque",
-    "full_engagement_margin", "minimum_engagement_force",
+    "full_engagement_margin", "minimum_engagement_force", "cone_friction_area",
 ]
+
+
+def cone_friction_area(n_cones, cone_diameter, cone_width):
+    """Total friction area of the cones, A = N_c pi D_m b_w. [m^2]
+
+    Each cone's friction surface is a band of the cone of mean diameter D_m
+    and width b_w measured along the generatrix; its lateral area is
+    pi D_m b_w exactly (a frustum's lateral area is pi (R1 + R2) L = pi D_m L).
+    The thesis gives no area: 7250 mm^2 reproduces its Table 4 (SEED_NOTES 6),
+    i.e. b_w = 7250 / (3 pi 84.1) mm = 9.14684 mm for its synchronizer.
+
+    Parameters
+    ----------
+    n_cones : array_like
+        Number of cones N_c. [-]
+    cone_diameter : array_like
+        Mean cone diameter D_m. [m]
+    cone_width : array_like
+        Width b_w of one cone's friction surface along the generatrix. [m]
+    """
+    return np.asarray(n_cones, dtype=float) * np.pi * np.asarray(cone_diameter, dtype=float) \
+        * np.asarray(cone_width, dtype=float)
 
 
 def synchronization_torque_per_force(mu_cone, cone_radius, cone_angle, n_cones=1,

@@ -35,7 +35,8 @@ from ..errors import InputError, ParameterError
 from .identification import quiet_noise_sd, white_noise_sd
 from .models import between_samples, braking_torque_per_force, simulate_engagement, simulate_spindle
 from .records import RigRecord, load_record
-from .synthetic import lathe_synchronizer, rig_configuration
+from .synthetic import (TABLE1_CONFIGURATIONS, _shown, configuration_choices, lathe_synchronizer,
+                        nearest_configuration, rig_configuration)
 
 __all__ = ["validate_engagement", "EngagementValidation", "load_rig_configuration", "measured_sync_time",
            "force_onset"]
@@ -57,13 +58,30 @@ def load_rig_configuration(source, lathe=None):
     if isinstance(source, RigConfiguration):
         return source
     if hasattr(source, "inertia") and hasattr(source, "coulomb_torque") and hasattr(source, "viscous_drag"):
+        if not all(math.isfinite(float(getattr(source, k))) for k in ("inertia", "viscous_drag", "coulomb_torque")):
+            why = getattr(source, "message", "") or "no run was identified"
+            raise InputError(f"config: the identification given did not identify the spindle ({why}); give "
+                             f"'low' or 'high' (Table 1) or another identification")
         return RigConfiguration(inertia=float(source.inertia), viscous_drag=float(source.viscous_drag),
                                 coulomb_torque=float(source.coulomb_torque))
-    if isinstance(source, str) and source in ("low", "high"):
+    if isinstance(source, str) and source in TABLE1_CONFIGURATIONS:
         return rig_configuration(source, lathe)
+    if not isinstance(source, (str, Path)):
+        raise InputError(f"config = {_shown(source)} is not a Table 1 configuration name or a file; choose "
+                         f"{configuration_choices()}, or a .json/.toml file")
+    if isinstance(source, str) and not source.strip():
+        raise InputError(f"config is empty; choose {configuration_choices()}, or a .json/.toml file")
+    if isinstance(source, str) and source.strip().lower() in TABLE1_CONFIGURATIONS and not Path(source).exists():
+        return rig_configuration(source.strip().lower(), lathe)
     path = Path(source)
+    if isinstance(source, Path) and not path.exists():
+        raise InputError(f"config file '{path}' does not exist")
     if not path.exists():
-        raise InputError(f"config = {str(source)!r} is neither a Table 1 configuration (low, high) nor a file")
+        raise InputError(f"config = '{source}' is neither a Table 1 configuration (low, high) nor a file; "
+                         f"choose {configuration_choices()}, or a .json (from 'synchrosim rig identify --json') "
+                         f"or .toml file{nearest_configuration(str(source))}")
+    if path.is_dir():
+        raise InputError(f"config '{path}' is a folder; give 'low', 'high' or a .json/.toml file")
     if path.suffix.lower() == ".json":
         return _config_from_json(path)
     if path.suffix.lower() == ".toml":
@@ -74,19 +92,31 @@ def load_rig_configuration(source, lathe=None):
 
 def _config_from_json(path: Path):
     from ..params.sets import RigConfiguration
-    from ..errors import check_scalar
+    from ._checks import check_scalar
 
     try:
         data = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, ValueError) as e:
-        raise InputError(f"config file '{path}' is not readable JSON: {e}") from None
+    except UnicodeDecodeError:
+        raise InputError(f"config file '{path}' is not UTF-8 text; expected the JSON of "
+                         f"'synchrosim rig identify --json'") from None
+    except OSError as e:
+        raise InputError(f"config file '{path}' cannot be read ({e.strerror or 'input/output error'})") from None
+    except ValueError as e:
+        where = f" (line {e.lineno}, column {e.colno})" if hasattr(e, "lineno") else ""
+        raise InputError(f"config file '{path}' is not valid JSON{where}") from None
     block = data.get("summary", data) if isinstance(data, dict) else None
     keys = ("inertia_kg_m2", "viscous_drag_n_m_s", "coulomb_torque_n_m")
     if not isinstance(block, dict) or any(k not in block for k in keys):
         raise InputError(f"config file '{path}' lacks {', '.join(keys)} (in 'summary' or at the top level)")
+    if block.get("n_identified") == 0 or (block.get("success") is False and "message" in block):
+        why = block.get("message") or "no run was identified"
+        raise InputError(f"config file '{path}' holds an identification that did not identify the spindle "
+                         f"({why}); identify other runs, or give 'low' or 'high' (Table 1)")
     for k in keys:
-        if isinstance(block[k], bool):
-            raise InputError(f"config file '{path}': {k} = {block[k]!r} is not a number")
+        if block[k] is None:
+            raise InputError(f"config file '{path}': {k} is null (not identified)")
+        if isinstance(block[k], bool) or not isinstance(block[k], (int, float)):
+            raise InputError(f"config file '{path}': {k} = {json.dumps(block[k])} is not a number")
     vals = [check_scalar(f"{path.name}: {k}", block[k], lo=0.0, lo_open=(k == keys[0])) for k in keys]
     return RigConfiguration(inertia=vals[0], viscous_drag=vals[1], coulomb_torque=vals[2])
 
@@ -395,7 +425,7 @@ def validate_engagement(record, synchronizer=1, config="low", *, lathe=None, sen
     -------
     EngagementValidation
     """
-    from ..errors import check_scalar
+    from ._checks import check_scalar
     from ..params import load_lathe
 
     check_scalar("onset_fraction", onset_fraction, lo=0.0, hi=1.0, lo_open=True, hi_open=True)
@@ -433,7 +463,8 @@ def validate_engagement(record, synchronizer=1, config="low", *, lathe=None, sen
     rms = float(np.sqrt(np.mean((w_sim - w_meas)[window] ** 2)))
     rms_nf = float(np.sqrt(np.mean((w_nf - w_meas)[window] ** 2)))
     sync_name = str(synchronizer) if isinstance(synchronizer, (int, str)) else "custom"
-    cfg_name = config if isinstance(config, str) and config in ("low", "high") else (
+    named = isinstance(config, str) and config.strip().lower() in TABLE1_CONFIGURATIONS and not Path(config).exists()
+    cfg_name = config.strip().lower() if named else (
         Path(config).name if isinstance(config, (str, Path)) else "custom")
     return EngagementValidation(
         t_sync_measured=d_meas, t_sync_simulated=d_sim, t_sync_without_fork=d_nf, sync_time_error_pct=err,

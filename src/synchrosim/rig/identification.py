@@ -28,7 +28,19 @@ that never changes sign. Here:
    intervals cover the truth only about half the time. The covariance here
    is the sandwich with both noises, white speed noise plus the force noise
    propagated through Eq. (9) (:func:`_covariance`): about 95 % coverage.
-   Intervals are estimate +- t(0.975, n - p) x standard error.
+   Intervals are estimate +- t(0.975, n - p) x standard error. The
+   sensitivities behind it are taken in the natural parameters, with steps
+   on each one's own scale, and the covariance is computed on
+   column-normalized sensitivities: records of any scale give the same
+   relative intervals, and a drag or Coulomb torque near zero keeps a finite one.
+4. **What cannot be identified is not given numbers.** A record with no
+   speed change (a stuck sensor), no pull, or force and speed of opposite
+   sign; a fit whose parameters trade off (a rank-deficient Jacobian, or a
+   condition number above :data:`MAX_CONDITION`), whose simulated speed does
+   not follow the measured one, that did not converge, whose inertia interval
+   reaches zero, or whose standard errors are zero or not finite: the result
+   has ``success`` False, NaN estimates and intervals, and a ``message``
+   saying why.
 
 Several runs (:func:`identify_runs`) give each run's estimate and, as
 Table 1, the mean over runs +- the 95 % half-width t(0.975, N - 1) s / sqrt(N).
@@ -42,7 +54,8 @@ from typing import Optional
 
 import numpy as np
 
-from ..errors import InputError, check_scalar
+from ..errors import InputError
+from ._checks import check_scalar
 from .models import _between_samples_transpose, between_samples, evenly_sampled, simulate_spindle
 from .records import RigRecord, load_record
 
@@ -130,7 +143,9 @@ def initial_estimate(record: RigRecord, window_s: float = 0.2, torque=None) -> n
     T = _cumtrapz(tau, t)
     rows, rhs = [], []
     dt = float(np.median(np.diff(t)))
-    lag = max(3, int(round(window_s / dt)))
+    longest = int(np.max(np.diff(bounds)))
+    # windows of window_s, but short enough for three of them to fit in the longest stretch of motion
+    lag = max(3, min(int(round(window_s / dt)), longest // 3))
     for a, b in zip(bounds[:-1], bounds[1:]):
         if sgn[a] == 0 or b - a <= lag:
             continue
@@ -139,9 +154,9 @@ def initial_estimate(record: RigRecord, window_s: float = 0.2, torque=None) -> n
         rows.append(np.column_stack([w[j] - w[i], W[j] - W[i], sgn[a] * (t[j] - t[i])]))
         rhs.append(T[j] - T[i])
     if not rows:
-        raise InputError(f"record '{record.label}': the spindle never turns clearly (largest |omega| = "
-                         f"{float(np.max(np.abs(w))):.3g} rad/s, noise about {noise:.3g} rad/s); there is "
-                         f"nothing to identify")
+        raise InputError(f"record '{record.label}': the spindle never turns clearly above the speed sensor's "
+                         f"noise (largest |omega| = {float(np.max(np.abs(w))):.3g} rad/s, noise about {noise:.3g} "
+                         f"rad/s): too few samples in a row beyond 5 noise levels to identify anything")
     A = np.vstack(rows)
     y = np.concatenate(rhs)
     scale = np.linalg.norm(A, axis=0)
@@ -198,8 +213,10 @@ class Identification:
     start_source : str
         ``data`` (derived from the record) or ``user``.
     success : bool
+        False when the record cannot identify the spindle (see :func:`identify`): then every
+        estimate, standard error and interval is NaN.
     message : str
-        The optimizer's message.
+        The optimizer's message; when ``success`` is False, why the record does not identify.
     nfev : int
         Model evaluations.
     elapsed_s : float
@@ -288,10 +305,13 @@ class Identification:
         return d
 
     def summary(self) -> str:
-        """A readable table of the estimates."""
+        """A readable table of the estimates; for a fit that did not identify, the reason (no intervals)."""
         rec = self.record
+        if not self.success:
+            return (f"identification of {rec.label if rec else 'record'}: {self.n_samples} samples, NOT IDENTIFIED\n"
+                    f"  reason: {self.message}")
         lines = [f"identification of {rec.label if rec else 'record'}: {self.n_samples} samples, "
-                 f"residual RMS {self.residual_rms:.4g} rad/s" + ("" if self.success else "  [NOT CONVERGED]")]
+                 f"residual RMS {self.residual_rms:.4g} rad/s"]
         for (name, unit, _), est, se, hw in zip(PARAMETERS, self.estimates, self.standard_errors, self.half_widths):
             lines.append(f"  {name:<16}{est:>12.5g} +- {hw:<10.3g} {unit:<7} (s.e. {se:.3g})")
         return "\n".join(lines)
@@ -320,6 +340,9 @@ class RunsSummary:
         single run, that run's own interval.
     method : str
         How the half-widths were computed.
+
+    Runs that could not be identified (``success`` False) are left out of
+    the means and half-widths; when none could, they are NaN.
     """
 
     runs: tuple
@@ -339,6 +362,16 @@ class RunsSummary:
         return len(self.runs)
 
     @property
+    def identified(self) -> tuple:
+        """The runs that were identified (``success`` True)."""
+        return tuple(r for r in self.runs if r.success)
+
+    @property
+    def success(self) -> bool:
+        """Every run was identified."""
+        return len(self.identified) == self.n_runs
+
+    @property
     def estimates(self) -> np.ndarray:
         return np.array([self.inertia, self.viscous_drag, self.coulomb_torque])
 
@@ -348,7 +381,7 @@ class RunsSummary:
 
     def to_dict(self) -> dict:
         """``{"runs": [...], "summary": {...}}``, the JSON of ``synchrosim rig identify --json``."""
-        s = {"n_runs": self.n_runs}
+        s = {"n_runs": self.n_runs, "n_identified": len(self.identified), "success": self.success}
         for (name, _, key), est in zip(PARAMETERS, self.estimates):
             s[key] = _num(est)
         for (name, _, key), hw in zip(PARAMETERS, self.half_widths):
@@ -360,7 +393,11 @@ class RunsSummary:
         return {"runs": [r.to_dict() for r in self.runs], "summary": s}
 
     def summary(self) -> str:
-        lines = [f"{self.n_runs} run(s); mean +- 95 % half-width ({self.method}):"]
+        ok = self.identified
+        if not ok:
+            return f"{self.n_runs} run(s): none could be identified, so there is no mean"
+        lines = [f"{self.n_runs} run(s)" + (f", {len(ok)} identified" if len(ok) < self.n_runs else "")
+                 + f"; mean +- 95 % half-width ({self.method}):"]
         for (name, unit, _), est, hw in zip(PARAMETERS, self.estimates, self.half_widths):
             lines.append(f"  {name:<16}{est:>12.5g} +- {hw:<10.3g} {unit}")
         return "\n".join(lines)
@@ -403,11 +440,16 @@ def _covariance(jac, res, record, theta, kind, omega0, torque, corrected):
     samples) the noise enters through G M.
     """
     n, p = jac.shape
+    # in units of the largest sensitivity (the covariance does not change): no overflow or underflow
+    # for records of any scale
+    k = float(np.max(np.abs(jac)))
+    k = k if math.isfinite(k) and k > 0 else 1.0
+    jac, res = jac / k, res / k
     bread = np.linalg.pinv(jac.T @ jac)
     rss = float(res @ res)
     if kind == "white":
         s2 = rss / (n - p)
-        return s2 * bread, math.sqrt(s2), 0.0
+        return s2 * bread, math.sqrt(s2) * k, 0.0
     from .models import _gain_frobenius2, _gain_transpose, _motion_tails, _noise_gains
 
     J, D, C = theta[:3]
@@ -417,10 +459,103 @@ def _covariance(jac, res, record, theta, kind, omega0, torque, corrected):
     gtj = _gain_transpose(a, c0, c1, np.ascontiguousarray(jac))
     if corrected:                                   # the input is M tau: the noise enters through G M
         gtj = _between_samples_transpose(gtj)
-    explained = sig_n ** 2 * _gain_frobenius2(a, c0, c1)
+    sig_k = sig_n / k                               # the torque noise's effect, in the same units
+    explained = sig_k * sig_k * _gain_frobenius2(a, c0, c1)
     s2v = max(rss - explained, 0.1 * rss) / (n - p)
-    meat = s2v * (jac.T @ jac) + sig_n ** 2 * (gtj.T @ gtj)
-    return bread @ meat @ bread, math.sqrt(s2v), sig_n
+    gs = sig_k * gtj
+    meat = s2v * (jac.T @ jac) + gs.T @ gs
+    return bread @ meat @ bread, math.sqrt(s2v) * k, sig_n
+
+
+#: Largest condition number of the column-scaled Jacobian a fit may have (a pull and a coast-down give
+#: 2 to 25). Beyond it the record cannot tell the parameters apart: their estimates trade off along a
+#: direction the data hardly see (a coast-down alone fixes only D/J and tau_C/J: about 3e4).
+MAX_CONDITION = 1e4
+#: A fit whose residual RMS exceeds this fraction of the measured speed's standard deviation explains
+#: almost none of the record (R^2 below 0.19): the simulated speed does not follow the measured one.
+MAX_UNEXPLAINED = 0.9
+_FIT_NAMES = ("inertia", "viscous drag", "Coulomb torque", "initial speed")
+
+
+def _record_problem(record: RigRecord, tau, noise: float):
+    """Why the record cannot identify (J, D, tau_C), in the user's terms; None if nothing is seen before the fit."""
+    w = record.omega_rad_s
+    peak_tau = float(np.max(np.abs(tau)))
+    if not peak_tau > 0:
+        return "the force is zero throughout; nothing drives the spindle, so there is nothing to fit"
+    force_noise = quiet_noise_sd(record.force_n)
+    if float(np.max(np.abs(record.force_n))) <= 10.0 * force_noise:
+        return (f"no pull: the force never rises above its noise (it reaches "
+                f"{float(np.max(np.abs(record.force_n))):.3g} N, noise about {force_noise:.3g} N); a spindle "
+                f"that only coasts shows the ratios D/J and tau_C/J, not the inertia itself")
+    span = float(np.ptp(w))
+    level = float(np.median(w))
+    # no change beyond the sensor's noise: the speed's spread is that of its white noise
+    # (a standard deviation within 1.5 noise levels; a pull of a few noise levels already shows)
+    if span == 0 or float(np.std(w)) <= 1.5 * noise:
+        if span == 0:
+            return (f"no speed change: the measured speed reads {level:.4g} rad/s at every sample; a stuck or "
+                    f"disconnected speed sensor? The inertia, drag and Coulomb torque show only in how the pull "
+                    f"changes the speed")
+        if abs(level) <= 10.0 * noise:
+            return (f"no speed change: the spindle never turns clearly (the speed stays within "
+                    f"{float(np.max(np.abs(w))):.3g} rad/s of zero, noise about {noise:.3g} rad/s); was the pull "
+                    f"too weak to overcome the Coulomb torque, or is the speed sensor disconnected?")
+        return (f"no speed change: the measured speed stays at {level:.4g} rad/s throughout (it varies by "
+                f"{span:.3g} rad/s, noise about {noise:.3g} rad/s); a stuck speed sensor? The inertia, drag and "
+                f"Coulomb torque show only in how the pull changes the speed")
+    f_dir = 1.0 if float(np.max(tau)) >= -float(np.min(tau)) else -1.0
+    w_pos, w_neg = max(float(np.max(w)), 0.0), max(-float(np.min(w)), 0.0)
+    w_dir = 0.0
+    if w_pos > 2.0 * w_neg and w_pos > 10.0 * noise:
+        w_dir = 1.0
+    elif w_neg > 2.0 * w_pos and w_neg > 10.0 * noise:
+        w_dir = -1.0
+    if f_dir * w_dir < 0:
+        force = record.force_n
+        f_peak = float(np.max(force)) if f_dir > 0 else float(np.min(force))
+        w_peak = w_pos if w_dir > 0 else -w_neg
+        return (f"force and speed of opposite sign: the spindle turns backwards against the pull (force "
+                f"{'up' if f_dir > 0 else 'down'} to {f_peak:.3g} N, speed {'up' if w_dir > 0 else 'down'} to "
+                f"{w_peak:.3g} rad/s); a pulled string turns the spindle its own way: is the speed or the force "
+                f"sensor's sign reversed?")
+    return None
+
+
+def _failed(record: RigRecord, reason: str, *, covariance: str, interpolation: str, start=(), source="data",
+            nfev=0, elapsed=0.0, noise=math.nan) -> "Identification":
+    """An Identification that did not identify: every estimate and interval NaN, ``message`` says why."""
+    nan = math.nan
+    n = int(record.n_samples)
+    return Identification(
+        inertia=nan, viscous_drag=nan, coulomb_torque=nan, inertia_se=nan, viscous_drag_se=nan,
+        coulomb_torque_se=nan, inertia_ci95=nan, viscous_drag_ci95=nan, coulomb_torque_ci95=nan,
+        correlation=np.full((3, 3), nan), residual_rms=nan, n_samples=n, dof=max(n - 3, 0), speed_noise=noise,
+        torque_noise=nan, covariance=covariance, interpolation=interpolation,
+        start=tuple(float(v) for v in start), start_source=source, success=False, message=reason, nfev=int(nfev),
+        elapsed_s=elapsed, record=record, time=record.time_s, omega_measured=record.omega_rad_s,
+        omega_simulated=None, torque=record.torque_nm)
+
+
+def _conditioning_problem(jac_log, fit_w0: bool):
+    """Why the Jacobian (columns: log J, log D, log tau_C [, initial speed]) does not determine the fit, or None."""
+    names = _FIT_NAMES[: jac_log.shape[1]]
+    norms = np.linalg.norm(jac_log, axis=0)
+    dead = [nm for nm, c in zip(names, norms) if not c > 0]
+    if dead:
+        return (f"the record does not determine the {' or the '.join(dead)}: changing "
+                f"{'it' if len(dead) == 1 else 'them'} does not change the simulated speed at all")
+    sv, vt = np.linalg.svd(jac_log / norms, full_matrices=False)[1:]
+    cond = float(sv[0] / sv[-1]) if sv[-1] > 0 else math.inf
+    if cond > MAX_CONDITION:
+        v = np.abs(vt[-1])
+        tied = [nm for nm, c in zip(names, v) if c >= 0.25 * float(v.max())]
+        what = (f"the {tied[0]}" if len(tied) == 1 else
+                "the " + ", the ".join(tied[:-1]) + f" and the {tied[-1]} apart")
+        return (f"the record cannot tell {what}: the estimates trade off without changing the simulated speed "
+                f"(condition number {cond:.3g}, above {MAX_CONDITION:.0f}); a record with a clear pull and a "
+                f"coast-down to rest determines all three")
+    return None
 
 
 def identify(record, initial=None, *, initial_speed="auto", sensor_ratio=None, spindle_diameter=None,
@@ -435,6 +570,7 @@ def identify(record, initial=None, *, initial_speed="auto", sensor_ratio=None, s
         Start of the fit [kg m^2, N m s, N m]; default: derived from the data
         (:func:`initial_estimate`). A start whose Coulomb torque exceeds the
         pull (the spindle would never move) is lowered to half the peak torque.
+        The fit also starts from the data and keeps the better of the two.
     initial_speed : 'auto', 'fit' or float
         Speed at the first sample: 'auto' takes 0 when the record starts at
         rest (within the noise) and fits it otherwise. [rad/s]
@@ -454,6 +590,18 @@ def identify(record, initial=None, *, initial_speed="auto", sensor_ratio=None, s
     Returns
     -------
     Identification
+        With ``success`` False when the record cannot identify the spindle:
+        no speed change (a stuck sensor), force and speed of opposite sign, a
+        Jacobian that is rank-deficient or ill-conditioned (:data:`MAX_CONDITION`),
+        a simulated speed that does not follow the measured one, a fit that did
+        not converge, or standard errors that are zero or not finite. Then
+        every estimate and interval is NaN (``null`` in JSON) and ``message``
+        says why; ``synchrosim rig identify`` exits with status 2.
+
+    Raises
+    ------
+    InputError
+        Bad options, or an engagement record (use :func:`~synchrosim.rig.engage.validate_engagement`).
     """
     import time as _time
 
@@ -467,99 +615,183 @@ def identify(record, initial=None, *, initial_speed="auto", sensor_ratio=None, s
         raise InputError(f"covariance = {covariance!r}; choose 'propagated' or 'white'")
     if interpolation not in ("fourth-order", "linear"):
         raise InputError(f"interpolation = {interpolation!r}; choose 'fourth-order' or 'linear'")
+    max_nfev = int(check_scalar("max_nfev", max_nfev, lo=1, integer=True))
+    if record.kind == "engagement":
+        raise InputError(f"record '{record.label}' is an engagement (braking) record: the fork force does not "
+                         f"drive the spindle as a string pull does; use 'synchrosim rig engage' for it")
     t, w_meas, tau_measured = record.time_s, record.omega_rad_s, record.torque_nm
     tau = between_samples(tau_measured, t) if interpolation == "fourth-order" else tau_measured
     corrected = interpolation == "fourth-order" and t.size >= 3 and evenly_sampled(t)
     noise = speed_noise(w_meas)
     peak_tau = float(np.max(np.abs(tau)))
-    if peak_tau <= 0:
-        raise InputError(f"record '{record.label}': the force is zero throughout; nothing drives the spindle")
-    if float(np.max(tau)) >= -float(np.min(tau)) and -float(np.min(w_meas)) > 2.0 * max(float(np.max(w_meas)), 0.0) \
-            and -float(np.min(w_meas)) > 10.0 * noise:
-        raise InputError(f"record '{record.label}': the spindle turns backwards against the pull (omega down to "
-                         f"{float(np.min(w_meas)):.3g} rad/s); is the speed sensor's sign reversed?")
-    if record.kind == "engagement":
-        raise InputError(f"record '{record.label}' is an engagement (braking) record: the fork force does not "
-                         f"drive the spindle as a string pull does; use 'synchrosim rig engage' for it")
-    if initial is None:
-        start = initial_estimate(record, torque=tau)
-        source = "data"
-    else:
+    user_start = None
+    if initial is not None:
         try:
-            start = np.array([float(v) for v in initial], dtype=float)
+            user_start = np.array([float(v) for v in initial], dtype=float)
         except (TypeError, ValueError):
-            raise InputError(f"initial = {initial!r}: expected (inertia, viscous_drag, coulomb_torque)") from None
-        if start.shape != (3,):
-            raise InputError(f"initial = {initial!r}: expected 3 values (inertia, viscous_drag, coulomb_torque)")
-        for (name, unit, _), v in zip(PARAMETERS, start):
-            check_scalar(f"initial {name}", v, lo=0.0, lo_open=True, unit=unit)
+            raise InputError("initial: expected three numbers (inertia [kg m^2], viscous_drag [N m s], "
+                             "coulomb_torque [N m])") from None
+        if user_start.shape != (3,):
+            raise InputError(f"initial: expected 3 values (inertia, viscous_drag, coulomb_torque), got "
+                             f"{user_start.size}")
+        for (name, unit, _), v in zip(PARAMETERS, user_start):
+            check_scalar(f"initial {name}", float(v), lo=0.0, lo_open=True, unit=unit)
+
+    def failed(reason, **kw):
+        kw.setdefault("noise", noise)
+        return _failed(record, reason, covariance=covariance, interpolation=interpolation,
+                       elapsed=_time.perf_counter() - t_start, **kw)
+
+    problem = _record_problem(record, tau, noise)
+    if problem:
+        return failed(problem)
+    try:
+        data_start = initial_estimate(record, torque=tau)
+    except InputError as e:
+        return failed(str(e))
+    if user_start is not None:
+        start = user_start.copy()
         start[2] = min(start[2], 0.5 * peak_tau)
         source = "user"
+    else:
+        start, source = data_start, "data"
     w0_fixed, w0_start = _initial_speed_mode(record, initial_speed, noise)
     fit_w0 = w0_fixed is None
-    log0 = np.log(start)
     w_scale = max(float(np.max(np.abs(w_meas))), 1e-9)
+    penalty = 1e3 * (w_scale + float(np.ptp(w_meas)))      # stands in for a simulation out of range
 
     def model(x):
-        J, D, C = np.exp(x[:3])
-        w0 = x[3] * w_scale if fit_w0 else w0_fixed
-        return simulate_spindle(t, tau, J, D, C, omega0=w0)
+        with np.errstate(all="ignore"):
+            J, D, C = np.exp(np.clip(x[:3], -700.0, 700.0))
+            w0 = x[3] * w_scale if fit_w0 else w0_fixed
+            return simulate_spindle(t, tau, J, D, C, omega0=w0)
 
     def residual(x):
-        return model(x) - w_meas
+        with np.errstate(all="ignore"):
+            r = model(x) - w_meas
+        bad = ~np.isfinite(r)
+        if bad.any():
+            r = np.where(bad, penalty, r)
+        return r
 
-    x0 = np.concatenate([log0, [w0_start / w_scale]]) if fit_w0 else log0
-    sol = least_squares(residual, x0, method="trf", x_scale=1.0, diff_step=1e-7, xtol=1e-12, ftol=1e-12,
-                        gtol=1e-12, max_nfev=max_nfev)
+    def solve(theta0):
+        x0 = np.log(theta0)
+        x0 = np.concatenate([x0, [w0_start / w_scale]]) if fit_w0 else x0
+        if not np.all(np.isfinite(x0)):
+            return None
+        try:
+            with np.errstate(all="ignore"):
+                return least_squares(residual, x0, method="trf", x_scale=1.0, diff_step=1e-7, xtol=1e-12,
+                                     ftol=1e-12, gtol=1e-12, max_nfev=max_nfev)
+        except (ValueError, FloatingPointError, np.linalg.LinAlgError):
+            return None
+
+    sol = solve(start)
+    nfev = 0 if sol is None else int(sol.nfev)
     if source == "user":
-        # a user's start may lead into a poor local minimum: also start from the data and keep the better fit
-        alt0 = np.log(initial_estimate(record, torque=tau))
-        alt0 = np.concatenate([alt0, [w0_start / w_scale]]) if fit_w0 else alt0
-        alt = least_squares(residual, alt0, method="trf", x_scale=1.0, diff_step=1e-7, xtol=1e-12, ftol=1e-12,
-                            gtol=1e-12, max_nfev=max_nfev)
-        if alt.cost < sol.cost * (1.0 - 1e-9):
+        # a user's start may lead into a poor local minimum (or out of range): also start from the data
+        alt = solve(data_start)
+        nfev += 0 if alt is None else int(alt.nfev)
+        if alt is not None and (sol is None or alt.cost < sol.cost * (1.0 - 1e-9)):
             sol = alt
             source = "data (the given start led to a worse fit)"
+    if sol is None:
+        return failed("the fit broke down numerically: the simulated speed left the floating-point range from "
+                      "every start", start=start, source=source, nfev=nfev)
     x = sol.x
-    res = sol.fun
+    with np.errstate(all="ignore"):
+        w_sim = model(x)
+    if not (np.all(np.isfinite(x)) and np.all(np.isfinite(w_sim))):
+        return failed("the fit broke down numerically: the simulated speed left the floating-point range",
+                      start=start, source=source, nfev=nfev)
+    if sol.status == 0:
+        return failed(f"the fit did not converge within {max_nfev} model evaluations (the estimates were still "
+                      f"moving: the record may not determine them)", start=start,
+                      source=source, nfev=nfev)
+    res = w_sim - w_meas
     n, p = res.size, x.size
     dof = n - p
     if dof < 1:
         raise InputError(f"record '{record.label}': {n} samples cannot fit {p} parameters")
-    jac = _central_jacobian(residual, x)
+    rms = float(np.sqrt(np.mean(res ** 2)))
+    spread = float(np.std(w_meas))
+    if not rms <= MAX_UNEXPLAINED * spread:
+        return failed(f"the simulated speed does not follow the measured one: the best fit leaves a residual "
+                      f"RMS of {rms:.3g} rad/s against a speed variation (standard deviation) of {spread:.3g} "
+                      f"rad/s; the pull in this record does not explain its speed", start=start, source=source,
+                      nfev=nfev)
     theta = np.exp(x[:3])
-    # to natural parameters: d r / d theta = d r / d log theta / theta
-    jac_nat = jac.copy()
-    jac_nat[:, :3] = jac[:, :3] / theta
-    if fit_w0:
-        jac_nat[:, 3] = jac[:, 3] / w_scale
     w0_used = float(x[3] * w_scale if fit_w0 else w0_fixed)
-    cov, sig_v, sig_n = _covariance(jac_nat, res, record, theta, covariance, w0_used, tau, corrected)
-    se = np.sqrt(np.maximum(np.diag(cov)[:3], 0.0))
+    # sensitivities to the natural parameters (J, D, tau_C [, w0]), with steps on each one's own scale:
+    # a drag or Coulomb torque near zero keeps its sensitivity (in log-parameters it would vanish)
+    p_nat = np.concatenate([theta, [w0_used]]) if fit_w0 else theta.copy()
+    steps = 1e-6 * np.array([theta[0], max(theta[1], theta[0] / max(record.duration_s, 1e-9)),
+                             max(theta[2], peak_tau), max(abs(w0_used), w_scale)][: p_nat.size])
+    lower = np.array([0.0, 0.0, 0.0, -np.inf][: p_nat.size])
+
+    def residual_nat(q):
+        with np.errstate(all="ignore"):
+            return simulate_spindle(t, tau, q[0], q[1], q[2], omega0=q[3] if fit_w0 else w0_fixed) - w_meas
+
+    with np.errstate(all="ignore"):
+        jac = _jacobian(residual_nat, p_nat, steps, lower)
+    if not np.all(np.isfinite(jac)):
+        return failed("the fit broke down numerically: the sensitivities of the simulated speed are not finite",
+                      start=start, source=source, nfev=nfev)
+    problem = _conditioning_problem(jac, fit_w0)
+    if problem:
+        return failed(problem, start=start, source=source, nfev=nfev)
+    # the covariance of column-normalized sensitivities (well scaled whatever the record's units), then
+    # back: with jac = jac_n N, Cov = N^-1 Cov_n N^-1
+    norms = np.linalg.norm(jac, axis=0)
+    with np.errstate(all="ignore"):
+        cov_n, sig_v, sig_n = _covariance(jac / norms, res, record, theta, covariance, w0_used, tau, corrected)
+        cov = cov_n / np.outer(norms, norms)
+        var = np.diag(cov)[:3]
+        se = np.sqrt(var)
+    for (name, unit, _), v in zip(PARAMETERS, var):
+        if not (math.isfinite(v) and v > 0):
+            why = "not finite" if not math.isfinite(v) else ("zero" if v == 0 else "negative")
+            return failed(f"the uncertainty of the {name.replace('_', ' ')} cannot be computed (its standard error "
+                          f"is {why}); the record does not determine it", start=start, source=source, nfev=nfev)
+    tq = float(stdtrit(dof, 0.975))
+    if tq * se[0] >= theta[0]:
+        # D and tau_C may be near zero (a free-running spindle); an inertia may not
+        return failed(f"the record does not determine the inertia: its 95 % interval, from "
+                      f"{theta[0] - tq * se[0]:.3g} to {theta[0] + tq * se[0]:.3g} kg m^2, reaches zero or below, "
+                      f"where no inertia lies; a record with a clear pull and a coast-down to rest determines it",
+                      start=start, source=source, nfev=nfev)
     with np.errstate(invalid="ignore", divide="ignore"):
         corr = cov[:3, :3] / np.outer(se, se)
-    tq = float(stdtrit(dof, 0.975))
-    w_sim = model(x)
     return Identification(
         inertia=float(theta[0]), viscous_drag=float(theta[1]), coulomb_torque=float(theta[2]),
         inertia_se=float(se[0]), viscous_drag_se=float(se[1]), coulomb_torque_se=float(se[2]),
         inertia_ci95=float(tq * se[0]), viscous_drag_ci95=float(tq * se[1]), coulomb_torque_ci95=float(tq * se[2]),
-        correlation=corr, residual_rms=float(np.sqrt(np.mean(res ** 2))), n_samples=int(n), dof=int(dof),
+        correlation=corr, residual_rms=rms, n_samples=int(n), dof=int(dof),
         initial_speed=w0_used, initial_speed_fitted=fit_w0, speed_noise=sig_v, torque_noise=sig_n,
         covariance=covariance,
-        start=tuple(float(v) for v in start), start_source=source, success=bool(sol.success),
-        message=str(sol.message), nfev=int(sol.nfev), elapsed_s=_time.perf_counter() - t_start, record=record,
+        start=tuple(float(v) for v in start), start_source=source, success=True,
+        message=str(sol.message), nfev=nfev, elapsed_s=_time.perf_counter() - t_start, record=record,
         time=t, omega_measured=w_meas, omega_simulated=w_sim, torque=tau_measured, interpolation=interpolation)
 
 
-def _central_jacobian(fun, x, rel=1e-6):
+def _jacobian(fun, p, steps, lower):
+    """d fun / d p by central differences with ``steps``; second-order forward ones where p - step < lower."""
     cols = []
-    for i in range(x.size):
-        h = rel * max(1.0, abs(x[i]))
-        xp, xm = x.copy(), x.copy()
-        xp[i] += h
-        xm[i] -= h
-        cols.append((fun(xp) - fun(xm)) / (2.0 * h))
+    f0 = None
+    for i in range(p.size):
+        h = float(steps[i])
+        if p[i] - h >= lower[i]:
+            xp, xm = p.copy(), p.copy()
+            xp[i] += h
+            xm[i] -= h
+            cols.append((fun(xp) - fun(xm)) / (2.0 * h))
+        else:
+            f0 = fun(p) if f0 is None else f0
+            x1, x2 = p.copy(), p.copy()
+            x1[i] += h
+            x2[i] += 2.0 * h
+            cols.append((-3.0 * f0 + 4.0 * fun(x1) - fun(x2)) / (2.0 * h))
     return np.column_stack(cols)
 
 
@@ -572,20 +804,36 @@ def identify_runs(records, initial=None, **kwargs) -> RunsSummary:
     """
     from scipy.special import stdtrit  # Student t quantile (lighter than scipy.stats)
 
+    import os
+
+    if isinstance(records, (str, bytes, os.PathLike, RigRecord)):
+        raise InputError("identify_runs takes a list of records or paths; for one record use identify()")
     records = list(records)
     if not records:
         raise InputError("identify_runs needs at least one record")
     fits = tuple(identify(r, initial, **kwargs) for r in records)
-    est = np.array([f.estimates for f in fits])
-    mean = est.mean(axis=0)
-    if len(fits) >= 2:
-        sd = est.std(axis=0, ddof=1)
-        hw = float(stdtrit(len(fits) - 1, 0.975)) * sd / math.sqrt(len(fits))
-        method = f"t-distribution over the {len(fits)} run means, t(0.975, {len(fits) - 1}) s / sqrt(N)"
+    ok = [f for f in fits if f.success]
+    left_out = f"; {len(fits) - len(ok)} run(s) not identified, left out" if len(ok) < len(fits) else ""
+    if not ok:
+        mean = sd = hw = np.full(3, math.nan)
+        method = "no run could be identified"
     else:
-        sd = np.full(3, math.nan)
-        hw = fits[0].half_widths
-        method = "single run: the fit's own 95 % interval"
+        est = np.array([f.estimates for f in ok])
+        mean = est.mean(axis=0)
+        if len(ok) >= 2:
+            sd = est.std(axis=0, ddof=1)
+            hw = float(stdtrit(len(ok) - 1, 0.975)) * sd / math.sqrt(len(ok))
+            method = f"t-distribution over the {len(ok)} run means, t(0.975, {len(ok) - 1}) s / sqrt(N){left_out}"
+            if not np.all(hw > 0):
+                # runs that agree exactly (the same record twice) have no spread: never an interval of +- 0
+                own = np.max([f.half_widths for f in ok], axis=0)
+                hw = np.where(hw > 0, hw, own)
+                method += ("; where the runs agree exactly (the same record twice?), the largest of the runs' "
+                           "own 95 % intervals")
+        else:
+            sd = np.full(3, math.nan)
+            hw = ok[0].half_widths
+            method = f"single run: the fit's own 95 % interval{left_out}"
     return RunsSummary(runs=fits, inertia=float(mean[0]), viscous_drag=float(mean[1]), coulomb_torque=float(mean[2]),
                        inertia_ci95=float(hw[0]), viscous_drag_ci95=float(hw[1]), coulomb_torque_ci95=float(hw[2]),
                        inertia_sd=float(sd[0]), viscous_drag_sd=float(sd[1]), coulomb_torque_sd=float(sd[2]),

@@ -19,7 +19,12 @@ The input torque of a string pull is ``force * spindle_diameter / 2``
 (:func:`synchrosim.params.load_lathe`) and can be given.
 
 Every problem with a file is an :class:`~synchrosim.errors.InputError` naming
-the file, the column or variable, the row and the value.
+the file, the column or variable, the row (and a CSV's line) and the value: a
+CSV row whose field count differs from the header's, a repeated column, a
+';' or tab separator (:func:`synchrosim.tables.read_csv_strict`), a sparse or
+non-numeric MAT matrix, a value no rig records (|force| above
+:data:`MAX_ABS_FORCE_N`, |speed| above :data:`MAX_ABS_SPEED_RAD_S`), a time
+step below :data:`MIN_TIME_STEP_S`.
 """
 
 from __future__ import annotations
@@ -31,7 +36,8 @@ from typing import Optional
 
 import numpy as np
 
-from ..errors import InputError, check_scalar
+from ..errors import InputError
+from ._checks import check_scalar
 from .models import input_torque, spindle_speed
 
 __all__ = ["RigRecord", "load_record", "write_record", "record_from_arrays", "MIN_SAMPLES",
@@ -39,6 +45,13 @@ __all__ = ["RigRecord", "load_record", "write_record", "record_from_arrays", "MI
 
 #: Fewest samples a record may have.
 MIN_SAMPLES = 10
+#: Finest median sample interval accepted (a sampling rate of 1 MHz, far beyond any rig's sensors). [s]
+MIN_TIME_STEP_S = 1e-6
+#: Largest force magnitude a rig record may hold (the lathe's hand pull is tens of newtons, a
+#: synchronizer's fork force some hundreds; 10 MN is beyond any test rig). [N]
+MAX_ABS_FORCE_N = 1e7
+#: Largest speed magnitude a rig record may hold (about 10 million rpm). [rad/s]
+MAX_ABS_SPEED_RAD_S = 1e6
 #: Columns of the thesis's MAT matrix ``data`` (Appendices A and B).
 MAT_COLUMNS = ("time", "force", "angle", "omega")
 #: CSV columns: required, then optional.
@@ -148,32 +161,77 @@ class RigRecord:
 
 # --------------------------------------------------------------------------- validation
 
-def _check_ratio(value) -> float:
-    return check_scalar("sensor_ratio", value, lo=0.0, lo_open=True)
+#: Plausible sensor-to-spindle diameter ratios (the thesis's lathe: 0.3429). [-]
+SENSOR_RATIO_RANGE = (1e-3, 1e3)
+#: Plausible diameters for the string to be wound on (the thesis's lathe: 160.02 mm). [m]
+SPINDLE_DIAMETER_RANGE_M = (1e-4, 10.0)
 
 
-def _check_diameter(value) -> float:
-    return check_scalar("spindle_diameter", value, lo=0.0, lo_open=True, unit="m")
+def _check_ratio(value, name="sensor_ratio") -> float:
+    v = check_scalar(name, value, lo=0.0, lo_open=True)
+    lo, hi = SENSOR_RATIO_RANGE
+    if not lo <= v <= hi:
+        raise InputError(f"{name} = {v:g} is not a plausible sensor-to-spindle diameter ratio; allowed range "
+                         f"[{lo:g}, {hi:g}] (the thesis's lathe: 0.3429)")
+    return v
 
 
-def _validate_columns(where: str, columns: dict) -> None:
-    """Finite values, enough samples, strictly increasing time. ``columns``: name -> 1-D array."""
+def _check_diameter(value, name="spindle_diameter") -> float:
+    v = check_scalar(name, value, lo=0.0, lo_open=True, unit="m")
+    lo, hi = SPINDLE_DIAMETER_RANGE_M
+    if not lo <= v <= hi:
+        raise InputError(f"{name} = {v:g} m is not a plausible spindle diameter; allowed range [{lo:g}, {hi:g}] m "
+                         f"(the thesis's lathe: 0.16002 m)")
+    return v
+
+
+def _value_text(x) -> str:
+    """A number as a user reads it: 'nan', 'inf', '-1.5' (never numpy's repr)."""
+    x = float(x)
+    return "missing (NaN)" if x != x else f"{x:.9g}"
+
+
+def _validate_columns(where: str, columns: dict, lines=None, limits=None) -> None:
+    """Finite values, enough samples, strictly increasing time at a plausible rate, plausible magnitudes.
+
+    ``columns``: name -> 1-D array, time first. ``lines``: the file line of each
+    row (CSV), named in messages. ``limits``: name -> (largest magnitude, unit).
+    """
     n = len(next(iter(columns.values())))
     if n < MIN_SAMPLES:
         raise InputError(f"{where}: {n} sample(s); a record needs at least {MIN_SAMPLES}")
+
+    def row(i):
+        return f"row {i + 1}" + (f" (line {lines[i]})" if lines is not None and i < len(lines) else "")
+
     for name, arr in columns.items():
         bad = ~np.isfinite(arr)
         if bad.any():
             i = int(np.flatnonzero(bad)[0])
             raise InputError(f"{where}: column '{name}' has {int(bad.sum())} missing or non-finite value(s), "
-                             f"the first at row {i + 1} ({arr[i]!r})")
+                             f"the first at {row(i)}: {_value_text(arr[i])}")
+    for name, (limit, unit) in (limits or {}).items():
+        arr = columns.get(name)
+        if arr is None:
+            continue
+        big = np.abs(arr) > limit
+        if big.any():
+            i = int(np.flatnonzero(big)[0])
+            raise InputError(f"{where}: column '{name}' holds {_value_text(arr[i])} {unit} at {row(i)}, beyond "
+                             f"the {limit:.0e} {unit} that no test rig reaches; are the file's units "
+                             f"{unit}?")
     t = next(iter(columns.values()))
     dt = np.diff(t)
     if (dt <= 0).any():
         i = int(np.flatnonzero(dt <= 0)[0])
         what = "repeats" if dt[i] == 0 else "goes back"
-        raise InputError(f"{where}: time is not increasing: it {what} at row {i + 2} "
-                         f"(t = {t[i + 1]:.9g} s after {t[i]:.9g} s at row {i + 1})")
+        raise InputError(f"{where}: time is not increasing: it {what} at {row(i + 1)} "
+                         f"(t = {t[i + 1]:.9g} s after {t[i]:.9g} s at {row(i)})")
+    step = float(np.median(dt))
+    if step < MIN_TIME_STEP_S:
+        raise InputError(f"{where}: the time step is {step:.3g} s (sampling at {1.0 / step:.3g} Hz), finer than "
+                         f"the {MIN_TIME_STEP_S:g} s (1 MHz) any rig's sensors sample at; is the time column in "
+                         f"seconds?")
 
 
 def record_from_arrays(time_s, force_n, omega_rad_s, angle_rad=None, *, spindle_diameter=None,
@@ -193,6 +251,11 @@ def record_from_arrays(time_s, force_n, omega_rad_s, angle_rad=None, *, spindle_
                         ("angle_rad", angle_rad)):
         if value is None:
             continue
+        kind = np.asarray(value).dtype.kind if not isinstance(value, (str, bytes)) else "U"
+        if kind in "bcmM":
+            what = {"b": "true/false (boolean)", "c": "complex", "m": "time spans (timedelta)",
+                    "M": "dates (datetime)"}[kind]
+            raise InputError(f"{source}: {name} holds {what} values; give real numbers in SI units")
         try:
             arr = np.asarray(value, dtype=float)
         except (TypeError, ValueError):
@@ -204,7 +267,8 @@ def record_from_arrays(time_s, force_n, omega_rad_s, angle_rad=None, *, spindle_
     if len(set(sizes.values())) > 1:
         raise InputError(f"{source}: columns have different lengths: "
                          + ", ".join(f"{k} {v}" for k, v in sizes.items()))
-    _validate_columns(source, cols)
+    _validate_columns(source, cols, limits={"force_n": (MAX_ABS_FORCE_N, "N"),
+                                            "omega_rad_s": (MAX_ABS_SPEED_RAD_S, "rad/s")})
     t = cols["time_s"]
     offset = float(t[0])
     return RigRecord(time_s=t - offset, force_n=cols["force_n"], omega_rad_s=cols["omega_rad_s"],
@@ -284,8 +348,9 @@ def _load_mat(path: Path, sensor_ratio, spindle_diameter, variable) -> RigRecord
         sizes = {name: int(np.prod(shape)) for name, shape, _ in scipy.io.whosmat(str(path))}
     except NotImplementedError:
         sizes = {}
-    except Exception as e:
-        raise InputError(f"record '{path}' is not a readable MAT file: {e}") from None
+    except Exception:
+        raise InputError(f"record '{path}' is not a readable MAT file (damaged, truncated, or not written by "
+                         f"MATLAB's save)") from None
     too_big = [name for name, size in sizes.items() if size > MAX_MAT_ELEMENTS]
     if too_big:
         raise InputError(f"record '{path}': variable '{too_big[0]}' has {sizes[too_big[0]]:,} elements; "
@@ -295,24 +360,38 @@ def _load_mat(path: Path, sensor_ratio, spindle_diameter, variable) -> RigRecord
     except NotImplementedError:
         raise InputError(f"record '{path}' is a MATLAB v7.3 (HDF5) file, which scipy cannot read: "
                          f"save it with save(..., '-v7')") from None
-    except Exception as e:  # scipy raises ValueError, TypeError, OSError... for non-MAT content
-        raise InputError(f"record '{path}' is not a readable MAT file: {e}") from None
+    except Exception:  # scipy raises ValueError, TypeError, OSError, IndexError... for non-MAT content
+        raise InputError(f"record '{path}' is not a readable MAT file (damaged, truncated, or not written by "
+                         f"MATLAB's save)") from None
     names = sorted(k for k in mat if not k.startswith("__"))
     if variable not in mat:
         raise InputError(f"record '{path}' has no matrix '{variable}' [time force angle omega] "
                          f"(variables in the file: {', '.join(names) or 'none'})")
     data = mat[variable]
-    if not isinstance(data, np.ndarray) or data.dtype.kind not in "fiub":
-        kind = getattr(data, "dtype", type(data))
-        raise InputError(f"record '{path}': '{variable}' must be a numeric matrix, got {kind}")
+    if hasattr(data, "toarray") and not isinstance(data, np.ndarray):   # scipy.sparse
+        raise InputError(f"record '{path}': '{variable}' is a sparse matrix; save it as a full one "
+                         f"(in MATLAB: {variable} = full({variable}); save(..., '{variable}'))")
+    if isinstance(data, np.ndarray) and data.dtype.kind == "b":
+        raise InputError(f"record '{path}': '{variable}' is a logical (true/false) matrix; expected numbers "
+                         f"[time force angle omega]")
+    if not isinstance(data, np.ndarray) or data.dtype.kind not in "fiu":
+        kind = getattr(getattr(data, "dtype", None), "kind", "")
+        if getattr(getattr(data, "dtype", None), "names", None):
+            what = "a struct"
+        else:
+            what = {"U": "text (a char array)", "S": "text (a char array)", "O": "a cell array",
+                    "c": "complex numbers"}.get(kind, "not a numeric matrix")
+        raise InputError(f"record '{path}': '{variable}' must be a real numeric matrix [time force angle omega]; "
+                         f"the file holds {what}")
     if data.ndim != 2 or data.shape[1] != 4:
         hint = " (transposed? it must have one row per sample)" if data.ndim == 2 and data.shape[0] == 4 else ""
         raise InputError(f"record '{path}': '{variable}' has shape {data.shape}; expected (n, 4) with "
                          f"columns [time force angle omega]{hint}")
     data = data.astype(float)
     where = f"record '{path}'"
-    _validate_columns(where, {f"{c} (column {i + 1} of '{variable}')": data[:, i]
-                              for i, c in enumerate(MAT_COLUMNS)})
+    named = [f"{c} (column {i + 1} of '{variable}')" for i, c in enumerate(MAT_COLUMNS)]
+    _validate_columns(where, dict(zip(named, data.T)),
+                      limits={named[1]: (MAX_ABS_FORCE_N, "N"), named[3]: (MAX_ABS_SPEED_RAD_S, "rad/s")})
     meta = {}
     if _MAT_META in mat:
         try:
@@ -322,9 +401,9 @@ def _load_mat(path: Path, sensor_ratio, spindle_diameter, variable) -> RigRecord
     meta = _clean_metadata(meta)
     # a file written by synchrosim names the factors it was written with
     if sensor_ratio is None and _positive(meta.get("sensor_ratio")):
-        sensor_ratio = float(meta["sensor_ratio"])
+        sensor_ratio = _check_ratio(meta["sensor_ratio"], f"record '{path}': metadata sensor_ratio")
     if spindle_diameter is None and _positive(meta.get("spindle_diameter_m")):
-        spindle_diameter = float(meta["spindle_diameter_m"])
+        spindle_diameter = _check_diameter(meta["spindle_diameter_m"], f"record '{path}': metadata spindle_diameter_m")
     ratio, dia = _defaults(sensor_ratio, spindle_diameter)
     t = data[:, 0]
     return RigRecord(time_s=t - t[0], force_n=data[:, 1], omega_rad_s=spindle_speed(data[:, 3], ratio),
@@ -362,13 +441,12 @@ def _clean_metadata(meta) -> dict:
 def _load_csv(path: Path, sensor_ratio, spindle_diameter) -> RigRecord:
     import pandas as pd
 
-    try:
-        df = pd.read_csv(path, comment="#", skipinitialspace=True)
-    except pd.errors.EmptyDataError:
-        raise InputError(f"record '{path}' is empty: expected columns {', '.join(CSV_COLUMNS)}") from None
-    except (pd.errors.ParserError, UnicodeDecodeError, OSError) as e:
-        raise InputError(f"cannot read record '{path}': {str(e).strip()}") from None
-    df.columns = [str(c).strip() for c in df.columns]
+    from ..tables import read_csv_strict
+
+    # refuses rows whose field count differs from the header's, repeated columns, ';' or tab separators,
+    # text that is not UTF-8 (naming the file, the line and what is wrong)
+    df = read_csv_strict(path, what="record", comments=True, skipinitialspace=True, expected=CSV_COLUMNS)
+    lines = df.attrs.get("lines")
     sensor = "omega_rad_s" not in df.columns and "sensor_omega_rad_s" in df.columns
     speed_col = "sensor_omega_rad_s" if sensor else "omega_rad_s"
     angle_col = "sensor_angle_rad" if sensor else "angle_rad"
@@ -388,13 +466,15 @@ def _load_csv(path: Path, sensor_ratio, spindle_diameter) -> RigRecord:
         bad = (values.isna() & df[c].notna()).to_numpy()     # text that is not a number
         if bad.any():
             i = int(np.flatnonzero(bad)[0])
-            raise InputError(f"record '{path}': column '{c}' has a non-numeric value {df[c].iloc[i]!r} "
-                             f"at row {i + 1}")
+            where = f"row {i + 1}" + (f" (line {lines[i]})" if lines is not None else "")
+            raise InputError(f"record '{path}': column '{c}' has a non-numeric value '{df[c].iloc[i]}' "
+                             f"at {where}")
         cols[c] = values.to_numpy(dtype=float)
-    _validate_columns(f"record '{path}'", cols)
+    _validate_columns(f"record '{path}'", cols, lines=lines,
+                      limits={"force_n": (MAX_ABS_FORCE_N, "N"), speed_col: (MAX_ABS_SPEED_RAD_S, "rad/s")})
     meta = _csv_metadata(path)
     if spindle_diameter is None and _positive(meta.get("spindle_diameter_m")):
-        spindle_diameter = float(meta["spindle_diameter_m"])
+        spindle_diameter = _check_diameter(meta["spindle_diameter_m"], f"record '{path}': metadata spindle_diameter_m")
     if sensor:
         ratio = _defaults(sensor_ratio, 1.0)[0]
     else:
@@ -440,6 +520,9 @@ def write_record(record: RigRecord, path, fmt=None) -> Path:
     """
     from ..io import atomic_path
 
+    if not isinstance(record, RigRecord):
+        raise InputError(f"write_record: expected a RigRecord (from load_record, record_from_arrays or the "
+                         f"synthetic generators), got {type(record).__name__}")
     path = Path(path)
     fmt = (fmt or path.suffix.lstrip(".")).lower()
     if fmt not in ("mat", "csv"):

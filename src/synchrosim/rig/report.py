@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from ..io import atomic_savefig, atomic_to_csv
 
-__all__ = ["rig_items", "rig_step", "TABLE1_THESIS", "ENGAGEMENT_CASES"]
+__all__ = ["rig_items", "rig_step", "fork_share_sentence", "TABLE1_THESIS", "ENGAGEMENT_CASES"]
 
 #: Table 1 as printed: (J, D, tau_C) means and 95 % half-widths.
 TABLE1_THESIS = {
@@ -135,10 +135,17 @@ def rig_items(out_dir, summary=None, *, runs_per_config=8, seed=2016) -> list:
         table_html=_table(["configuration", "J thesis", "J synthetic", "D thesis", "D synthetic", "tau_C thesis",
                            "tau_C synthetic"], rows), data=[data]))
 
-    # ---- Figs. 4-1 to 4-4
+    # ---- Figs. 4-1 to 4-4: all four first, so that each item's text can compare them
+    runs = []
     for k, (figno, cfg, sync) in enumerate(ENGAGEMENT_CASES):
         rec = synth_engagement(cfg, sync, seed=seed + 10 + k)
         v = validate_engagement(rec, sync, cfg)
+        if not v.synced:
+            raise RuntimeError(f"synthetic engagement rig_fig{figno} did not synchronize within its record")
+        runs.append((figno, cfg, sync, rec, v))
+    share = fork_share_sentence({(cfg, sync): v.fork_torque_effect_pct for _, cfg, sync, _, v in runs})
+    rig["fork_torque_share"] = share
+    for figno, cfg, sync, rec, v in runs:
         truth = rec.metadata["truth"]
         t_true = truth["t_sync_s"] - v.force_onset
         key = f"rig_fig{figno}"
@@ -150,8 +157,6 @@ def rig_items(out_dir, summary=None, *, runs_per_config=8, seed=2016) -> list:
                                   "omega_simulated_rad_s": v.omega_simulated,
                                   "omega_without_fork_rad_s": v.omega_without_fork,
                                   "omega_coasting_rad_s": v.omega_coast}), out, key)
-        if not v.synced:
-            raise RuntimeError(f"synthetic engagement {key} did not synchronize within its record")
         rig[f"fig{figno}"] = {"configuration": cfg, "synchronizer": sync, "t_sync_measured_s": v.t_sync_measured,
                               "t_sync_simulated_s": v.t_sync_simulated, "t_sync_true_s": t_true,
                               "sync_time_error_pct": v.sync_time_error_pct,
@@ -173,11 +178,41 @@ def rig_items(out_dir, summary=None, *, runs_per_config=8, seed=2016) -> list:
             f"{v.fork_torque_effect_pct:+.1f} %; RMS speed error {v.rms_speed_error:.3f} rad/s.",
             "Synthetic: the record is made with the model's own parameters, so the simulation matches it to "
             "within the 50 Hz sampling; the thesis's 7 % on measured data reflects the uncertain cone friction. "
-            "The fork torque's share depends on the drag: large with the gearbox engaged, where the thesis "
-            "quotes its 5 %.", figure, data=[data]))
+            + share, figure, data=[data]))
     if summary is not None:
         summary["rig"] = rig
     return items
+
+
+def fork_share_sentence(effects) -> str:
+    """The sentence comparing the fork torque's share in the two Table 1 configurations, from the numbers.
+
+    ``effects`` maps (configuration, synchronizer) to ``fork_torque_effect_pct``
+    (how much longer the simulated synchronization takes without the fork
+    torque, Eq. 8) for configurations 'low' and 'high'. The configuration
+    named as having the larger share is the one with the larger mean effect.
+    """
+    by_cfg = {}
+    for (cfg, sync), pct in sorted(effects.items(), key=lambda kv: (kv[0][0] != "low", kv[0][1])):
+        by_cfg.setdefault(cfg, []).append((sync, float(pct)))
+    if set(by_cfg) != {"low", "high"}:
+        raise ValueError("fork_share_sentence needs effects for both 'low' and 'high'")
+    mean = {cfg: sum(p for _, p in v) / len(v) for cfg, v in by_cfg.items()}
+
+    def listed(cfg):
+        parts = [f"{p:.1f} % (#{s})" for s, p in by_cfg[cfg]]
+        return ", ".join(parts[:-1]) + " and " + parts[-1] if len(parts) > 1 else parts[0]
+
+    text = (f"Leaving out the fork torque lengthens the simulated synchronization by {listed('low')} with the "
+            f"gearbox disengaged and by {listed('high')} with it engaged")
+    if abs(mean["low"] - mean["high"]) <= 0.05 * max(abs(mean["low"]), abs(mean["high"]), 1e-12):
+        return text + ": the fork torque's share is about the same in both configurations."
+    larger = "low" if mean["low"] > mean["high"] else "high"
+    why = {"low": ", where the spindle's own drag and Coulomb torque (Table 1) are smaller, so the synchronizer's "
+                  "torques are a larger part of what brakes it", "high": ""}[larger]
+    return (text + f": the fork torque's share is larger with the gearbox "
+            f"{'disengaged' if larger == 'low' else 'engaged'}{why}. The thesis quotes its extra 5 % for the "
+            f"large-inertia experiment with synchronizer #2 (gearbox engaged, Fig. 4-4).")
 
 
 def rig_step(ps, out, summary):

@@ -30,12 +30,13 @@ from __future__ import annotations
 import math
 import numpy as np
 
-from ..errors import InputError, check_scalar
+from ..errors import InputError
+from ._checks import check_scalar
 from .models import braking_torque_per_force, input_torque, simulate_spindle
 from .records import SYNTHETIC_LABEL, RigRecord
 
 __all__ = ["synth_pull", "synth_engagement", "synthetic_file_name", "rig_configuration", "lathe_synchronizer",
-           "NOISE_DEFAULTS"]
+           "NOISE_DEFAULTS", "TABLE1_CONFIGURATIONS"]
 
 #: Default sensor characteristics (spindle-referred speed noise).
 NOISE_DEFAULTS = {
@@ -48,18 +49,56 @@ NOISE_DEFAULTS = {
 }
 
 
+#: Table 1's two configurations of the lathe spindle, by name.
+TABLE1_CONFIGURATIONS = {"low": "gearbox disengaged, low inertia and drag",
+                         "high": "gearbox engaged, high inertia and drag"}
+
+
+def configuration_choices() -> str:
+    """The Table 1 configuration names with their meaning, for messages."""
+    return (f"one of: {', '.join(TABLE1_CONFIGURATIONS)} (Table 1: "
+            + "; ".join(f"{k} = {v}" for k, v in TABLE1_CONFIGURATIONS.items()) + ")")
+
+
+def nearest_configuration(name: str) -> str:
+    """'; did you mean 'low'?' for a near miss, else ''."""
+    import difflib
+
+    close = difflib.get_close_matches(str(name).strip().lower(), list(TABLE1_CONFIGURATIONS), n=1, cutoff=0.5)
+    return f"; did you mean '{close[0]}'?" if close else ""
+
+
+def _shown(value) -> str:
+    """A value as the user gave it, without Python's type names."""
+    import os
+
+    if isinstance(value, (str, bytes, os.PathLike)):
+        text = value.decode("utf-8", "replace") if isinstance(value, bytes) else os.fspath(value)
+        return f"'{text}'"
+    if isinstance(value, np.generic):
+        value = value.item()
+    text = str(value)
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
 def rig_configuration(config, lathe=None):
-    """A :class:`~synchrosim.params.sets.RigConfiguration` from 'low', 'high' or an object (Table 1)."""
+    """A :class:`~synchrosim.params.sets.RigConfiguration` from 'low', 'high' or an object (Table 1).
+
+    Names are matched ignoring case and surrounding blanks; any other name is
+    refused with the Table 1 configurations listed (and the nearest one named).
+    """
     from ..params import load_lathe
     from ..params.sets import RigConfiguration
 
     if isinstance(config, RigConfiguration):
         return config
+    key = config.strip().lower() if isinstance(config, str) else None
+    if key not in TABLE1_CONFIGURATIONS:
+        near = nearest_configuration(config) if isinstance(config, str) else ""
+        raise InputError(f"config = {_shown(config)} is not a Table 1 configuration; choose "
+                         f"{configuration_choices()}{near}")
     lathe = lathe or load_lathe()
-    if config not in lathe.configurations:
-        raise InputError(f"config = {config!r} is not a Table 1 configuration; choose one of: "
-                         f"{', '.join(lathe.configurations)}")
-    return lathe.configurations[config]
+    return lathe.configurations[key]
 
 
 def lathe_synchronizer(synchronizer, lathe=None):
@@ -75,7 +114,7 @@ def lathe_synchronizer(synchronizer, lathe=None):
     except (TypeError, ValueError):
         key = None
     if key not in lathe.synchronizers or str(synchronizer).strip() not in ("1", "2"):
-        raise InputError(f"synchronizer = {synchronizer!r} is not a Table 2 synchronizer; choose one of: "
+        raise InputError(f"synchronizer = {_shown(synchronizer)} is not a Table 2 synchronizer; choose one of: "
                          f"{', '.join(map(str, lathe.synchronizers))}")
     return lathe.synchronizers[key]
 
@@ -91,6 +130,13 @@ def _check_noise(sample_rate_hz, force_noise_n, speed_noise_rad_s, oversample):
     check_scalar("force_noise_n", force_noise_n, lo=0.0, unit="N")
     check_scalar("speed_noise_rad_s", speed_noise_rad_s, lo=0.0, unit="rad/s")
     check_scalar("oversample", oversample, lo=1, hi=1000, integer=True)
+
+
+def _check_seed(seed) -> int:
+    """A random seed: a whole number >= 0."""
+    if isinstance(seed, bool):
+        raise InputError(f"seed = {seed} is not a whole number >= 0")
+    return int(check_scalar("seed", seed, lo=0, integer=True))
 
 
 def _smooth_step(x):
@@ -182,7 +228,7 @@ def synth_pull(config="low", *, seed=0, lathe=None, sample_rate_hz=None, pull_du
     _check_noise(fs, sf, sw, oversample)
     check_scalar("pull_duration_s", pull_duration_s, lo=0.05, hi=60.0, unit="s")
     check_scalar("peak_speed_rad_s", peak_speed_rad_s, lo=0.0, lo_open=True, unit="rad/s")
-    rng = np.random.default_rng(seed)
+    rng = np.random.default_rng(_check_seed(seed))
     J, D, C = cfg.inertia, cfg.viscous_drag, cfg.coulomb_torque
     r = lathe.spindle_diameter / 2.0
     if peak_force_n is None:
@@ -275,7 +321,7 @@ def synth_engagement(config="low", synchronizer=1, *, seed=0, lathe=None, omega0
     _check_noise(fs, sf, sw, oversample)
     check_scalar("omega0_rad_s", omega0_rad_s, lo=0.0, lo_open=True, unit="rad/s")
     check_scalar("peak_force_n", peak_force_n, lo=0.0, lo_open=True, unit="N")
-    rng = np.random.default_rng(seed)
+    rng = np.random.default_rng(_check_seed(seed))
     J, D, C = cfg.inertia, cfg.viscous_drag, cfg.coulomb_torque
     k = float(braking_torque_per_force(syn.mu_cone, syn.cone_radius, syn.cone_angle, syn.n_cones, syn.mu_fork,
                                        syn.sleeve_radius))

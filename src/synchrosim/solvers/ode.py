@@ -153,14 +153,42 @@ def _pack(status, reason, t_sync, t_end, w_init, y1, sols, jg, jh, n_points):
     else:
         times, wg, wh = np.array([0.0]), np.array([wg0]), np.array([wh0])
     dwg, dwh = float(y1[0]), float(y1[1])
+    wg_min = _gear_speed_min(sols, t_end, wg0, wg0 + dwg)
     if status == "synced" and len(times) > 1:
         wh[-1] = wg[-1]
     return {
         "status": status, "reason": reason, "t_sync": t_sync, "t_end": t_end,
-        "omega_gear_end": wg0 + dwg, "omega_hub_end": wh0 + dwh,
+        "omega_gear_end": wg0 + dwg, "omega_hub_end": wh0 + dwh, "omega_gear_min": wg_min,
         "cone_friction_energy": float(y1[2]), "fork_loss_energy": float(y1[3]),
         "engine_drag_energy": float(y1[4]), "car_drag_energy": float(y1[5]),
         "engine_kinetic_change": 0.5 * jg * dwg * (2.0 * wg0 + dwg),
         "car_kinetic_change": 0.5 * jh * dwh * (2.0 * wh0 + dwh),
         "time": times, "omega_gear": wg, "omega_hub": wh,
     }
+
+
+def _gear_speed_min(sols, t_end, wg_start, wg_end):
+    """Lowest gear speed on [0, t_end] from the dense ODE solutions. [rad/s]
+
+    Each integration step is sampled at 8 points of its interpolant; the
+    lowest sample is refined by a bounded scalar minimization on it.
+    """
+    best, where = min(wg_start, wg_end), None
+    for j, s in enumerate(sols):
+        t = s.t[s.t <= t_end]
+        if t.size < 2:
+            continue
+        grid = (t[:-1, None] + np.diff(t)[:, None] * np.linspace(0.0, 1.0, 9)[None, :]).ravel()
+        speeds = wg_start + s.sol(grid)[0]        # the states are the speed changes
+        i = int(np.argmin(speeds))
+        if speeds[i] < best:
+            best, where = float(speeds[i]), (j, grid[max(i - 1, 0)], grid[min(i + 1, grid.size - 1)])
+    if where is not None:
+        from scipy.optimize import minimize_scalar
+
+        j, a, b = where
+        if b > a:
+            r = minimize_scalar(lambda x: float(sols[j].sol(x)[0]), bounds=(a, b), method="bounded",
+                                options={"xatol": 1e-12 * max(b, 1e-300)})
+            best = min(best, float(r.fun) + wg_start)
+    return float(best)
