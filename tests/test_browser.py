@@ -4,6 +4,11 @@ The server is started as `synchrosim serve` starts it, on a free loopback
 port, and stopped by its id at the end. Every test checks that the browser
 logged no console error and sent no request off 127.0.0.1. Screenshots of
 each page (1280x800, and the whole page) go to artifacts/screenshots/.
+The issue-8 tests repeat in the browser what tests/test_edges_app.py checks
+with AppTest: Reset moves the fields back, inputs survive page switches, a
+unitless or wrong upload is refused with a visible reason, a rejected number
+says so, start = stop is reported, and a downloaded scenario loads again.
+Waits are on page content (Playwright's auto-waiting expect and wait_for).
 Skipped, with the reason, when /usr/bin/chromium is absent (`.ci/run`
 installs it).
 """
@@ -97,11 +102,17 @@ def page(context, server):
 
 
 def settle(pg, timeout=60_000):
-    """Wait until the script run is over and every image has loaded."""
+    """Wait until the script run is over, every image has loaded and the browser has painted the result."""
     pg.wait_for_selector('[data-testid="stApp"][data-test-script-state="notRunning"]', timeout=timeout)
     pg.wait_for_function("() => !document.querySelector('[data-testid=\"stSkeleton\"]') && "
                          "Array.from(document.images).every(i => i.complete && i.naturalWidth > 0)", timeout=timeout)
-    pg.wait_for_timeout(300)
+    painted(pg)
+
+
+def painted(pg, frames=3):
+    """Wait for a few animation frames: the layout of the last change is on the screen."""
+    pg.evaluate("n => new Promise(done => { const step = k => k ? requestAnimationFrame(() => step(k - 1)) "
+                ": done(); step(n); })", frames)
 
 
 def goto(pg, name):
@@ -113,15 +124,40 @@ def goto(pg, name):
 def screenshot(pg, name):
     """The 1280x800 view, and the whole page (Streamlit scrolls inside its main container)."""
     SHOTS.mkdir(parents=True, exist_ok=True)
+    settle(pg)                   # the run that changed the page is over (a metric updates before the figure)
     pg.screenshot(path=str(SHOTS / f"{name}.png"))
     height = pg.evaluate("() => Math.max(...Array.from(document.querySelectorAll("
                          "'[data-testid=stMain], [data-testid=stMainBlockContainer], [data-testid=stSidebarContent]'))"
                          ".map(e => e.scrollHeight))")
     pg.set_viewport_size({"width": VIEWPORT["width"], "height": max(VIEWPORT["height"], int(height) + 40)})
-    pg.wait_for_timeout(400)
+    settle(pg)
     pg.screenshot(path=str(SHOTS / f"{name}_full.png"), full_page=True)
     pg.set_viewport_size(VIEWPORT)
-    pg.wait_for_timeout(200)
+    settle(pg)
+
+
+def nudge_force(pg, steps):
+    """Move the Fork force slider ``steps`` x 10 N with the keyboard, one step per completed run.
+
+    Each key press starts a run; waiting for its result (the library's t_sync at that force) before
+    the next press keeps runs from overlapping, so no figure is replaced while the browser loads it.
+    Returns the slider's <input>.
+    """
+    import synchrosim
+    from playwright.sync_api import expect
+
+    slider = pg.locator('[data-testid="stSlider"]').filter(has_text="Fork force [N]").locator('input[type="range"]')
+    force = float(slider.input_value())
+    slider.focus()
+    for _ in range(steps):
+        force += 10.0
+        pg.keyboard.press("ArrowRight")
+        expect(slider).to_have_value(f"{force:g}")
+        r = synchrosim.simulate_shift(1, 2, engine_rpm=9000, delta_rpm=500, fork_force_n=force, traces=False)
+        pg.locator('[data-testid="stMetricValue"]').filter(has_text=f"{r.t_sync * 1e3:.3f}").wait_for()
+        settle(pg)
+        slider.focus()
+    return slider
 
 
 def metric(pg, label_start):
@@ -145,11 +181,7 @@ def test_force_changes_t_sync_to_the_library_value(page):
 
     pg, watch = page
     assert metric(pg, "Sync time") == "33.649"
-    slider = pg.locator('[data-testid="stSlider"]').filter(has_text="Fork force [N]").locator('input[type="range"]')
-    slider.focus()
-    for _ in range(5):
-        pg.keyboard.press("ArrowRight")
-    pg.wait_for_timeout(300)
+    slider = nudge_force(pg, 5)
     force = float(slider.input_value())
     assert force == 1550.0
     expected = synchrosim.simulate_shift(1, 2, engine_rpm=9000, delta_rpm=500, fork_force_n=force, traces=False)
@@ -212,6 +244,164 @@ def test_upload_a_synthetic_rig_record(page, tmp_path):
     assert pg.locator('[data-testid="stMain"] [data-testid="stImage"] img').count() == 1
     assert pg.get_by_role("button", name="Identification JSON").is_visible()
     screenshot(pg, "rig_upload")
+    watch.assert_clean()
+
+
+# --------------------------------------------------------------------------- issue 8: the explorer's edges
+
+def sidebar_number(pg, label):
+    """The <input> of the sidebar number field whose label starts with ``label``."""
+    return pg.locator('[data-testid="stSidebar"] [data-testid="stNumberInput"]').filter(has_text=label).locator("input")
+
+
+def type_number(pg, field, text):
+    field.fill(text)
+    field.press("Enter")
+    settle(pg)
+
+
+def test_reset_moves_the_fields_back(page):
+    """Reset moves every field to the set's value (it used to reset only the numbers behind the fields)."""
+    from playwright.sync_api import expect
+
+    import synchrosim
+    from synchrosim.app import logic
+
+    pg, watch = page
+    angle0 = logic.input_defaults(synchrosim.load_params())["cone_angle"]
+    slider = nudge_force(pg, 5)
+    expect(slider).to_have_value("1550")
+    pg.locator('[data-testid="stSidebar"] [data-testid="stExpander"] summary').filter(
+        has_text="More synchronizer parameters").click()
+    angle = sidebar_number(pg, "Cone angle [deg]")
+    expect(angle).to_have_value(f"{angle0:g}")
+    type_number(pg, angle, "8")
+    p = synchrosim.load_params().replace(synchronizer={"cone_angle": 8 * 3.141592653589793 / 180})
+    moved = synchrosim.simulate_shift(1, 2, engine_rpm=9000, delta_rpm=500, fork_force_n=1550, params=p,
+                                      traces=False)
+    pg.locator('[data-testid="stMetricValue"]').filter(has_text=f"{moved.t_sync * 1e3:.3f}").wait_for()
+    screenshot(pg, "reset_before")
+    pg.get_by_role("button", name="Reset to the parameter set").click()
+    pg.locator('[data-testid="stMetricValue"]').filter(has_text="33.649").wait_for()
+    settle(pg)
+    expect(slider).to_have_value("1500")                 # the fields moved back, not only the result
+    expect(angle).to_have_value(f"{angle0:g}")
+    assert metric(pg, "Sync time") == "33.649"
+    pg.get_by_text("Every input is back at the values of 'antonini2016'").wait_for()
+    screenshot(pg, "reset_after")
+    watch.assert_clean()
+
+
+def test_pages_keep_their_inputs(page):
+    """Inputs of the Sweep, Design check and Shift pages survive visits to the other pages."""
+    from playwright.sync_api import expect
+
+    pg, watch = page
+    slider = nudge_force(pg, 3)
+    expect(slider).to_have_value("1530")
+    goto(pg, "sweep")
+    counts = sidebar_number(pg, "Points")
+    type_number(pg, counts.nth(0), "5")
+    pg.get_by_text("105 points (at most 20,000 per request)").wait_for()     # 5 forces x 21 deficits
+    goto(pg, "check")
+    force = sidebar_number(pg, "Fork force [N]")
+    type_number(pg, force, "3000")
+    pg.get_by_text("fork force 3000 N").wait_for()
+    goto(pg, "rig")
+    goto(pg, "sweep")
+    expect(counts.nth(0)).to_have_value("5")
+    pg.get_by_text("105 points (at most 20,000 per request)").wait_for()
+    goto(pg, "check")
+    expect(force).to_have_value("3000")
+    pg.get_by_text("fork force 3000 N").wait_for()
+    goto(pg, "shift")
+    expect(slider).to_have_value("1530")
+    pg.get_by_text("1530 N").first.wait_for()
+    screenshot(pg, "pages_keep_inputs")
+    watch.assert_clean()
+
+
+UNITLESS = b'base = "antonini2016"\n[synchronizer]\ncone_diameter = 95\n'
+
+
+def test_uploads_say_why_on_the_page(page):
+    """A unitless length is refused, a wrong type is explained, an implausible value is warned about: as text."""
+    pg, watch = page
+    goto(pg, "check")
+    upload = pg.locator('[data-testid="stMain"] input[type="file"]')
+    upload.set_input_files(files=[{"name": "car.toml", "mimeType": "application/toml", "buffer": UNITLESS}])
+    pg.get_by_text("synchronizer.cone_diameter = 95 has no unit").wait_for()
+    settle(pg)
+    alert = pg.locator('[data-testid="stMain"] [data-testid="stAlert"]').filter(has_text="has no unit")
+    assert alert.is_visible() and '"95 mm"' in alert.inner_text()
+    assert pg.get_by_text("Parameter set antonini2016").is_visible()          # the set in use did not change
+    screenshot(pg, "upload_unitless")
+    upload.set_input_files(files=[{"name": "car.txt", "mimeType": "text/plain", "buffer": b"mass = 1"}])
+    pg.get_by_text("'car.txt' is not a parameter file").wait_for()
+    settle(pg)
+    big = b"# " + b"x" * (2 * 1024 * 1024) + b"\n"                # over the page's 1 MB, under the server's bound
+    upload.set_input_files(files=[{"name": "big.toml", "mimeType": "application/toml", "buffer": big}])
+    pg.get_by_text("the explorer accepts at most 1 MB").wait_for()
+    settle(pg)
+    screenshot(pg, "upload_too_large")
+    upload.set_input_files(files=[{"name": "huge.toml", "mimeType": "application/toml",
+                                   "buffer": b'base = "antonini2016"\n[synchronizer]\ncone_diameter = "2 m"\n'}])
+    pg.get_by_text("'huge.toml' is valid").wait_for()
+    settle(pg)
+    assert pg.locator('[data-testid="stAlert"]').filter(has_text="cone_diameter = 2000 mm").first.is_visible()
+    screenshot(pg, "upload_implausible")
+    watch.assert_clean()
+
+
+def test_a_rejected_number_is_shown_not_ignored(page):
+    from playwright.sync_api import expect
+
+    pg, watch = page
+    goto(pg, "check")
+    force = sidebar_number(pg, "Fork force [N]")
+    type_number(pg, force, "-5")
+    pg.get_by_text("Fork force [N] = -5 was not applied").first.wait_for()
+    expect(force).to_have_value("1500")
+    assert pg.get_by_text("fork force 1500 N").is_visible()
+    screenshot(pg, "rejected_number")
+    watch.assert_clean()
+
+
+def test_a_sweep_with_start_equal_to_stop_says_so(page):
+    pg, watch = page
+    goto(pg, "sweep")
+    start = pg.locator('[data-testid="stSidebar"] [data-testid="stNumberInput"]').filter(has_text="Start [N]")
+    stop = pg.locator('[data-testid="stSidebar"] [data-testid="stNumberInput"]').filter(has_text="Stop [N]")
+    type_number(pg, start.locator("input"), "1500")
+    type_number(pg, stop.locator("input"), "1500")
+    pg.get_by_text("start = stop = 1500 N").wait_for()
+    assert pg.get_by_role("button", name="Run sweep").is_disabled()
+    screenshot(pg, "sweep_start_equals_stop")
+    watch.assert_clean()
+
+
+def test_a_downloaded_scenario_restores_the_page(page, tmp_path, server):
+    """The Scenario JSON download, uploaded in a new session, restores the inputs and the result."""
+    import synchrosim
+
+    pg, watch = page
+    r = synchrosim.simulate_shift(1, 2, engine_rpm=9000, delta_rpm=500, fork_force_n=1550, traces=False)
+    shown = f"{r.t_sync * 1e3:.3f}"
+    slider = nudge_force(pg, 5)
+    pg.locator('[data-testid="stMetricValue"]').filter(has_text=shown).wait_for()    # 1550 N
+    with pg.expect_download() as info:
+        pg.get_by_role("button", name="Scenario JSON", exact=True).click()
+    path = tmp_path / "scenario.json"
+    info.value.save_as(path)
+    pg.goto(server, wait_until="networkidle")          # a new session starts from the parameter set
+    settle(pg)
+    assert metric(pg, "Sync time") == "33.649"
+    pg.locator('[data-testid="stSidebar"] input[type="file"]').set_input_files(str(path))
+    pg.get_by_text("Scenario 'scenario.json' restored").wait_for()
+    pg.locator('[data-testid="stMetricValue"]').filter(has_text=shown).wait_for()
+    settle(pg)
+    assert slider.input_value() == "1550"
+    screenshot(pg, "scenario_restored")
     watch.assert_clean()
 
 

@@ -1,4 +1,4 @@
-"""Design checks of every shift (``synchrosim.analyses.limits``) and ``synchrosim check``.
+"""Design checks of every shift (``synchrosim.analyses.design_checks``) and ``synchrosim check``.
 
 References: thesis Eq. (5) (self-locking, tan alpha_c >= mu_c), Eq. (6)-(7)
 (index torque, full engagement), 6.1 / 6.1.1 (ring yield, tire slip), 6.2.1
@@ -19,7 +19,7 @@ from pathlib import Path
 import pytest
 
 from synchrosim import InputError
-from synchrosim.analyses.limits import (Check, checks_table, checks_to_json, design_checks, gearbox_shifts,
+from synchrosim.analyses.design_checks import (Check, checks_table, checks_to_json, design_checks, gearbox_shifts,
                                         minimum_engagement_force_at, unavailable_checks)
 from synchrosim.cli.main import main
 from synchrosim.model import RPM
@@ -374,3 +374,16 @@ def test_cli_check_strict_exits_0_when_nothing_fails(tmp_path, capsys):
 def test_cli_check_bad_input_exits_2(capsys):
     rc, out, err = _call(capsys, "check", "--mu", "-0.1")
     assert rc == 2 and "Traceback" not in err and "mu_cone" in err
+
+
+def test_specific_power_passes_a_shift_with_no_speed_deficit():
+    """A zero deficit synchronizes at t = 0 (SEED_NOTES 7): nothing is dissipated, so the
+    specific-power check passes at 0 W/mm^2 instead of failing with 'does not synchronize'."""
+    from synchrosim.analyses.design_checks import design_checks
+
+    checks = [c for c in design_checks(delta_rpm=0.0) if c.name == "specific_power"]
+    assert checks
+    for c in checks:
+        assert c.status == "PASS", c.detail
+        assert c.value == 0.0
+        assert "does not synchronize" not in c.detail

@@ -185,13 +185,13 @@ def test_shift_params_file(tmp_path):
     assert data["t_sync_s"] == pytest.approx(expected, rel=1e-9)
 
 
-def test_shift_force_table_uses_ode(tmp_path):
+def test_shift_force_table_uses_the_batched_solver(tmp_path):
     (tmp_path / "force.csv").write_text("time_s,force_n\n0,1500\n0.1,1500\n", encoding="utf-8")
     r = run_cli("shift", "--from", "1", "--to", "2", "--engine-rpm", "9000", "--delta-rpm", "500",
                 "--force-table", "force.csv", "--json", cwd=tmp_path)
     assert r.returncode == 0, r.stderr
     data = json.loads(r.stdout)
-    assert data["solver"] == "ode"
+    assert data["solver"] == "batched"      # issue 9: a table runs the batched event solver (was "ode")
     assert data["status"] == "synced"
     assert data["t_sync_s"] == pytest.approx(T_FIG_5_4, rel=1e-5)  # same as the constant force
 
@@ -203,7 +203,7 @@ def test_shift_force_table_ramp_differs(tmp_path, capsys):
                         "--delta-rpm", "500", "--force-table", table, "--json")
     assert rc == 0, err
     data = json.loads(out)
-    assert data["solver"] == "ode"
+    assert data["solver"] == "batched"      # issue 9: a table runs the batched event solver (was "ode")
     assert data["t_sync_s"] > T_FIG_5_4 * 1.01  # a slower force build-up takes longer
 
 

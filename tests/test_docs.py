@@ -2,7 +2,7 @@
 
 from pathlib import Path
 
-from synchrosim.params.report import nomenclature_markdown
+from synchrosim.params.describe import nomenclature_markdown
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -667,11 +667,14 @@ def test_plot_options_are_checked_before_the_work(tmp_path, capsys, monkeypatch,
     assert counter.calls == 0 and os.listdir(tmp_path) == []
 
 
-def test_sweep_offers_no_force_table(capsys):
+def test_sweep_offers_a_working_force_table(capsys, tmp_path):
+    # issue 9: sweep --force-table works now (it had been removed because it did not); a missing
+    # table file is still a one-line error
     rc, out, _ = call(capsys, "sweep", "--help")
-    assert rc == 0 and "--vary" in out and "--force-table" not in out
-    rc, _, err = call(capsys, "sweep", "--force-table", "f.csv", "--vary", "delta_rpm=1", "-o", "s.nc")
-    assert rc == 2 and "--force-table" in err and "Traceback" not in err
+    assert rc == 0 and "--vary" in out and "--force-table" in out and "--scale-by-force" in out
+    rc, _, err = call(capsys, "sweep", "--force-table", tmp_path / "f.csv", "--vary", "delta_rpm=1",
+                      "-o", tmp_path / "s.nc")
+    assert rc == 2 and "f.csv" in err and "Traceback" not in err
     rc, out, _ = call(capsys, "shift", "--help")
     assert "--force-table" in out                                # shift still takes it
 

@@ -294,7 +294,7 @@ def test_unambiguous_table_forms_agree():
 def test_two_point_table_in_named_form():
     step = {"time_s": [0.0, 1e-9], "force_n": [1500.0, 1500.0]}
     r = simulate_shift(**FIG_5_4, fork_force_n=step, traces=False)
-    assert r.solver == "ode"
+    assert r.solver == "batched"       # issue 9: a table runs the batched event solver (was the ODE solver)
     assert r.t_sync == pytest.approx(T_FIG_5_4, rel=1e-6)
 
 

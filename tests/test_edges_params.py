@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 
 from synchrosim import InputError, simulate_shift
-from synchrosim.analyses.limits import (CHECK_MEANINGS, check_conditions, design_checks, scenario_warnings,
+from synchrosim.analyses.design_checks import (CHECK_MEANINGS, check_conditions, design_checks, scenario_warnings,
                                         unavailable_checks)
 from synchrosim.api import solve_batch
 from synchrosim.cli.main import main
@@ -26,7 +26,7 @@ from synchrosim.errors import ParameterError
 from synchrosim.model import RPM
 from synchrosim.params import (builtin_sets, load_lathe, load_params, load_params_text, plausibility_warnings,
                                schema)
-from synchrosim.params.report import describe
+from synchrosim.params.describe import describe
 
 BASE = 'base = "antonini2016"\n'
 #: Table 4 of the thesis: specific power [W/mm^2] at fork forces 1.0 ... 2.0 kN.

@@ -419,7 +419,7 @@ def test_api_misuse_is_named(pull, tmp_path):
 # --------------------------------------------------------------------------- the report and its figures
 
 def test_fork_share_sentence_follows_the_numbers():
-    from synchrosim.rig.report import fork_share_sentence
+    from synchrosim.rig.rig_report import fork_share_sentence
 
     low_larger = fork_share_sentence({("low", 1): 11.2, ("low", 2): 12.3, ("high", 1): 5.5, ("high", 2): 5.7})
     assert "larger with the gearbox disengaged" in low_larger
@@ -432,7 +432,7 @@ def test_fork_share_sentence_follows_the_numbers():
 
 @pytest.fixture(scope="module")
 def report(tmp_path_factory):
-    from synchrosim.rig.report import rig_items
+    from synchrosim.rig.rig_report import rig_items
 
     out = tmp_path_factory.mktemp("rigreport")
     summary = {}

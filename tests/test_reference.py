@@ -359,7 +359,8 @@ def test_ode_time_varying_force_matches_reference():
     for fn, given, bps in ((table, (times, forces), times), (smooth, smooth, ())):
         r = shift(1, 2, engine_rpm=9000, delta_rpm=500, fork_force_n=given)
         ref = reference_shift(1, 2, engine_rpm=9000, delta_rpm=500, fork_force_n=fn, breakpoints=bps)
-        assert r.solver == "ode" and r.status == ref.status == "synced"
+        # issue 9: a table runs the batched event solver, a function the ODE solver (both were "ode")
+        assert r.solver == ("ode" if fn is smooth else "batched") and r.status == ref.status == "synced"
         assert rel_err(r.t_sync, ref.t_sync) <= T_TOL
         for k in ("cone_friction_energy", "fork_loss_energy", "engine_drag_energy", "car_drag_energy"):
             assert rel_err(getattr(r.energies, k), getattr(ref, k)) <= T_TOL, k

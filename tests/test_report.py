@@ -1,4 +1,4 @@
-"""The thesis report (``synchrosim.analyses.report.reproduce``).
+"""The thesis report (``synchrosim.analyses.thesis_report.reproduce``).
 
 ``reproduce`` runs once for the whole module (it takes a few seconds); each
 test reads what it wrote. The headline numbers are checked against the thesis
@@ -17,8 +17,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from synchrosim.analyses import report as report_module
-from synchrosim.analyses.report import reproduce
+from synchrosim.analyses import thesis_report as report_module
+from synchrosim.analyses.thesis_report import reproduce
 from synchrosim.analyses.threshold import threshold_force
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"

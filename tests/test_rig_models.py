@@ -15,7 +15,7 @@ import pytest
 from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
-from synchrosim.rig.models import (_gain_frobenius2, _gain_transpose, _motion_tails, _noise_gains,
+from synchrosim.rig.models import (gain_frobenius2, gain_transpose, motion_tails, noise_gains,
                                    braking_torque_per_force, coast_down_speed, coast_down_stop_time,
                                    input_torque, simulate_engagement, simulate_spindle, spindle_acceleration,
                                    spindle_speed, steady_state_speed)
@@ -224,8 +224,8 @@ def test_noise_gain_map_equals_the_finite_difference_jacobian():
     J, D, C = LOW
     t = np.linspace(0.0, 4.0, 81)
     drive = np.where((t > 0.3) & (t < 1.3), 1.5, 0.0) + 0.02 * np.cos(7 * t)
-    _, tail = _motion_tails(t, drive, J, D, C)
-    a, c0, c1 = _noise_gains(t, tail, J, D)
+    _, tail = motion_tails(t, drive, J, D, C)
+    a, c0, c1 = noise_gains(t, tail, J, D)
     G = np.empty((t.size, t.size))
     eps = 1e-7
     for j in range(t.size):
@@ -234,14 +234,14 @@ def test_noise_gain_map_equals_the_finite_difference_jacobian():
         dn[j] -= eps
         G[:, j] = (simulate_spindle(t, up, J, D, C) - simulate_spindle(t, dn, J, D, C)) / (2 * eps)
     x = np.random.default_rng(1).standard_normal((t.size, 3))
-    assert np.allclose(_gain_transpose(a, c0, c1, x), G.T @ x, atol=1e-5 * np.abs(G.T @ x).max())
-    assert _gain_frobenius2(a, c0, c1) == pytest.approx(float((G ** 2).sum()), rel=1e-5)
+    assert np.allclose(gain_transpose(a, c0, c1, x), G.T @ x, atol=1e-5 * np.abs(G.T @ x).max())
+    assert gain_frobenius2(a, c0, c1) == pytest.approx(float((G ** 2).sum()), rel=1e-5)
     # while the spindle sticks a small torque perturbation changes nothing
     assert np.all(G[t < 0.3] == 0.0)
 
 
 def test_between_samples_is_fourth_order_and_its_transpose():
-    from synchrosim.rig.models import _between_samples_transpose, between_samples
+    from synchrosim.rig.models import between_samples_transpose, between_samples
 
     # interval means of a cubic: exact after the correction (the trapezoid rule is off by h^2 F''/12)
     t = np.linspace(0.0, 2.0, 21)
@@ -257,4 +257,4 @@ def test_between_samples_is_fourth_order_and_its_transpose():
     n = 7
     M = np.column_stack([between_samples(np.eye(n)[:, j]) for j in range(n)])
     y = np.random.default_rng(2).standard_normal((n, 2))
-    assert np.allclose(_between_samples_transpose(y), M.T @ y)
+    assert np.allclose(between_samples_transpose(y), M.T @ y)

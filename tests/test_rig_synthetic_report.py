@@ -1,4 +1,4 @@
-"""Synthetic rig records (synchrosim.rig.synthetic) and the rig section of the report (synchrosim.rig.report).
+"""Synthetic rig records (synchrosim.rig.synthetic) and the rig section of the report (synchrosim.rig.rig_report).
 
 No measured data ships with the thesis: the generators must be realistic
 (50 Hz, sensor noise and quantization, a hand pull, Coulomb sticking) and
@@ -15,7 +15,7 @@ import pytest
 from synchrosim.errors import InputError
 from synchrosim.rig.identification import white_noise_sd
 from synchrosim.rig.models import coast_down_stop_time
-from synchrosim.rig.report import rig_items
+from synchrosim.rig.rig_report import rig_items
 from synchrosim.rig.synthetic import synth_engagement, synth_pull, synthetic_file_name
 
 

@@ -14,18 +14,18 @@ from collections.abc import Mapping
 
 import numpy as np
 
+from . import scenario
 from .errors import InputError, check_scalar, describe_range
 from .model import RPM, shift_coefficients
 from .params import ParameterSet, load_params
 from .result import ShiftResult, energies_from, energy_dissipated
 
 __all__ = ["simulate_shift", "solve_batch", "INPUT_COLUMNS", "OUTPUT_COLUMNS", "MAX_FORK_FORCE_N",
-           "FORCE_TABLE_FORMS"]
+           "FORCE_TABLE_FORMS", "FORCE_TABLE_SCALES", "SOLVERS", "force_table_from"]
 
 #: Largest fork force accepted, in every form (a constant, a table, a function of time) and by both
-#: solvers [N]. No synchronizer comes near it (the thesis's blocker ring yields at about 17.8 kN);
-#: far above it a shift lasts less than a microsecond and rounding, not physics, sets the energies.
-MAX_FORK_FORCE_N = 100e3
+#: solvers [N] (declared with the other scenario inputs in :mod:`synchrosim.scenario`).
+MAX_FORK_FORCE_N = scenario.MAX_FORK_FORCE_N
 
 #: The forms of a time-varying fork force, as shown in error messages.
 FORCE_TABLE_FORMS = (
@@ -35,93 +35,15 @@ FORCE_TABLE_FORMS = (
     "or an array of shape (n, 2), n != 2, whose rows are (time_s, force_n). "
     "A table of exactly 2 points must use the mapping: as a pair or as rows it could be read either way")
 
-#: Scenario columns of a batch (and keyword arguments of simulate_shift).
-INPUT_COLUMNS = ("shift_from", "shift_to", "engine_rpm", "delta_rpm", "fork_force_n", "mu_cone",
-                 "cone_diameter_mm", "n_cones")
-REQUIRED_COLUMNS = ("shift_from", "shift_to")
+#: Scenario columns of a batch (and keyword arguments of simulate_shift): the inputs of
+#: :data:`synchrosim.scenario.INPUTS`, in order.
+INPUT_COLUMNS = scenario.NAMES
+REQUIRED_COLUMNS = scenario.REQUIRED
 #: Result columns a batch adds after the input columns.
 OUTPUT_COLUMNS = ("status", "reason", "t_sync_s", "omega_gear_end_rad_s", "omega_hub_end_rad_s",
                   "energy_dissipated_j", "cone_friction_energy_j", "fork_loss_energy_j",
                   "specific_power_w_mm2", "cone_specific_power_w_mm2", "engine_drag_energy_j",
                   "car_drag_energy_j", "t_end_s", "engine_rpm_end", "engine_rpm_min", "error")
-
-# name -> (lo, lo_open, hi, unit, integer); upper bounds of gears come from the gearbox
-_RULES = {
-    "shift_from": (1, False, None, "", True),
-    "shift_to": (1, False, None, "", True),
-    "engine_rpm": (0.0, True, 1e5, "rpm", False),
-    "delta_rpm": (0.0, False, 1e5, "rpm", False),
-    "fork_force_n": (0.0, False, MAX_FORK_FORCE_N, "N", False),
-    "mu_cone": (0.0, True, None, "", False),
-    "cone_diameter_mm": (0.0, True, None, "mm", False),
-    "n_cones": (1, False, 8, "", True),
-}
-
-
-def _rule_range(name, n_gears) -> str:
-    lo, lo_open, hi, unit, integer = _RULES[name]
-    if name in ("shift_from", "shift_to"):
-        hi = n_gears
-    rng = describe_range(lo, hi, lo_open, False, unit)
-    return rng + (" (a whole number)" if integer else "")
-
-
-def _defaults(params: ParameterSet) -> dict:
-    sc, syn = params.scenario, params.synchronizer
-    return {
-        "shift_from": sc.shift_from, "shift_to": sc.shift_to,
-        "engine_rpm": sc.engine_speed / RPM, "delta_rpm": sc.speed_deficit / RPM,
-        "fork_force_n": sc.fork_force, "mu_cone": syn.mu_cone,
-        "cone_diameter_mm": syn.cone_diameter * 1e3, "n_cones": syn.n_cones,
-    }
-
-
-def _validate(cols: dict, params: ParameterSet, messages: np.ndarray) -> np.ndarray:
-    """Mark invalid rows; write the first problem of each into ``messages``. Returns the mask."""
-    n_gears = params.gearbox.n_gears
-    bad_any = messages != ""
-    for name, (lo, lo_open, hi, unit, integer) in _RULES.items():
-        v = cols[name]
-        if name in ("shift_from", "shift_to"):
-            hi = n_gears
-        with np.errstate(invalid="ignore"):
-            bad = ~np.isfinite(v) | ((v <= lo) if lo_open else (v < lo))
-            if hi is not None:
-                bad |= v > hi
-            if integer:
-                bad |= np.isfinite(v) & (v != np.round(v))
-        new = bad & ~bad_any
-        if new.any():
-            rng = _rule_range(name, n_gears)
-            u = f" {unit}" if unit else ""
-            for i in np.flatnonzero(new):
-                if np.isnan(v[i]):
-                    messages[i] = f"{name} = nan (missing or not a number); allowed range {rng}"
-                elif integer and np.isfinite(v[i]) and v[i] != np.round(v[i]):
-                    messages[i] = f"{name} = {_fmt(v[i])}{u} is not a whole number; allowed range {rng}"
-                else:
-                    messages[i] = f"{name} = {_fmt(v[i])}{u} is outside the allowed range {rng}"
-            bad_any |= new
-    same = ~bad_any & (cols["shift_from"] == cols["shift_to"])
-    for i in np.flatnonzero(same):
-        messages[i] = (f"shift_from = shift_to = {_fmt(cols['shift_to'][i])}: a shift needs two "
-                       f"different gears in [1, {n_gears}]")
-    bad_any |= same
-    # a downshift must not ask the gear to start at or below zero speed
-    ok = ~bad_any
-    if ok.any():
-        ratios = np.asarray(params.gearbox.ratios)
-        f = np.where(ok, cols["shift_from"], 1).astype(np.int64) - 1
-        t = np.where(ok, cols["shift_to"], 2).astype(np.int64) - 1
-        target_rpm = cols["engine_rpm"] * ratios[t] / ratios[f]
-        down = ok & (t < f) & (cols["delta_rpm"] >= target_rpm)
-        for i in np.flatnonzero(down):
-            messages[i] = (f"delta_rpm = {_fmt(cols['delta_rpm'][i])} rpm is outside the allowed range "
-                           f"[0, {target_rpm[i]:.6g}) rpm: a downshift's deficit must be below its "
-                           f"target engine speed")
-        bad_any |= down
-    return bad_any
-
 
 def _fmt(x) -> str:
     x = float(x)
@@ -176,18 +98,59 @@ def _real(name, value, unit="") -> float:
     return float(value)
 
 
-def _solve_columns(cols: dict, horizon_s: float, params: ParameterSet, invalid: np.ndarray):
-    """Run the closed-form kernel on validated SI-converted columns."""
-    from .solvers.closed_form import solve_constant_force
+def _solve_columns(si: dict, horizon_s: float, params: ParameterSet, invalid: np.ndarray, table=None):
+    """Solve validated SI columns (keyed by the schema's SI names) under their force profile.
 
-    d = _defaults(params)
-    safe = {k: np.where(invalid, d[k], v) if invalid.any() else v for k, v in cols.items()}
-    c = shift_coefficients(params, safe["shift_from"], safe["shift_to"], safe["engine_rpm"] * RPM,
-                           safe["delta_rpm"] * RPM, safe["mu_cone"], safe["cone_diameter_mm"] * 1e-3,
-                           safe["n_cones"])
-    force = safe["fork_force_n"]
-    raw = solve_constant_force(c.gap0, c.omega_hub0, *c.kernel_args(force), horizon_s, invalid=invalid)
+    A step (force_rise_s 0 in every row, no table) runs the exact closed form
+    as it always has; a ramp or a shared force table (``table``, a
+    :class:`~synchrosim.solvers.profiles.ForceTable`) runs the batched event
+    solver (:func:`synchrosim.solvers.profiles.solve_rows`). ``raw`` also
+    holds ``omega_gear_min`` [rad/s] and ``solver``.
+    """
+    from .solvers.profiles import solve_rows
+
+    d = scenario.defaults_si(params)
+    safe = {k: np.where(invalid, d[k], v) if invalid.any() else v for k, v in si.items()}
+    c = shift_coefficients(params, safe["shift_from"], safe["shift_to"], safe["engine_speed"],
+                           safe["speed_deficit"], safe["mu_cone"], safe["cone_diameter"], safe["n_cones"])
+    raw = solve_rows(c, safe["fork_force"], horizon_s, rise_time=safe.get("force_rise_s"), table=table,
+                     invalid=invalid)
     return c, raw
+
+
+#: Solvers of :func:`simulate_shift`: ``auto`` chooses the closed form for a step to a constant
+#: force, the batched event solver for a ramp or a table, the ODE solver for a function of time.
+SOLVERS = ("auto", "closed_form", "batched", "ode")
+
+
+def _shift_solver(solver, constant_force, force_fn, breakpoints, fork_force_n, rise_s):
+    """(solver to run, table times [s] or None, table forces [N] or None) of one shift."""
+    function = constant_force is None and not breakpoints
+    if constant_force is not None and rise_s > 0.0:
+        if solver == "closed_form":
+            raise InputError(f"solver = 'closed_form' solves a constant fork force only, and force_rise_ms = "
+                             f"{rise_s * 1e3:g} ms makes it rise in time: use solver = 'batched' or 'ode' "
+                             f"(or 'auto', which chooses)")
+        tt, ff = np.array([0.0, rise_s]), np.array([0.0, float(fork_force_n)])
+    elif constant_force is not None:
+        tt, ff = np.array([0.0]), np.array([float(fork_force_n)])
+    elif not function:
+        tt = np.array(breakpoints, dtype=float)
+        ff = np.array([force_fn(t) for t in tt], dtype=float)       # the table's own points
+    else:
+        if solver == "batched":
+            raise InputError("solver = 'batched' solves a ramp (force_rise_ms) or a table of the fork force, and "
+                             "fork_force_n is a function of time: use solver = 'ode' (or 'auto', which chooses it)")
+        return "ode", None, None
+    if solver == "auto":
+        solver = "closed_form" if constant_force is not None and rise_s == 0.0 else "batched"
+    return solver, tt, ff
+
+
+def _table_of(times, forces):
+    from .solvers.profiles import ForceTable
+
+    return ForceTable(np.asarray(times, dtype=float), np.asarray(forces, dtype=float))
 
 
 def _as_column(name, value, n, default):
@@ -201,7 +164,8 @@ def _as_column(name, value, n, default):
 
 
 def simulate_shift(shift_from=None, shift_to=None, *, engine_rpm=None, delta_rpm=None, fork_force_n=None,
-                   mu_cone=None, cone_diameter_mm=None, n_cones=None, horizon_s=10.0, params=None,
+                   force_rise_ms=None, mu_cone=None, cone_diameter_mm=None, n_cones=None, horizon_s=10.0,
+                   params=None,
                    traces=True, n_points=400, solver="auto"):
     """Simulate one shift (thesis Eqs. 1-2, Appendix C) and say what happened.
 
@@ -222,8 +186,13 @@ def simulate_shift(shift_from=None, shift_to=None, *, engine_rpm=None, delta_rpm
         sequences of 1 or of 3 or more points; or an array of shape (n, 2),
         n != 2, whose rows are (time_s, force_n). A 2-point table must use the
         mapping (as a pair or as rows it reads either way). Every force is in
-        [0, :data:`MAX_FORK_FORCE_N`] = [0, 100000] N. A time-varying force is
-        solved by the ODE solver.
+        [0, :data:`MAX_FORK_FORCE_N`] = [0, 100000] N. A table is solved by the
+        batched event solver, a function by the ODE solver.
+    force_rise_ms : float, optional
+        Time in which a constant fork force rises linearly from 0 to
+        ``fork_force_n``, which is then held; 0 (the default) is a step, the
+        force acting in full from t = 0. In [0, 10000] ms; with a
+        time-varying ``fork_force_n`` it must be 0. [ms]
     mu_cone : float, optional
         Cone friction coefficient. [-]
     cone_diameter_mm : float, optional
@@ -236,10 +205,14 @@ def simulate_shift(shift_from=None, shift_to=None, *, engine_rpm=None, delta_rpm
         Parameter set (default: the thesis's, ``antonini2016``).
     traces : bool
         Compute speed traces (``n_points`` samples to the end of the run).
-    solver : {"auto", "closed_form", "ode"}
-        ``auto`` uses the exact closed form for a constant force and the ODE
-        solver for a time-varying one; ``closed_form`` with a time-varying
-        force is an error.
+    solver : {"auto", "closed_form", "batched", "ode"}
+        ``auto`` uses the exact closed form for a step to a constant force,
+        the batched event solver (:mod:`synchrosim.solvers.batched`: compiled
+        DOP853 with event location, the closed form after the ramp's end or
+        the table's last point; traces from the same solve) for a ramp or a
+        table, and the scipy ODE solver for a function of time.
+        ``closed_form`` with a force that varies in time, and ``batched``
+        with a function, are errors.
 
     Returns
     -------
@@ -256,34 +229,57 @@ def simulate_shift(shift_from=None, shift_to=None, *, engine_rpm=None, delta_rpm
     params = load_params(params)
     horizon_s = check_scalar("horizon_s", _real("horizon_s", horizon_s, "s"), lo=0.0, lo_open=True, unit="s")
     n_points = int(check_scalar("n_points", _real("n_points", n_points), lo=2, hi=1_000_000, integer=True))
-    if not isinstance(solver, str) or solver not in ("auto", "closed_form", "ode"):
-        raise InputError(f"solver = {_show(solver)}; choose one of: auto, closed_form, ode")
-    d = _defaults(params)
+    if not isinstance(solver, str) or solver not in SOLVERS:
+        raise InputError(f"solver = {_show(solver)}; choose one of: {', '.join(SOLVERS)}")
+    d = scenario.defaults(params)
     given = {"shift_from": shift_from, "shift_to": shift_to, "engine_rpm": engine_rpm,
-             "delta_rpm": delta_rpm, "mu_cone": mu_cone, "cone_diameter_mm": cone_diameter_mm,
-             "n_cones": n_cones}
+             "delta_rpm": delta_rpm, "force_rise_ms": force_rise_ms, "mu_cone": mu_cone,
+             "cone_diameter_mm": cone_diameter_mm, "n_cones": n_cones}
     force_fn, breakpoints, constant_force, const_after = _force_input(fork_force_n, d["fork_force_n"])
     if solver == "closed_form" and constant_force is None:
         raise InputError("solver = 'closed_form' solves a constant fork force only, and fork_force_n varies "
-                         "in time (a table or a function): use solver = 'ode' (or 'auto', which chooses it)")
+                         "in time (a table or a function): use solver = 'batched' (a table) or 'ode' (a table "
+                         "or a function), or 'auto', which chooses")
     values = {}
     for k, v in given.items():
         v = d[k] if v is None else v
-        values[k] = _real(k, v, _RULES[k][3]) + 0.0      # + 0.0: an input of -0.0 is reported as 0
+        values[k] = _real(k, v, scenario.get(k).unit) + 0.0      # + 0.0: an input of -0.0 is reported as 0
     values["fork_force_n"] = constant_force if constant_force is not None else 0.0
     cols = {k: np.array([v]) for k, v in values.items()}
-    messages = np.array([""], dtype=object)
-    if _validate(cols, params, messages)[0]:
+    invalid, messages = scenario.validate(cols, params)
+    if invalid[0]:
         raise InputError(messages[0])
-    inputs = {k: (int(values[k]) if k in ("shift_from", "shift_to", "n_cones") else values[k])
-              for k in INPUT_COLUMNS}
+    if constant_force is None and values["force_rise_ms"] != 0.0:
+        raise InputError(f"force_rise_ms = {values['force_rise_ms']:g} ms ramps a constant fork force, and "
+                         f"fork_force_n varies in time (a table or a function): give the rise in the table or "
+                         f"the function, and force_rise_ms = 0")
+    si = scenario.to_si(cols)                  # the one conversion to SI
+    # force_rise_ms is shown only when the force rises: a step's inputs are those of a constant force
+    inputs = {k: (int(values[k]) if scenario.get(k).integer else values[k])
+              for k in INPUT_COLUMNS if k != "force_rise_ms" or values[k] != 0.0}
     if constant_force is None:
         inputs["fork_force_n"] = "time-varying"
     # the friction area follows the scenario's geometry (A = n_cones pi D_m b_w) unless the set gives one
-    area = params.synchronizer.area(values["n_cones"], values["cone_diameter_mm"] * 1e-3)
-    use_ode = solver == "ode" or constant_force is None
-    if not use_ode:
-        c, raw = _solve_columns(cols, horizon_s, params, np.zeros(1, dtype=bool))
+    area = params.synchronizer.area(values["n_cones"], float(si["cone_diameter"][0]))
+    rise_s = float(si["force_rise_s"][0])
+    kind, tt, ff = _shift_solver(solver, constant_force, force_fn, breakpoints, values["fork_force_n"], rise_s)
+    from .solvers.profiles import profile_of
+
+    profile = profile_of(values["fork_force_n"], values["force_rise_ms"],
+                         None if tt is None or constant_force is not None else _table_of(tt, ff),
+                         function=constant_force is None and not breakpoints)
+    if kind == "batched":
+        from .solvers.profiles import simulate_one
+
+        c = shift_coefficients(params, si["shift_from"], si["shift_to"], si["engine_speed"],
+                               si["speed_deficit"], si["mu_cone"], si["cone_diameter"], si["n_cones"])
+        one = simulate_one(c, tt, ff, horizon_s, traces=traces, n_points=n_points)
+        status, reason = one["status"], one["reason"]
+        t_sync = one["t_sync"] if status == "synced" else None
+        time, wg, wh, ff = one["time"], one["omega_gear"], one["omega_hub"], one["fork_force"]
+        solver_name = "batched"
+    elif kind == "closed_form":
+        c, raw = _solve_columns(si, horizon_s, params, np.zeros(1, dtype=bool))
         one = {k: (v[0].item() if isinstance(v, np.ndarray) else v) for k, v in raw.items()}
         from .solvers.closed_form import REASON_TEXT, STATUS_NAMES, speed_traces
 
@@ -302,13 +298,16 @@ def simulate_shift(shift_from=None, shift_to=None, *, engine_rpm=None, delta_rpm
         from .solvers.closed_form import REASON_TEXT
         from .solvers.ode import solve_time_varying
 
-        c = shift_coefficients(params, cols["shift_from"], cols["shift_to"], cols["engine_rpm"] * RPM,
-                               cols["delta_rpm"] * RPM, cols["mu_cone"], cols["cone_diameter_mm"] * 1e-3,
-                               cols["n_cones"])
-        constant_after = 0.0 if force_fn is None else const_after
+        c = shift_coefficients(params, si["shift_from"], si["shift_to"], si["engine_speed"],
+                               si["speed_deficit"], si["mu_cone"], si["cone_diameter"], si["n_cones"])
+        constant_after = (rise_s if force_fn is None else const_after)
         if force_fn is None:
             f0 = values["fork_force_n"]
-            force_fn = lambda t: f0  # noqa: E731
+            if rise_s > 0.0:      # the ramp, its end a step boundary of the ODE solver
+                force_fn = lambda t: f0 * min(t / rise_s, 1.0)  # noqa: E731
+                breakpoints = [rise_s]
+            else:
+                force_fn = lambda t: f0  # noqa: E731
         res = solve_time_varying(
             force_fn, breakpoints, omega_gear0=c.omega_gear0[0], omega_hub0=c.omega_hub0[0], gap0=c.gap0[0],
             gear_inertia=c.gear_inertia[0], gear_drag_linear=c.gear_drag_linear[0],
@@ -340,7 +339,8 @@ def simulate_shift(shift_from=None, shift_to=None, *, engine_rpm=None, delta_rpm
                        inputs=inputs, params=params,
                        solver=solver_name, time=time, omega_gear=wg, omega_hub=wh, fork_force=ff,
                        friction_area_mm2=None if area is None else float(area) * 1e6,
-                       friction_area_source=params.synchronizer.friction_area_source)
+                       friction_area_source=params.synchronizer.friction_area_source,
+                       force_profile=profile)
 
 
 def _force_range() -> str:
@@ -414,6 +414,28 @@ def _force_table(value):
     return None
 
 
+def _checked_table(times, forces, fractions=False):
+    """A force table's (times [s], forces [N]) checked: at least one point, finite, strictly increasing
+    times, forces in [0, MAX_FORK_FORCE_N] N (``fractions``: forces are fractions [-] >= 0)."""
+    if times.size < 1:
+        raise InputError("fork force table is empty: give at least one (time_s, force_n) point")
+    if not (np.all(np.isfinite(times)) and np.all(np.isfinite(forces))):
+        raise InputError("fork force table contains NaN or infinite values")
+    if np.any(np.diff(times) <= 0):
+        i = int(np.flatnonzero(np.diff(times) <= 0)[0])
+        raise InputError(f"fork force table: times_s must be strictly increasing; point {i + 2} "
+                         f"({_fmt(times[i + 1])} s) follows {_fmt(times[i])} s")
+    bad = (forces < 0) | ((forces > MAX_FORK_FORCE_N) if not fractions else False)
+    if np.any(bad):
+        i = int(np.flatnonzero(bad)[0])
+        if fractions:
+            raise InputError(f"fork force table: fraction {_fmt(forces[i])} at t = {_fmt(times[i])} s is outside "
+                             f"the allowed range >= 0 (a fraction of fork_force_n)")
+        raise InputError(f"fork force table: force {_fmt(forces[i])} N at t = {_fmt(times[i])} s is outside "
+                         f"the allowed range {_force_range()}")
+    return times, forces
+
+
 def _force_input(value, default):
     """Return (force function or None, breakpoints, constant force or None, time after which it is constant).
 
@@ -439,20 +461,7 @@ def _force_input(value, default):
         return fn, [], None, None
     table = _force_table(value)
     if table is not None:
-        times, forces = table
-        if times.size < 1:
-            raise InputError("fork force table is empty: give at least one (time_s, force_n) point")
-        if not (np.all(np.isfinite(times)) and np.all(np.isfinite(forces))):
-            raise InputError("fork force table contains NaN or infinite values")
-        if np.any(np.diff(times) <= 0):
-            i = int(np.flatnonzero(np.diff(times) <= 0)[0])
-            raise InputError(f"fork force table: times_s must be strictly increasing; point {i + 2} "
-                             f"({_fmt(times[i + 1])} s) follows {_fmt(times[i])} s")
-        bad = (forces < 0) | (forces > MAX_FORK_FORCE_N)
-        if bad.any():
-            i = int(np.flatnonzero(bad)[0])
-            raise InputError(f"fork force table: force {_fmt(forces[i])} N at t = {_fmt(times[i])} s is outside "
-                             f"the allowed range {rng}")
+        times, forces = _checked_table(*table)
         return (lambda t: float(np.interp(t, times, forces))), list(times), None, float(times[-1])
     kind = _not_real(value)
     if kind is not None:
@@ -511,7 +520,7 @@ def _numeric(name, arr, messages, n_gears):
     def refuse(i, text, kind=None):
         if messages[i] == "":
             what = f"is {kind}, not a number" if kind else "is not a number"
-            messages[i] = f"{name} = {text} {what}; allowed range {_rule_range(name, n_gears)}"
+            messages[i] = f"{name} = {text} {what}; allowed range {scenario.range_text(name, n_gears)}"
 
     if arr.dtype.kind in "fiu":
         return arr.astype(np.float64)
@@ -540,35 +549,51 @@ def _numeric(name, arr, messages, n_gears):
         refuse(i, _cell(arr[i]))
     for i in np.flatnonzero(blank):
         if messages[i] == "":
-            messages[i] = f"{name} is empty (no value in this row); allowed range {_rule_range(name, n_gears)}"
+            messages[i] = f"{name} is empty (no value in this row); allowed range {scenario.range_text(name, n_gears)}"
     out[blocked] = np.nan
     return out
 
 
-def solve_arrays(cols: dict, *, horizon_s: float, params: ParameterSet, messages=None) -> dict:
+def solve_arrays(cols: dict, *, horizon_s: float, params: ParameterSet, messages=None, force_table=None) -> dict:
     """Solve numeric scenario columns; return result arrays keyed like :data:`OUTPUT_COLUMNS`.
 
-    ``cols`` maps every name of :data:`INPUT_COLUMNS` to a float array of one
-    length. Rows that fail validation get status code 3 (invalid) and their
+    ``cols`` maps names of :data:`INPUT_COLUMNS` to float arrays of one length,
+    in their display units (rpm, N, ms, mm); a name left out takes the
+    parameter set's value (:func:`synchrosim.scenario.defaults`). The columns
+    are validated once and converted to SI once (:mod:`synchrosim.scenario`).
+    Rows that fail validation get status code 3 (invalid) and their
     message in ``messages`` (an object array, filled in place). ``status`` and
     ``reason`` are returned as int8 codes into ``closed_form.STATUS_NAMES`` and
     ``closed_form.REASON_TEXT``.
+
+    ``force_table`` (a :class:`synchrosim.solvers.profiles.ForceTable`, see
+    :func:`solve_batch`) gives every row the same fork-force table; a row
+    whose ``force_rise_ms`` is not 0, or whose scaled table exceeds
+    :data:`MAX_FORK_FORCE_N`, is invalid. Rows with ``force_rise_ms`` > 0 run
+    the batched event solver, the others the closed form.
     """
-    n = len(cols["shift_from"])
+    n = len(cols["shift_from"]) if "shift_from" in cols else len(next(iter(cols.values())))
+    missing = [k for k in INPUT_COLUMNS if k not in cols]
+    if missing:
+        d = scenario.defaults(params)
+        cols = {**cols, **{k: np.full(n, float(d[k])) for k in missing}}
     if messages is None:
         messages = np.full(n, "", dtype=object)
-    invalid = _validate(cols, params, messages)
-    c, raw = _solve_columns(cols, horizon_s, params, invalid)
+    invalid, _ = scenario.validate(cols, params, messages)
+    if force_table is not None:
+        invalid = _check_rows_with_table(cols, force_table, messages, invalid)
+    si = scenario.to_si(cols)                  # the one conversion to SI
+    c, raw = _solve_columns(si, horizon_s, params, invalid, table=force_table)
     t_sync = raw["t_sync"]
     e_dis = energy_dissipated(raw["engine_kinetic_change"], raw["engine_drag_energy"],
                               raw["car_kinetic_change"], raw["car_drag_energy"])
     # per row: A = n_cones pi D_m b_w from the row's geometry, or the set's explicit friction_area
-    area = params.synchronizer.area(cols["n_cones"], cols["cone_diameter_mm"] * 1e-3)
+    area = params.synchronizer.area(si["n_cones"], si["cone_diameter"])
     with np.errstate(divide="ignore", invalid="ignore"):
         denom = np.where(t_sync > 0, t_sync, np.nan) * (np.asarray(area) * 1e6 if area is not None else np.nan)
         sp = e_dis / denom
         cone_sp = raw["cone_friction_energy"] / denom
-    return {
+    res = {
         "status": raw["status"],
         "reason": raw["reason"],
         "t_sync_s": t_sync,
@@ -583,25 +608,96 @@ def solve_arrays(cols: dict, *, horizon_s: float, params: ParameterSet, messages
         "car_drag_energy_j": raw["car_drag_energy"],
         "t_end_s": raw["t_end"],
         "engine_rpm_end": raw["omega_gear_end"] * c.ratio_to / RPM,
-        # constant force: the gear speed is monotone (1-D autonomous ODE), so its minimum is at an end
-        "engine_rpm_min": np.minimum(c.omega_gear0, raw["omega_gear_end"]) * c.ratio_to / RPM + 0.0,
+        # a step: min(start, end) (the gear speed is monotone); a ramp or a table: exact, piece by piece
+        "engine_rpm_min": raw["omega_gear_min"] * c.ratio_to / RPM + 0.0,
         "error": messages,
     }
+    for k, v in res.items():           # -0.0 -> 0.0: no negative zeros in a sweep or batch result
+        if isinstance(v, np.ndarray) and v.dtype.kind == "f":
+            res[k] = v + 0.0
+    return res
 
 
-def solve_batch(cases, *, horizon_s=10.0, params=None):
-    """Solve many constant-force shifts at once; one output row per case.
+def _check_rows_with_table(cols, table, messages, invalid):
+    """Rows that a shared force table makes invalid: a rise time given too, or a scaled force above the bound."""
+    rise = cols["force_rise_ms"]
+    bad = ~invalid & (rise != 0.0)
+    for i in np.flatnonzero(bad):
+        messages[i] = (f"force_rise_ms = {_fmt(rise[i])} ms, and a force table shapes the force of every row: "
+                       f"with a force table force_rise_ms must be 0")
+    invalid = invalid | bad
+    if table.scaled:
+        peak = float(np.max(table.force)) * cols["fork_force_n"]
+        over = ~invalid & (peak > MAX_FORK_FORCE_N)
+        for i in np.flatnonzero(over):
+            messages[i] = (f"fork_force_n = {_fmt(cols['fork_force_n'][i])} N times the force table's largest "
+                           f"fraction {float(np.max(table.force)):g} is {_fmt(peak[i])} N, outside the allowed "
+                           f"range {_force_range()}")
+        invalid = invalid | over
+    return invalid
+
+
+#: Accepted values of ``force_table_scale`` (:func:`solve_batch`, :func:`synchrosim.analyses.sweep.sweep`).
+FORCE_TABLE_SCALES = (None, "fork_force_n")
+
+
+def force_table_from(value, scale=None):
+    """A fork-force table shared by all rows, checked: a
+    :class:`~synchrosim.solvers.profiles.ForceTable`.
+
+    ``value`` is a table in one of :data:`FORCE_TABLE_FORMS` (or a
+    ForceTable). ``scale`` is None (the table's forces are newtons, in
+    [0, 100000] N) or ``"fork_force_n"`` (the table's forces are fractions
+    [-], >= 0, multiplied by each row's ``fork_force_n``).
+    """
+    from .solvers.profiles import ForceTable
+
+    if not (scale is None or (isinstance(scale, str) and scale in FORCE_TABLE_SCALES)):
+        raise InputError(f"force_table_scale = {_show(scale)}; choose None (the table's forces in N) or "
+                         f"'fork_force_n' (the table's forces are fractions [-] of each row's fork_force_n)")
+    if isinstance(value, ForceTable):
+        return ForceTable(value.time_s, value.force, scale if scale is not None else value.scale_by)
+    if callable(value) and not isinstance(value, type):
+        raise InputError("force_table is one table shared by every row; a function of time is taken by "
+                         f"simulate_shift (fork_force_n=...). Accepted forms: {FORCE_TABLE_FORMS}")
+    table = _force_table(value)
+    if table is None:
+        raise InputError(f"force_table = {_show(value)} is not a force table. Accepted forms: {FORCE_TABLE_FORMS}")
+    times, forces = _checked_table(*table, fractions=scale is not None)
+    return ForceTable(times, forces, scale)
+
+
+def solve_batch(cases, *, horizon_s=10.0, params=None, force_table=None, force_table_scale=None):
+    """Solve many shifts at once; one output row per case.
 
     Parameters
     ----------
     cases : pandas.DataFrame or mapping of arrays
         Columns ``shift_from`` and ``shift_to`` (required) and optionally
         ``engine_rpm`` [rpm], ``delta_rpm`` [rpm], ``fork_force_n`` [N],
-        ``mu_cone`` [-], ``cone_diameter_mm`` [mm], ``n_cones`` [-]. A missing
-        column takes the parameter set's value; other columns pass through.
+        ``force_rise_ms`` [ms] (the force rises linearly from 0 to
+        ``fork_force_n`` in that time, then is held; 0 is a step),
+        ``mu_cone`` [-], ``cone_diameter_mm`` [mm], ``n_cones`` [-]: the inputs
+        of :data:`synchrosim.scenario.INPUTS`. A missing column takes the
+        parameter set's value (``force_rise_ms``: 0); other columns pass through.
+        Rows with ``force_rise_ms`` 0 are solved by the exact closed form
+        (identical to a constant force), rows with a rise by the batched event
+        solver (:mod:`synchrosim.solvers.batched`).
     horizon_s : float
         Longest time simulated. [s]
     params : str, path or ParameterSet, optional
+    force_table : table, optional
+        One fork-force table for every row, in one of :data:`FORCE_TABLE_FORMS`
+        (e.g. ``{"time_s": [0, 0.005, 0.02], "force_n": [0, 2500, 1500]}``):
+        linear between its points, held at its first value before the first
+        and at its last value after the last (the closed form then finishes
+        each run exactly). Rows must have ``force_rise_ms`` 0.
+    force_table_scale : {None, "fork_force_n"}
+        None: the table's forces are newtons, and the cases must not have a
+        ``fork_force_n`` column (the table is the force). ``"fork_force_n"``:
+        the table's forces are fractions [-] multiplied by each row's
+        ``fork_force_n`` (e.g. ``force_n`` [0, 1, 1] at [0, 0.01, 1] s ramps
+        every row to its own force in 10 ms).
 
     Returns
     -------
@@ -634,8 +730,18 @@ def solve_batch(cases, *, horizon_s=10.0, params=None):
     if clash:
         raise InputError(f"cases have column(s) {', '.join(clash)}, which the results would overwrite; "
                          f"rename them")
+    table = None
+    if force_table is not None:
+        table = force_table_from(force_table, force_table_scale)
+        if not table.scaled and "fork_force_n" in data:
+            raise InputError("the cases have a fork_force_n column and the force table is in newtons (the table "
+                             "is every row's force): drop the column, or scale the table by it "
+                             "(force_table_scale='fork_force_n'; on the command line --scale-by-force)")
+    elif force_table_scale is not None:
+        raise InputError(f"force_table_scale = {_show(force_table_scale)} scales a force table, and no "
+                         f"force_table is given")
     messages = np.full(n, "", dtype=object)
-    d = _defaults(params)
+    d = scenario.defaults(params)
     cols = {}
     for name in INPUT_COLUMNS:
         if name in data:
@@ -645,7 +751,7 @@ def solve_batch(cases, *, horizon_s=10.0, params=None):
             cols[name] = _numeric(name, arr, messages, params.gearbox.n_gears)
         else:
             cols[name] = np.full(n, float(d[name]))
-    results = solve_arrays(cols, horizon_s=horizon_s, params=params, messages=messages)
+    results = solve_arrays(cols, horizon_s=horizon_s, params=params, messages=messages, force_table=table)
     out = {}
     frame_keys = dict(zip(data, cases.columns)) if isinstance(cases, pd.DataFrame) else {}
     for k, v in data.items():

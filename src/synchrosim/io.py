@@ -28,7 +28,7 @@ from pathlib import Path
 from .errors import InputError
 
 __all__ = ["atomic_path", "atomic_write_text", "atomic_savefig", "atomic_to_csv", "PLOT_FORMATS",
-           "check_plot_path", "check_output_path", "name_max"]
+           "check_plot_path", "check_output_path", "name_max", "file_kind"]
 
 #: File types the plots can be written as.
 PLOT_FORMATS = ("png", "svg", "pdf", "jpg", "jpeg", "eps", "ps", "tif", "tiff", "webp")
@@ -65,7 +65,8 @@ _KINDS = ((stat.S_ISCHR, "character device"), (stat.S_ISBLK, "block device"),
           (stat.S_ISFIFO, "named pipe (FIFO)"), (stat.S_ISSOCK, "socket"))
 
 
-def _kind(mode: int) -> str:
+def file_kind(mode: int) -> str:
+    """What a file that is not a regular file or folder is, from its ``st_mode`` ('named pipe (FIFO)', ...)."""
     for test, name in _KINDS:
         if test(mode):
             return name
@@ -96,7 +97,7 @@ def _resolve(path, example=None):
     if stat.S_ISDIR(st.st_mode):
         raise InputError(f"cannot write '{text}'{via}: it is a folder{hint}")
     if not stat.S_ISREG(st.st_mode):
-        raise InputError(f"cannot write '{text}'{via}: it is a {_kind(st.st_mode)}, not a regular file; "
+        raise InputError(f"cannot write '{text}'{via}: it is a {file_kind(st.st_mode)}, not a regular file; "
                          f"give the name of a regular file")
     return target, st
 
@@ -205,5 +206,11 @@ def atomic_savefig(fig, path, **kwargs) -> None:
 
 
 def atomic_to_csv(frame, path, **kwargs) -> None:
+    """Write ``frame`` as CSV atomically; a float -0.0 is written as 0 (no negative zeros in any output)."""
+    cols = [i for i, dt in enumerate(frame.dtypes) if dt.kind == "f"]
+    if cols:
+        frame = frame.copy()
+        for i in cols:
+            frame.isetitem(i, frame.iloc[:, i] + 0.0)
     with atomic_path(path) as tmp:
         frame.to_csv(tmp, index=False, **kwargs)

@@ -87,7 +87,12 @@ class ShiftResult:
     params : ParameterSet
         The parameter set used.
     solver : str
-        ``closed_form`` or ``ode``.
+        ``closed_form``, ``batched`` (a ramp or a table) or ``ode``.
+    force_profile : dict or None
+        The fork force's profile: ``kind`` (``step``, ``ramp``, ``table`` or
+        ``function``), its values with the units in the keys
+        (``fork_force_n`` [N], ``force_rise_ms`` [ms], ``time_s`` [s],
+        ``force_n`` [N]) and a ``description`` in words.
     """
 
     status: str
@@ -110,6 +115,9 @@ class ShiftResult:
     #: from: "geometry" (n_cones pi D_m b_w) or "explicit" (the set's friction_area).
     friction_area_mm2: Optional[float] = None
     friction_area_source: Optional[str] = None
+    #: The fork force's profile: ``kind`` (step | ramp | table | function), its values with units in
+    #: the keys (``fork_force_n``, ``force_rise_ms``, ``time_s``, ``force_n``) and a ``description``.
+    force_profile: Optional[dict] = field(default=None, repr=False)
 
     @property
     def synced(self) -> bool:
@@ -158,6 +166,7 @@ class ShiftResult:
             "cone_specific_power_w_mm2": num(e.cone_specific_power),
             "friction_area_mm2": num(self.friction_area_mm2),
             "friction_area_source": self.friction_area_source,
+            "force_profile": self.force_profile,
         }
 
     def to_pandas(self):
@@ -178,7 +187,7 @@ class ShiftResult:
         inp = self.inputs
         kind = "upshift" if inp["shift_to"] > inp["shift_from"] else "downshift"
         lines = [f"{kind} {inp['shift_from']} -> {inp['shift_to']}, engine {inp['engine_rpm']:g} rpm, "
-                 f"deficit {inp['delta_rpm']:g} rpm, fork force {_force_text(inp)}",
+                 f"deficit {inp['delta_rpm']:g} rpm, fork force {_force_text(inp, self.force_profile)}",
                  f"parameter set: {getattr(self.params, 'name', '?')}   solver: {self.solver}", ""]
         e = self.energies
 
@@ -241,7 +250,8 @@ class ShiftResult:
         inp = self.inputs
         kind = "Upshift" if inp["shift_to"] > inp["shift_from"] else "Downshift"
         ax.set_title(f"{kind} {inp['shift_from']}\u2192{inp['shift_to']}: {inp['engine_rpm']:g} rpm, "
-                     f"deficit {inp['delta_rpm']:g} rpm, {_force_text(inp)}  [{self.status}]", fontsize=10)
+                     f"deficit {inp['delta_rpm']:g} rpm, {_force_text(inp, self.force_profile, short=True)}  "
+                     f"[{self.status}]", fontsize=10)
         ax.set_xlabel("Time [ms]")
         ax.set_ylabel("Angular velocity [rad/s]")
         ax.grid(True, alpha=0.3)
@@ -255,8 +265,14 @@ class ShiftResult:
         return ax
 
 
-def _force_text(inp) -> str:
+def _force_text(inp, profile=None, short=False) -> str:
     f = inp.get("fork_force_n")
+    kind = (profile or {}).get("kind")
+    if kind == "ramp":
+        return (f"{f:g} N after a {profile['force_rise_ms']:g} ms ramp" if short
+                else profile["description"])
+    if kind == "table" and not short:
+        return profile["description"]
     return f"{f:g} N" if isinstance(f, (int, float)) else "time-varying force"
 
 

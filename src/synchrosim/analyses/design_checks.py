@@ -300,7 +300,13 @@ def design_checks(params=None, *, fork_force_n=None, mu_cone=None, delta_rpm=Non
         cone_e = float(row["cone_friction_energy_j"]) / area_mm2 if row["status"] == "synced" else math.nan
         lit_lo, lit_hi = des.specific_power_literature_low, des.specific_power_literature_high
         sp_max = des.specific_power_max
-        if row["status"] != "synced" or not math.isfinite(sp):
+        if row["status"] == "synced" and float(row["t_sync_s"]) == 0.0:
+            # no speed deficit: synchronized at once, nothing dissipated (Eq. 20 is 0/0)
+            sp, cone_e = 0.0, 0.0
+            status_sp = "PASS"
+            detail = (f"no speed deficit at {w_start / RPM:.0f} rpm: the shift is synchronized at once and "
+                      f"dissipates nothing (0 W/mm^2); {_area_text(syn)}")
+        elif row["status"] != "synced" or not math.isfinite(sp):
             detail = f"the shift does not synchronize ({row['status']}): no specific power"
             status_sp = "FAIL"
         else:
@@ -499,23 +505,24 @@ def scenario_warnings(params=None, *, shift_from=None, shift_to=None, engine_rpm
     >>> scenario_warnings(mu_cone=2.0)[0][:40]
     'self_locking FAILS for these inputs: Eq.'
     """
+    from .. import scenario
+
     params = load_params(params)
-    sc, syn = params.scenario, params.synchronizer
-    a = sc.shift_from if shift_from is None else int(check_scalar("shift_from", shift_from, lo=1, integer=True))
-    b = sc.shift_to if shift_to is None else int(check_scalar("shift_to", shift_to, lo=1, integer=True))
-    rpm = sc.engine_speed / RPM if engine_rpm is None else check_scalar("engine_rpm", engine_rpm, lo=0.0,
-                                                                        lo_open=True, unit="rpm")
+    given = {"shift_from": shift_from, "shift_to": shift_to, "engine_rpm": engine_rpm, "delta_rpm": delta_rpm,
+             "fork_force_n": fork_force_n, "mu_cone": mu_cone, "cone_diameter_mm": cone_diameter_mm,
+             "n_cones": n_cones}
+    given = {k: v for k, v in given.items() if v is not None}
+    values = scenario.check_values({**scenario.defaults(params), **given}, params)   # the schema's ranges
+    si = scenario.to_si(values)
+    a, b = int(values["shift_from"]), int(values["shift_to"])
     changes = {}
-    if mu_cone is not None:
-        changes["mu_cone"] = check_scalar("mu_cone", mu_cone, lo=0.0, lo_open=True)
-    if cone_diameter_mm is not None:
-        changes["cone_diameter"] = check_scalar("cone_diameter_mm", cone_diameter_mm, lo=0.0, lo_open=True,
-                                                unit="mm") * 1e-3
-    if n_cones is not None:
-        changes["n_cones"] = int(check_scalar("n_cones", n_cones, lo=1, hi=8, integer=True))
+    for name in ("mu_cone", "cone_diameter_mm", "n_cones"):   # inputs whose default is a synchronizer key
+        if name in given:
+            i = scenario.get(name)
+            changes[i.default.split(".", 1)[1]] = int(si[i.si_name]) if i.integer else si[i.si_name]
     key = "upshift_engine_speed" if b > a else "downshift_engine_speed"
     try:
-        ps = params.replace(synchronizer=changes, design={key: rpm * RPM})
+        ps = params.replace(synchronizer=changes, design={key: si["engine_speed"]})
     except InputError:
         raise
     except Exception as e:   # a ParameterError of the replaced values: name them as inputs

@@ -4,23 +4,21 @@ from __future__ import annotations
 
 import numpy as np
 
+from .. import scenario
+
 __all__ = ["plot_sweep", "LABELS"]
 
-#: Axis labels with units for sweep inputs and outputs.
+#: Axis labels with units for sweep inputs (from :mod:`synchrosim.scenario`) and outputs.
 LABELS = {
-    "shift_from": "Gear before shift [-]", "shift_to": "Target gear [-]",
-    "engine_rpm": "Engine speed at start of shift [rpm]",
-    "delta_rpm": "Engine speed to synchronize [rpm]", "fork_force_n": "Fork force [N]",
-    "mu_cone": "Cone friction coefficient [-]", "cone_diameter_mm": "Mean cone diameter [mm]",
-    "n_cones": "Number of cones [-]", "t_sync_s": "Synchronization time [ms]",
+    **{i.name: scenario.plot_label(i.name) for i in scenario.INPUTS},
+    "t_sync_s": "Synchronization time [ms]",
     "energy_dissipated_j": "Energy dissipated [J]", "cone_friction_energy_j": "Cone friction energy [J]",
     "fork_loss_energy_j": "Fork loss [J]", "specific_power_w_mm2": "Specific power [W/mm²]",
     "cone_specific_power_w_mm2": "Cone specific power [W/mm²]", "engine_rpm_end": "Engine speed at end [rpm]",
     "t_end_s": "End of run [ms]",
 }
 _SCALE = {"t_sync_s": 1e3, "t_end_s": 1e3}
-_SHORT = {"fork_force_n": ("F", "N"), "delta_rpm": ("Δ", "rpm"), "engine_rpm": ("engine", "rpm"),
-          "mu_cone": ("μ", ""), "cone_diameter_mm": ("D", "mm"), "n_cones": ("cones", "")}
+_SHORT = {i.name: scenario.legend_symbol(i.name) for i in scenario.INPUTS}
 
 
 def _label(ds, name):

@@ -1,7 +1,9 @@
 """Parameter sweeps over any scenario, synchronizer or vehicle parameter.
 
 A sweep varies some inputs over a grid of any dimension and solves every grid
-point with the exact batch solver. Scenario inputs (the batch columns) are
+point as :func:`synchrosim.solve_batch` does: the exact closed form at a step
+to a constant force, the batched event solver for a ramp (``force_rise_ms``,
+which may be an axis) or a force table shared by every point. Scenario inputs (the batch columns) are
 vectorized; a synchronizer or vehicle parameter makes one batch per value.
 Results are an :class:`xarray.Dataset` with the varied inputs as coordinates.
 
@@ -31,19 +33,19 @@ from pathlib import Path
 
 import numpy as np
 
-from ..api import INPUT_COLUMNS, _defaults, solve_arrays
+from .. import scenario
+from ..api import INPUT_COLUMNS, solve_arrays
 from ..errors import InputError, ParameterError, check_scalar, nearest_key
 from ..params import ParameterSet, load_params
 from ..params import schema
-from ..params.sets import _check_range
-from ..params.units import _factor
+from ..params.sets import check_field_range
+from ..params.units import factor
 
 __all__ = ["sweep", "parse_range", "sweep_to_frame", "write_sweep", "checkpoint_for", "memory_needed",
            "RESULT_VARIABLES", "UNITS"]
 
-#: Units of the batch columns when swept.
-UNITS = {"shift_from": "", "shift_to": "", "engine_rpm": "rpm", "delta_rpm": "rpm", "fork_force_n": "N",
-         "mu_cone": "", "cone_diameter_mm": "mm", "n_cones": ""}
+#: Units of the batch columns when swept (the display units of :data:`synchrosim.scenario.INPUTS`).
+UNITS = {i.name: i.unit for i in scenario.INPUTS}
 
 #: Result variables of a sweep and their units.
 RESULT_VARIABLES = {
@@ -85,17 +87,15 @@ def parse_range(text: str, name: str = "value"):
     return values
 
 
-#: Synchronizer keys that are also batch columns: sweeping them sweeps the column.
-_COLUMN_ALIASES = {"mu_cone": "mu_cone", "cone_diameter": "cone_diameter_mm", "n_cones": "n_cones"}
-
-
 def _resolve(name: str):
-    """Return ('column', column name) or ('param', section, key, field) for a varied input."""
-    if name in INPUT_COLUMNS:
-        return ("column", name)
-    key = name.split(".", 1)[1] if name.startswith("synchronizer.") else name
-    if key in _COLUMN_ALIASES:
-        return ("column", _COLUMN_ALIASES[key])
+    """Return ('column', column name) or ('param', section, key, field) for a varied input.
+
+    A scenario input, or a synchronizer key its default is read from (``cone_diameter``,
+    ``synchronizer.mu_cone``), is a column (:func:`synchrosim.scenario.sweep_axis`).
+    """
+    axis = scenario.sweep_axis(name)
+    if axis is not None:
+        return ("column", axis.column)
     if "." in name:
         section, key = name.split(".", 1)
         if section in _PARAM_SECTIONS and key in schema.SECTIONS[section]:
@@ -122,9 +122,9 @@ def _unused_vehicle_keys(vehicle) -> tuple:
 def _param_variant(params: ParameterSet, section: str, key: str, field, value) -> ParameterSet:
     if field.kind not in ("float", "int"):
         raise InputError(f"cannot sweep '{section}.{key}': it is not a number")
-    si = float(value) * (_factor(field.display_unit, field.si_unit) if field.display_unit else 1.0)
+    si = float(value) * (factor(field.display_unit, field.si_unit) if field.display_unit else 1.0)
     try:
-        _check_range(f"{section}.{key}", si, field, f"{value:g} {field.display_unit}".strip())
+        check_field_range(f"{section}.{key}", si, field, f"{value:g} {field.display_unit}".strip())
     except ParameterError as e:
         raise InputError(str(e)) from None
     if field.kind == "int":
@@ -132,9 +132,30 @@ def _param_variant(params: ParameterSet, section: str, key: str, field, value) -
     return params.replace(**{section: {key: si}})
 
 
-def _spec_hash(base, vary, params, horizon_s) -> str:
+def _sweep_table(force_table, scale, base, varied):
+    """The sweep's shared force table (or None), checked against what is fixed and varied."""
+    if force_table is None:
+        if scale is not None:
+            raise InputError(f"force_table_scale = {scale!r} scales a force table, and no force_table is given")
+        return None
+    from ..api import force_table_from
+
+    table = force_table_from(force_table, scale)
+    if not table.scaled and ("fork_force_n" in base or "fork_force_n" in varied):
+        raise InputError("fork_force_n is fixed or varied, and the force table is in newtons (the table is every "
+                         "point's force): leave fork_force_n out, or scale the table by it "
+                         "(force_table_scale='fork_force_n'; on the command line --scale-by-force)")
+    if "force_rise_ms" in varied or base.get("force_rise_ms", 0.0) != 0.0:
+        raise InputError("force_rise_ms is fixed or varied, and a force table shapes the force of every point: "
+                         "give the rise in the table, or sweep force_rise_ms without a table")
+    return table
+
+
+def _spec_hash(base, vary, params, horizon_s, force_table=None) -> str:
     spec = {"format": 2, "base": base, "vary": {k: np.asarray(v).tolist() for k, v in vary.items()},
             "params": repr(params), "horizon_s": horizon_s}
+    if force_table is not None:          # a sweep under another force table is another sweep
+        spec["force_table"] = force_table.spec()
     return hashlib.sha256(json.dumps(spec, sort_keys=True, default=str).encode()).hexdigest()[:16]
 
 
@@ -148,7 +169,7 @@ _BYTES_PER_CHUNK_POINT = 1024
 #: A checkpointed sweep saves what it has solved at least this often. [s]
 _FLUSH_S = 10.0
 #: Batch columns that count things (gears, cones): swept values must be whole.
-_INTEGER_COLUMNS = {"shift_from": "a gear number", "shift_to": "a gear number", "n_cones": "a number of cones"}
+_INTEGER_COLUMNS = {i.name: i.counts for i in scenario.INPUTS if i.integer}
 
 
 def _available_memory():
@@ -208,7 +229,8 @@ def _check_chunk_size(chunk_size) -> int:
     return int(chunk_size)
 
 
-def _check_output(output) -> Path:
+def check_output(output) -> Path:
+    """The sweep output ``output`` as a Path, refused unless it is a writable .nc or .csv file name."""
     from ..io import check_output_path
 
     check_output_path(output, example="sweep.nc")
@@ -291,11 +313,11 @@ class _Checkpoint:
                 f.unlink()
                 self.tell(f"removed the file '{f}' that stood where the checkpoint folder goes")
             else:
-                from ..io import _kind
+                from ..io import file_kind
 
-                what = "file" if f.is_file() or f.is_symlink() else _kind(os.stat(f).st_mode)
+                what = "file" if f.is_file() or f.is_symlink() else file_kind(os.stat(f).st_mode)
                 raise InputError(f"the checkpoint '{f}' is a {what}, not a folder: remove it, or run again "
-                                 f"with --restart (restart=True) to replace it")
+                                 f"with --restart (in Python: sweep(..., restart=True)) to replace it")
         try:
             f.mkdir(parents=True, exist_ok=True)
         except OSError as e:
@@ -488,7 +510,7 @@ def _jobs(done, n_col, chunk_size):
 
 
 def sweep(base=None, vary=None, *, params=None, horizon_s=10.0, progress=None, checkpoint=None,
-          chunk_size=_CHUNK, restart=False, output=None, notes=None):
+          chunk_size=_CHUNK, restart=False, output=None, notes=None, force_table=None, force_table_scale=None):
     """Solve a grid of shifts; return an xarray Dataset labelled by the varied inputs.
 
     Parameters
@@ -499,7 +521,7 @@ def sweep(base=None, vary=None, *, params=None, horizon_s=10.0, progress=None, c
         scenario fills the rest.
     vary : dict
         ``{name: values}``. A name is a batch column (values in its unit:
-        rpm, N, mm) or a synchronizer or vehicle parameter, as ``key`` or
+        rpm, N, ms, mm) or a synchronizer or vehicle parameter, as ``key`` or
         ``section.key`` (values in the unit of the parameter files, e.g.
         ``cone_angle`` in deg). The grid is the Cartesian product, in order.
         Gears (``shift_from``, ``shift_to``) and ``n_cones`` take whole values only.
@@ -526,6 +548,14 @@ def sweep(base=None, vary=None, *, params=None, horizon_s=10.0, progress=None, c
     notes : callable, optional
         Called with each message about the checkpoint (resumed points, damaged
         chunks); by default damage is reported as a warning.
+    force_table, force_table_scale : optional
+        One fork-force table for every grid point, as
+        :func:`synchrosim.solve_batch` takes it: in newtons (then
+        ``fork_force_n`` is neither fixed nor varied), or with
+        ``force_table_scale="fork_force_n"`` fractions [-] of each point's
+        ``fork_force_n``. ``force_rise_ms`` (a ramp, which may be varied
+        without a table) must then stay 0. The table is part of the
+        checkpoint's specification.
 
     Returns
     -------
@@ -557,7 +587,7 @@ def sweep(base=None, vary=None, *, params=None, horizon_s=10.0, progress=None, c
     horizon_s = check_scalar("horizon_s", horizon_s, lo=0.0, lo_open=True, unit="s")
     chunk_size = _check_chunk_size(chunk_size)
     if output is not None:
-        output = _check_output(output)
+        output = check_output(output)
     if not vary:
         raise InputError("vary must name at least one input to sweep, e.g. {'fork_force_n': [0, 1500, 3000]}")
     base = dict(base or {})
@@ -614,8 +644,9 @@ def sweep(base=None, vary=None, *, params=None, horizon_s=10.0, progress=None, c
     col_shape = tuple(values[k].size for k in col_dims)
     n_col = math.prod(col_shape)
     _check_memory(n_total, len(names), min(chunk_size, n_col), output.suffix if output is not None else None)
-    defaults = _defaults(params)
+    defaults = scenario.defaults(params)
     fixed = {k: float(base.get(k, defaults[k])) for k in INPUT_COLUMNS}
+    table = _sweep_table(force_table, force_table_scale, base, cols_seen)
 
     # every parameter value is checked before the work; the variants are made when needed
     for k in par_dims:
@@ -635,7 +666,7 @@ def sweep(base=None, vary=None, *, params=None, horizon_s=10.0, progress=None, c
             cache[v] = ps
         return cache[v]
 
-    spec = _spec_hash(fixed, values, params, horizon_s)
+    spec = _spec_hash(fixed, values, params, horizon_s, table)
     out = {k: np.empty(n_total) for k in RESULT_VARIABLES}
     status = np.empty(n_total, dtype=np.int8)
     done = np.zeros(n_total, dtype=bool)
@@ -675,7 +706,7 @@ def sweep(base=None, vary=None, *, params=None, horizon_s=10.0, progress=None, c
                 cols = {k: np.full(hi - lo, fixed[k]) for k in INPUT_COLUMNS}
                 for d, k in enumerate(col_dims):
                     cols[kinds[k][1]] = values[k][idx[d]]
-                res = solve_arrays(cols, horizon_s=horizon_s, params=variant(v))
+                res = solve_arrays(cols, horizon_s=horizon_s, params=variant(v), force_table=table)
                 for k in RESULT_VARIABLES:
                     out[k][start:stop] = res[k]
                 status[start:stop] = res["status"]
@@ -707,6 +738,7 @@ def sweep(base=None, vary=None, *, params=None, horizon_s=10.0, progress=None, c
             "parameter_set": params.name,
             "horizon_s": float(horizon_s),
             "fixed_inputs": json.dumps({k: fixed[k] for k in INPUT_COLUMNS if k not in cols_seen}),
+            "force_table": json.dumps(table.spec()) if table is not None else "none",
             "n_invalid": int(np.count_nonzero(status == 3)),
             "invalid_examples": "; ".join(m for _, m in sorted(examples)[:5]),
         })
@@ -763,7 +795,7 @@ def write_sweep(ds, path) -> None:
     """
     from ..io import atomic_path, atomic_to_csv
 
-    path = _check_output(path)
+    path = check_output(path)
     if path.suffix == ".nc":
         with atomic_path(path) as tmp:
             ds.to_netcdf(tmp, engine="h5netcdf")

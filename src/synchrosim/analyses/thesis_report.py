@@ -11,6 +11,12 @@ the thesis verbatim. Items that need optional data the set lacks
 ``ring_yield_strength``, ``vehicle.tire_slip_wheel_torque``) are skipped, or
 drawn without the missing part, and listed with the reason in index.html and
 under ``"skipped"`` in summary.json.
+
+Every figure item is three steps (:mod:`synchrosim.report_items`):
+``<item>_data(params)`` computes it (e.g. :func:`fig5_4_data`),
+``draw_<item>(data)`` draws it (:func:`draw_fig5_4`), and the report's writer
+saves both and states the result beside the thesis; other front ends (the
+explorer) call the first two alone.
 """
 
 from __future__ import annotations
@@ -19,39 +25,29 @@ import html
 import json
 import math
 import time
-from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from .. import physics
 from ..api import simulate_shift, solve_batch
-from ..io import atomic_savefig, atomic_to_csv, atomic_write_text
+from ..io import atomic_write_text
 from ..model import RPM, sync_torque_per_force
 from ..params import load_params
-from ..solvers.closed_form import REASON_TEXT, STATUS_NAMES
-from .limits import minimum_engagement_force_at
+from ..report_items import Item, html_table, pyplot, save_figure, write_csv
+from ..status import STATUS_NAMES
+from .design_checks import minimum_engagement_force_at
 from .threshold import threshold_force
 from .sweep import sweep, sweep_to_frame
 
-__all__ = ["reproduce", "Item"]
+__all__ = ["reproduce", "Item", "draw_sweep_curves",
+           "fig5_3_data", "draw_fig5_3", "fig5_4_data", "draw_fig5_4", "fig5_5_data", "draw_fig5_5",
+           "fig5_6_data", "draw_fig5_6", "fig5_7_data", "draw_fig5_7", "fig5_8_data", "draw_fig5_8",
+           "fig5_9_data", "draw_fig5_9", "fig5_10_data", "draw_fig5_10", "fig6_2_data", "draw_fig6_2",
+           "fig6_3_data", "draw_fig6_3", "fig6_6_data", "draw_fig6_6", "table3_data", "table4_data",
+           "case_study_data"]
 
 THESIS = "Antonini 2016"
-
-
-@dataclass
-class Item:
-    """One figure or table of the report."""
-
-    key: str
-    title: str
-    what: str
-    thesis: str
-    ours: str
-    why: str = ""
-    figure: str = ""
-    table_html: str = ""
-    data: list = field(default_factory=list)
 
 
 #: The optional parameters each item needs, as (section, field).
@@ -101,34 +97,15 @@ def _ms(t, fmt="{:.1f} ms"):
     return fmt.format(t * 1e3) if math.isfinite(t) else "no synchronization"
 
 
-def _plt():
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    plt.rcParams.update({"figure.dpi": 110, "axes.grid": True, "grid.alpha": 0.3, "font.size": 9.5})
-    return plt
+_plt = pyplot
+_csv = write_csv
+_table = html_table
 
 
 def _save(fig, out: Path, name: str) -> str:
-    plt = _plt()
-    fig_dir = out / "figures"
-    atomic_savefig(fig, fig_dir / f"{name}.png", dpi=130)
-    atomic_savefig(fig, fig_dir / f"{name}.svg")
-    plt.close(fig)
-    return f"figures/{name}.png"
-
-
-def _csv(frame, out: Path, name: str) -> str:
-    atomic_to_csv(frame, out / "data" / f"{name}.csv")
-    return f"data/{name}.csv"
-
-
-def _table(headers, rows) -> str:
-    head = "".join(f"<th>{html.escape(str(h))}</th>" for h in headers)
-    body = "".join("<tr>" + "".join(f"<td>{html.escape(str(c))}</td>" for c in r) + "</tr>" for r in rows)
-    return f"<table><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>"
+    """Write a figure of the report (PNG and SVG) in the report's style; the one place the writers save."""
+    _plt()
+    return save_figure(fig, out, name)
 
 
 #: Line style of the points where the engine falls below idle before the speeds meet (thesis 7.2).
@@ -198,9 +175,27 @@ def _curves(ds, x, other, ax, scale=1e3, fmt="{:g}", unit="", log=False, below_i
 
 
 # --------------------------------------------------------------------------- items
+#
+# Each item is three steps: ``<item>_data(params)`` computes what it shows, ``draw_<item>(data)`` draws
+# the figure from that data alone, and the writer ``_<item>(ps, out, summary)`` saves the figure and the
+# data, fills the summary and states the result beside the thesis's (an Item for index.html).
 
-def _fig5_3(ps, out, summary):
-    plt = _plt()
+def _require(ps, key, *names):
+    """Refuse to compute item ``key`` on a set that lacks the optional parameters ``names``."""
+    from ..errors import ParameterError
+
+    missing = _missing(ps, *names)
+    if missing:
+        raise ParameterError(f"{key} needs {', '.join(missing)}: the parameter set '{ps.name}' has none")
+
+
+def fig5_3_data(params=None) -> dict:
+    """Fig. 5-3: the engine slowing down by itself from 9000 rpm (Eq. 16), with Table 3's and the printed tau.
+
+    Returns time_s [s], engine_rpm and engine_rpm_printed_tau [rpm] (400 points), asymptote_rad_s
+    [rad/s], time_constant_s [s] and stop_time_from_9000_rpm_s [s].
+    """
+    ps = load_params(params)
     veh = ps.vehicle
     asym, tau = physics.engine_coast_down_constants(veh.engine_inertia, veh.engine_coulomb_drag,
                                                     veh.engine_viscous_drag)
@@ -209,19 +204,34 @@ def _fig5_3(ps, out, summary):
     t = np.linspace(0.0, 1.25 * 2 * t_stop, 400)
     w = physics.engine_coast_down(t, w0, veh.engine_inertia, veh.engine_coulomb_drag, veh.engine_viscous_drag)
     w_printed = np.maximum(-229.45 + (w0 + 229.45) * np.exp(-t / 1.38), 0.0)
+    return {"time_s": t, "engine_rpm": w / RPM, "engine_rpm_printed_tau": w_printed / RPM,
+            "asymptote_rad_s": asym, "time_constant_s": tau, "stop_time_from_9000_rpm_s": t_stop}
+
+
+def draw_fig5_3(data):
+    """The figure of :func:`fig5_3_data`."""
+    plt = _plt()
+    t, tau, t_stop = data["time_s"], data["time_constant_s"], data["stop_time_from_9000_rpm_s"]
     fig, ax = plt.subplots(figsize=(6.5, 4.0), constrained_layout=True)
-    ax.plot(t, w / RPM, label=f"Eq. (16) from Table 3: tau = J_E/c1 = {tau:.3f} s")
-    ax.plot(t, w_printed / RPM, "--", color="0.5", label="Eq. (16) as printed: tau = 1.38 s")
+    ax.plot(t, data["engine_rpm"], label=f"Eq. (16) from Table 3: tau = J_E/c1 = {tau:.3f} s")
+    ax.plot(t, data["engine_rpm_printed_tau"], "--", color="0.5", label="Eq. (16) as printed: tau = 1.38 s")
     ax.axvline(t_stop, color="tab:blue", lw=0.7)
     ax.annotate(f"stops at {t_stop:.2f} s", (t_stop, 300), xytext=(6, 0), textcoords="offset points")
     ax.set_xlabel("Time [s]")
     ax.set_ylabel("Engine speed [rpm]")
     ax.set_title("Fig. 5-3: engine slowing down by itself from 9000 rpm")
     ax.legend()
+    return fig
+
+
+def _fig5_3(ps, out, summary):
     import pandas as pd
 
-    data = _csv(pd.DataFrame({"time_s": t, "engine_rpm": w / RPM, "engine_rpm_printed_tau": w_printed / RPM}),
-                out, "fig5_3")
+    d = fig5_3_data(ps)
+    fig = draw_fig5_3(d)
+    veh = ps.vehicle
+    asym, tau, t_stop = d["asymptote_rad_s"], d["time_constant_s"], d["stop_time_from_9000_rpm_s"]
+    data = _csv(pd.DataFrame({k: d[k] for k in ("time_s", "engine_rpm", "engine_rpm_printed_tau")}), out, "fig5_3")
     summary["engine_coast_down"] = {"asymptote_rad_s": asym, "time_constant_s": tau,
                                     "stop_time_from_9000_rpm_s": t_stop}
     agrees = abs(asym + 229.45) <= 0.005 * 229.45
@@ -236,14 +246,31 @@ def _fig5_3(ps, out, summary):
                 f"{t_stop:.2f} s", why, _save(fig, out, "fig5_3"), data=[data])
 
 
-def _fig5_4(ps, out, summary):
+def fig5_4_data(params=None) -> dict:
+    """Fig. 5-4: the upshift 1->2 from 9000 rpm with a 500 rpm deficit at 1500 N, with traces.
+
+    Returns ``result``, the :class:`~synchrosim.result.ShiftResult`.
+    """
+    ps = load_params(params)
+    return {"result": simulate_shift(1, 2, engine_rpm=9000, delta_rpm=500, fork_force_n=1500, params=ps)}
+
+
+def draw_fig5_4(data):
+    """The figure of :func:`fig5_4_data`: both speed traces, and the thesis's 34 ms."""
     plt = _plt()
-    r = simulate_shift(1, 2, engine_rpm=9000, delta_rpm=500, fork_force_n=1500, params=ps)
+    r = data["result"]
     fig, ax = plt.subplots(figsize=(6.5, 4.0), constrained_layout=True)
     r.plot(ax=ax)
     _thesis_marks(ax, [(34.0, r.omega_hub_end, "thesis: around 34 ms")])
     ax.legend(fontsize=8)
     ax.set_title("Fig. 5-4: upshift 1\u21922, 9000 rpm, 500 rpm deficit, 1500 N")
+    return fig
+
+
+def _fig5_4(ps, out, summary):
+    d = fig5_4_data(ps)
+    r = d["result"]
+    fig = draw_fig5_4(d)
     data = _csv(r.to_pandas(), out, "fig5_4")
     summary["fig5_4"] = {"t_sync_s": _finite_or_none(r.t_sync), "engine_rpm_end": r.engine_rpm_end,
                          "specific_power_w_mm2": _finite_or_none(r.energies.specific_power)}
@@ -275,34 +302,6 @@ def _thesis_marks(ax, marks):
 
 #: A thin leader from a thesis mark to its label, when the label sits away from the lines.
 _MARK_ARROW = dict(arrowstyle="-", color="tab:red", lw=0.7, shrinkB=5)
-
-
-def _grid_item(key, title, what, thesis, ours, why, ds, x, other, out, fmt, unit, log=False, legend_title="",
-               marks=(), below_idle=None, grows=None, styles=None, suffix=None, note=None, legend_outside=False):
-    plt = _plt()
-    fig, ax = plt.subplots(figsize=(8.6 if legend_outside else 6.5, 4.0), constrained_layout=True)
-    keys = _curves(ds, x, other, ax, fmt=fmt, unit=unit, log=log, below_idle=below_idle, grows=grows,
-                   styles=styles, suffix=suffix)
-    _thesis_marks(ax, marks)
-    from .plots import LABELS
-
-    ax.set_xlabel(LABELS[x])
-    ax.set_ylabel("Synchronization time [ms]" + (" (log scale)" if log else ""))
-    ax.set_title(title, fontsize=10)
-    handles, labels = ax.get_legend_handles_labels()
-    handles += keys
-    labels += [k.get_label() for k in keys]
-    if legend_outside:
-        ax.legend(handles, labels, title=legend_title, fontsize=7.5, loc="upper left", bbox_to_anchor=(1.02, 1.0),
-                  borderaxespad=0.0, handlelength=3.2)
-    else:
-        ax.legend(handles, labels, title=legend_title, fontsize=8, ncol=2 if ds.sizes[other] > 5 else 1,
-                  handlelength=3.2 if styles else 2.0)
-    if note:
-        ax.text(0.98, 0.03, note, transform=ax.transAxes, ha="right", va="bottom", fontsize=7.5,
-                bbox=dict(boxstyle="round,pad=0.3", fc="white", ec="0.7", alpha=0.95))
-    data = _csv(sweep_to_frame(ds), out, key)
-    return Item(key, title, what, thesis, ours, why, _save(fig, out, key), data=[data])
 
 
 THRESHOLD_EQUATION = ("F* = -A/B with d(w_g - w_h)/dt at t = 0 = A + B F, A = -tau_D,g(w_g0)/J_g + "
@@ -363,104 +362,241 @@ def _status_names(ds, sel):
     return [STATUS_NAMES[int(c)] for c in codes]
 
 
-def _fig5_5_to_10(ps, out, summary):
-    items = []
-    deltas = np.linspace(0.0, 500.0, 51)
-    forces = np.linspace(0.0, 3000.0, 7)
-    up = {"shift_from": 1, "shift_to": 2, "engine_rpm": 9000.0}
-    down = {"shift_from": 2, "shift_to": 1, "engine_rpm": 2000.0}
+def draw_sweep_curves(ds, x, other, title, fmt, unit, log=False, legend_title="", marks=(), below_idle=None,
+                      grows=None, styles=None, suffix=None, note=None, legend_outside=False):
+    """Synchronization time of the 2-D sweep ``ds`` against ``x``, one curve per value of ``other``.
 
-    ds = sweep(up, {"fork_force_n": forces, "delta_rpm": deltas}, params=ps)
-    t0 = ds["t_sync_s"].sel(fork_force_n=0.0, delta_rpm=500.0).item()
-    t_cs = simulate_shift(1, 2, engine_rpm=9000, delta_rpm=100, fork_force_n=2000, params=ps, traces=False)
-    items.append(_grid_item(
-        "fig5_5", "Fig. 5-5: upshift 1\u21922 from 9000 rpm, varying deficit and fork force",
+    The drawing of Figs. 5-5 to 5-10: ``marks`` are the thesis's values
+    (:func:`_thesis_marks`), ``below_idle``/``grows``/``styles``/``suffix`` as
+    :func:`_curves`, ``note`` a text box in the lower right corner.
+    """
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(8.6 if legend_outside else 6.5, 4.0), constrained_layout=True)
+    keys = _curves(ds, x, other, ax, fmt=fmt, unit=unit, log=log, below_idle=below_idle, grows=grows,
+                   styles=styles, suffix=suffix)
+    _thesis_marks(ax, marks)
+    from .plots import LABELS
+
+    ax.set_xlabel(LABELS[x])
+    ax.set_ylabel("Synchronization time [ms]" + (" (log scale)" if log else ""))
+    ax.set_title(title, fontsize=10)
+    handles, labels = ax.get_legend_handles_labels()
+    handles += keys
+    labels += [k.get_label() for k in keys]
+    if legend_outside:
+        ax.legend(handles, labels, title=legend_title, fontsize=7.5, loc="upper left", bbox_to_anchor=(1.02, 1.0),
+                  borderaxespad=0.0, handlelength=3.2)
+    else:
+        ax.legend(handles, labels, title=legend_title, fontsize=8, ncol=2 if ds.sizes[other] > 5 else 1,
+                  handlelength=3.2 if styles else 2.0)
+    if note:
+        ax.text(0.98, 0.03, note, transform=ax.transAxes, ha="right", va="bottom", fontsize=7.5,
+                bbox=dict(boxstyle="round,pad=0.3", fc="white", ec="0.7", alpha=0.95))
+    return fig
+
+
+def _grid_item(key, title, what, thesis, ours, why, ds, fig, out):
+    """Write a sweep figure and its grid (tidy CSV); the Item beside the thesis."""
+    data = _csv(sweep_to_frame(ds), out, key)
+    return Item(key, title, what, thesis, ours, why, _save(fig, out, key), data=[data])
+
+
+#: The grids of Figs. 5-5 to 5-10: deficits [rpm], fork forces [N] (Figs. 5-5 and 5-6), the two shifts.
+DELTAS_RPM = np.linspace(0.0, 500.0, 51)
+FORCES_N = np.linspace(0.0, 3000.0, 7)
+UPSHIFT = {"shift_from": 1, "shift_to": 2, "engine_rpm": 9000.0}
+DOWNSHIFT = {"shift_from": 2, "shift_to": 1, "engine_rpm": 2000.0}
+FIG5_TITLES = {
+    "fig5_5": "Fig. 5-5: upshift 1\u21922 from 9000 rpm, varying deficit and fork force",
+    "fig5_6": "Fig. 5-6: downshift 2\u21921 from 2000 rpm, varying deficit and fork force",
+    "fig5_7": "Fig. 5-7: downshift 2\u21921 at 1500 N, varying engine speed at the start",
+    "fig5_8": "Fig. 5-8: upshift 1\u21922 at 1500 N, varying mean cone diameter",
+    "fig5_10": "Fig. 5-10: upshift 1\u21922 at 1500 N, varying cone friction coefficient",
+}
+
+
+def _fig5_9_title(d_mm):
+    return f"Fig. 5-9: upshift 1\u21922 at 1500 N, {d_mm:.3g} mm, varying number of cones"
+
+
+def fig5_5_data(params=None) -> dict:
+    """Fig. 5-5: the upshift 1->2 from 9000 rpm over deficit x fork force.
+
+    Returns ``sweep`` (Dataset, dims fork_force_n [N] x delta_rpm [rpm]),
+    ``t_sync_f0_500rpm_s`` [s] (no force, 500 rpm) and ``case_study`` (the
+    ShiftResult of 100 rpm at 2000 N).
+    """
+    ps = load_params(params)
+    ds = sweep(UPSHIFT, {"fork_force_n": FORCES_N, "delta_rpm": DELTAS_RPM}, params=ps)
+    return {"sweep": ds, "t_sync_f0_500rpm_s": ds["t_sync_s"].sel(fork_force_n=0.0, delta_rpm=500.0).item(),
+            "case_study": simulate_shift(1, 2, engine_rpm=9000, delta_rpm=100, fork_force_n=2000, params=ps,
+                                         traces=False)}
+
+
+def draw_fig5_5(data):
+    return draw_sweep_curves(
+        data["sweep"], "delta_rpm", "fork_force_n", FIG5_TITLES["fig5_5"], "{:g}", " N", legend_title="fork force",
+        marks=[(500.0, 34.0, "~34 ms (1500 N)", dict(xytext=(0.97, 0.08), textcoords="axes fraction", ha="right",
+                                                     arrowprops=_MARK_ARROW)),
+               (100.0, 10.0, "< 10 ms (2000 N)", "bound",
+                dict(xytext=(0.24, 0.5), textcoords="axes fraction", arrowprops=_MARK_ARROW))])
+
+
+def _fig5_5(ps, out, summary):
+    d = fig5_5_data(ps)
+    return _grid_item(
+        "fig5_5", FIG5_TITLES["fig5_5"],
         "Synchronization time against the engine speed still to synchronize, one curve per fork force.",
         "The time goes down with increasing force; \u201ceven if the fork force is zero \u2026 the "
         "synchronization is completed naturally\u201d (engine drag). Case study: 100 rpm at 2000 N is "
         "\u201cunder 10 ms\u201d.",
-        f"With F = 0 a 500 rpm deficit: {_ms(t0)}; 100 rpm at 2000 N: {_outcome(t_cs)}.", "Red marks: the values the thesis states (34 ms at 500 rpm and 1500 N, "
-        "Fig. 5-4; under 10 ms at 100 rpm and 2000 N, 6.4).", ds, "delta_rpm", "fork_force_n", out, "{:g}", " N",
-        legend_title="fork force",
-        marks=[(500.0, 34.0, "~34 ms (1500 N)", dict(xytext=(0.97, 0.08), textcoords="axes fraction", ha="right",
-                                                     arrowprops=_MARK_ARROW)),
-               (100.0, 10.0, "< 10 ms (2000 N)", "bound",
-                dict(xytext=(0.24, 0.5), textcoords="axes fraction", arrowprops=_MARK_ARROW))]))
+        f"With F = 0 a 500 rpm deficit: {_ms(d['t_sync_f0_500rpm_s'])}; 100 rpm at 2000 N: "
+        f"{_outcome(d['case_study'])}.",
+        "Red marks: the values the thesis states (34 ms at 500 rpm and 1500 N, "
+        "Fig. 5-4; under 10 ms at 100 rpm and 2000 N, 6.4).", d["sweep"], draw_fig5_5(d), out)
 
-    ds = sweep(down, {"fork_force_n": forces, "delta_rpm": deltas}, params=ps)
+
+def fig5_6_data(params=None) -> dict:
+    """Fig. 5-6: the downshift 2->1 from 2000 rpm over deficit x fork force, with what explains it.
+
+    Returns ``sweep`` (Dataset, dims fork_force_n [N] x delta_rpm [rpm], with
+    engine_rpm_min [rpm] and threshold_force_n [N]); masks ``below_idle`` and
+    ``grows`` (n_forces, n_deficits); ``never`` and ``partly`` (forces [N] that
+    synchronize at no deficit > 0 / at some only); ``never_reasons`` ("status:
+    reason" -> forces); ``t_sync_max_s`` (force -> slowest synchronizing time
+    [s]); ``case_study`` (100 rpm at 2000 N); ``below_threshold`` (100 rpm at
+    1000 N) and its ``below_threshold_force_star_n`` [N]; ``idle_rpm`` [rpm].
+    """
+    ps = load_params(params)
+    deltas, forces = DELTAS_RPM, FORCES_N
+    ds = sweep(DOWNSHIFT, {"fork_force_n": forces, "delta_rpm": deltas}, params=ps)
     never = [f for f in forces if np.all(np.isnan(ds["t_sync_s"].sel(fork_force_n=f).values[1:]))]
     partly = [f for f in forces if f not in never
               and np.any(np.isnan(ds["t_sync_s"].sel(fork_force_n=f).values[1:]))]
-    t_cs2 = simulate_shift(2, 1, engine_rpm=2000, delta_rpm=100, fork_force_n=2000, params=ps, traces=False)
+    by_reason = {}
+    for f in never:
+        # why: the sweep's status at every deficit, and simulate_shift's reason at the largest one
+        r = simulate_shift(2, 1, engine_rpm=2000, delta_rpm=float(deltas[-1]), fork_force_n=float(f),
+                           params=ps, traces=False)
+        status = "/".join(_status_names(ds, {"fork_force_n": f, "delta_rpm": deltas[1:]}))
+        by_reason.setdefault(f"{status}: {r.reason}", []).append(f)
+    t_max = {f: np.nanmax(ds["t_sync_s"].sel(fork_force_n=f).values) for f in forces if f not in never}
+    ds, ex = _downshift_extras(ds, DOWNSHIFT, "delta_rpm", "fork_force_n", ps)
+    return {"sweep": ds, "below_idle": ex["below_idle"], "grows": ex["grows"], "never": never, "partly": partly,
+            "never_reasons": by_reason, "t_sync_max_s": t_max,
+            "case_study": simulate_shift(2, 1, engine_rpm=2000, delta_rpm=100, fork_force_n=2000, params=ps,
+                                         traces=False),
+            "below_threshold": simulate_shift(2, 1, engine_rpm=2000, delta_rpm=100, fork_force_n=1000, params=ps,
+                                              traces=False),
+            "below_threshold_force_star_n": float(threshold_force(2, 1, engine_rpm=2000.0, delta_rpm=100.0,
+                                                                  params=ps)),
+            "idle_rpm": ps.vehicle.engine_idle_speed / RPM}
+
+
+def draw_fig5_6(data):
+    ds, idle_rpm = data["sweep"], data["idle_rpm"]
+    f_star = ds["threshold_force_n"].values[0]          # F* does not depend on the force: one row
+    hi_f = float(np.max(f_star))
+    deltas = ds["delta_rpm"].values
+    note6 = (f"threshold F* (torque balance at t = 0): {hi_f:.0f} N at \u0394 \u2192 0,\n"
+             f"{f_star[-1]:.0f} N at \u0394 = {deltas[-1]:g} rpm; below it the gap first grows\n"
+             f"idle speed {idle_rpm:.0f} rpm (assumed)")
+    return draw_sweep_curves(
+        ds, "delta_rpm", "fork_force_n", FIG5_TITLES["fig5_6"], "{:g}", " N", log=True, legend_title="fork force",
+        marks=[(100.0, 50.0, "< 50 ms (2000 N)", "bound",
+                dict(xytext=(0.04, 0.62), textcoords="axes fraction", va="bottom", arrowprops=_MARK_ARROW))],
+        below_idle=data["below_idle"], grows=data["grows"], note=note6, legend_outside=True)
+
+
+def _fig5_6(ps, out, summary):
+    d = fig5_6_data(ps)
+    ds, never, partly, idle_rpm = d["sweep"], d["never"], d["partly"], d["idle_rpm"]
+    forces, deltas = ds["fork_force_n"].values, ds["delta_rpm"].values
     parts = []
     if never:
-        # why: the sweep's status at every deficit, and simulate_shift's reason at the largest one
-        by_reason = {}
-        for f in never:
-            r = simulate_shift(2, 1, engine_rpm=2000, delta_rpm=float(deltas[-1]), fork_force_n=float(f),
-                               params=ps, traces=False)
-            status = "/".join(_status_names(ds, {"fork_force_n": f, "delta_rpm": deltas[1:]}))
-            by_reason.setdefault(f"{status}: {r.reason}", []).append(f)
         parts.append("; ".join(f"forces {', '.join(f'{f:g}' for f in fs)} N never synchronize ({why})"
-                               for why, fs in by_reason.items()))
+                               for why, fs in d["never_reasons"].items()))
     else:
         parts.append("every force synchronizes at some deficit")
     if partly:
         parts.append(f"forces {', '.join(f'{f:g}' for f in partly)} N synchronize at some deficits only")
-    syncing = [f for f in forces if f not in never]
-    if syncing:
-        t_max = {f: np.nanmax(ds["t_sync_s"].sel(fork_force_n=f).values) for f in syncing}
+    t_max = d["t_sync_max_s"]
+    if t_max:
         slow = max(t_max, key=t_max.get)
         parts.append(f"the slowest synchronizing curve, {slow:g} N, takes up to {t_max[slow]:.3g} s")
-    parts.append(f"100 rpm at 2000 N: {_outcome(t_cs2)}")
-    ds, ex = _downshift_extras(ds, down, "delta_rpm", "fork_force_n", ps)
-    idle_rpm = ps.vehicle.engine_idle_speed / RPM
-    f_star = ds["threshold_force_n"].values[0]          # F* does not depend on the force: one row
+    parts.append(f"100 rpm at 2000 N: {_outcome(d['case_study'])}")
+    f_star = ds["threshold_force_n"].values[0]
     lo_f, hi_f = float(np.min(f_star)), float(np.max(f_star))
     parts.append(f"the threshold force below which the speed gap first grows is F* = {lo_f:.0f}-{hi_f:.0f} N "
                  f"({hi_f:.0f} N as the deficit goes to 0, {f_star[-1]:.0f} N at {deltas[-1]:g} rpm)")
-    idle_forces = [f for i, f in enumerate(forces) if ex["below_idle"][i].any()]
+    idle_forces = [f for i, f in enumerate(forces) if d["below_idle"][i].any()]
     for f in idle_forces:
         i = list(forces).index(f)
-        m = ex["below_idle"][i]
+        m = d["below_idle"][i]
         rpm = ds["engine_rpm_min"].values[i][m]
         parts.append(f"{f:g} N synchronizes only after the engine has fallen to {rpm.min():.0f}-{rpm.max():.0f} rpm, "
                      f"below its {idle_rpm:.0f} rpm idle speed: {IDLE_LABEL} (dashed)")
-    r_ex = simulate_shift(2, 1, engine_rpm=2000, delta_rpm=100, fork_force_n=1000, params=ps, traces=False)
+    r_ex = d["below_threshold"]
     summary["threshold_force"] = {
         "equation": THRESHOLD_EQUATION,
-        "fig5_6": {"shift_from": 2, "shift_to": 1, "engine_rpm": 2000.0, "delta_rpm": [float(d) for d in deltas],
+        "fig5_6": {"shift_from": 2, "shift_to": 1, "engine_rpm": 2000.0, "delta_rpm": [float(v) for v in deltas],
                    "threshold_force_n": [float(f) for f in f_star]},
     }
     summary["engine_idle_rpm"] = idle_rpm
     summary["downshift_below_threshold"] = {
         "shift_from": 2, "shift_to": 1, "engine_rpm": 2000.0, "delta_rpm": 100.0, "fork_force_n": 1000.0,
-        "threshold_force_n": float(threshold_force(2, 1, engine_rpm=2000.0, delta_rpm=100.0, params=ps)),
+        "threshold_force_n": d["below_threshold_force_star_n"],
         "status": r_ex.status, "t_sync_s": _finite_or_none(r_ex.t_sync if r_ex.t_sync is not None else math.nan),
         "engine_rpm_min": r_ex.engine_rpm_min, "engine_below_idle": r_ex.engine_below_idle}
     summary["fig5_6_below_idle_forces_n"] = [float(f) for f in idle_forces]
     ours6 = "; ".join(parts) + "."
     ours6 = ours6[0].upper() + ours6[1:]
-    note6 = (f"threshold F* (torque balance at t = 0): {hi_f:.0f} N at \u0394 \u2192 0,\n"
-             f"{f_star[-1]:.0f} N at \u0394 = {deltas[-1]:g} rpm; below it the gap first grows\n"
-             f"idle speed {idle_rpm:.0f} rpm (assumed)")
-    items.append(_grid_item(
-        "fig5_6", "Fig. 5-6: downshift 2\u21921 from 2000 rpm, varying deficit and fork force",
+    return _grid_item(
+        "fig5_6", FIG5_TITLES["fig5_6"],
         "As Fig. 5-5 for the downshift; the engine must be accelerated against its drag.",
         "Much more braking power is needed than in an upshift; below a force threshold the shift does not "
         "synchronize. Case study: 100 rpm at 2000 N is \u201cunder 50 ms\u201d.",
         ours6,
         "Log time axis, so that the slowest curve fits. Red mark: the thesis's bound (6.4). "
-        + _THRESHOLD_WHY.format(idle=idle_rpm), ds, "delta_rpm",
-        "fork_force_n", out, "{:g}", " N", log=True, legend_title="fork force",
-        marks=[(100.0, 50.0, "< 50 ms (2000 N)", "bound",
-                dict(xytext=(0.04, 0.62), textcoords="axes fraction", va="bottom", arrowprops=_MARK_ARROW))],
-        below_idle=ex["below_idle"], grows=ex["grows"],
-        note=note6, legend_outside=True))
+        + _THRESHOLD_WHY.format(idle=idle_rpm), ds, draw_fig5_6(d), out)
 
-    ds = sweep({"shift_from": 2, "shift_to": 1, "fork_force_n": 1500.0},
-               {"engine_rpm": np.arange(1000.0, 4001.0, 500.0), "delta_rpm": deltas}, params=ps)
-    holds, bad, n = _ordering(ds, "engine_rpm", increasing=True)
+
+FIG5_7_FIXED = {"shift_from": 2, "shift_to": 1, "fork_force_n": 1500.0}
+
+
+def fig5_7_data(params=None) -> dict:
+    """Fig. 5-7: the downshift 2->1 at 1500 N over starting engine speed x deficit.
+
+    Returns ``sweep`` (dims engine_rpm [rpm] x delta_rpm [rpm], with
+    engine_rpm_min and threshold_force_n), masks ``below_idle`` and ``grows``,
+    ``ordering`` ((holds, violations, compared): every curve above the one for
+    a lower starting speed) and ``idle_rpm`` [rpm].
+    """
+    ps = load_params(params)
+    ds = sweep(FIG5_7_FIXED, {"engine_rpm": np.arange(1000.0, 4001.0, 500.0), "delta_rpm": DELTAS_RPM}, params=ps)
+    ordering = _ordering(ds, "engine_rpm", increasing=True)
+    ds, ex = _downshift_extras(ds, FIG5_7_FIXED, "delta_rpm", "engine_rpm", ps)
+    return {"sweep": ds, "below_idle": ex["below_idle"], "grows": ex["grows"], "ordering": ordering,
+            "idle_rpm": ps.vehicle.engine_idle_speed / RPM}
+
+
+def draw_fig5_7(data):
+    ds, idle_rpm = data["sweep"], data["idle_rpm"]
+    suffix7 = {v: f", F* {row.min():.0f}-{row.max():.0f} N"
+               for v, row in zip(ds["engine_rpm"].values, ds["threshold_force_n"].values)}
+    note7 = ("F = 1500 N; F* = threshold force (torque balance at t = 0),\n"
+             "given per curve in the legend; below it the gap first grows\n"
+             f"idle speed {idle_rpm:.0f} rpm (assumed)")
+    return draw_sweep_curves(
+        ds, "delta_rpm", "engine_rpm", FIG5_TITLES["fig5_7"], "{:g}", " rpm", log=True,
+        legend_title="engine speed at start", below_idle=data["below_idle"], grows=data["grows"], suffix=suffix7,
+        note=note7, legend_outside=True)
+
+
+def _fig5_7(ps, out, summary):
+    d = fig5_7_data(ps)
+    ds, idle_rpm, ex = d["sweep"], d["idle_rpm"], d
+    holds, bad, n = d["ordering"]
     summary["fig5_7_time_increases_with_engine_speed"] = bool(holds)
     if holds:
         ours7 = (f"Reproduced: every curve lies above the one for a lower starting speed ({n} point pairs "
@@ -471,13 +607,12 @@ def _fig5_5_to_10(ps, out, summary):
         ours7 = ("Not reproduced: the curve does not lie above the one for the next lower starting speed at "
                  + "; ".join(f"{w} deficits ({hi:g} vs {lo:g} rpm)" for lo, hi, w in bad)
                  + f", of {n} point pairs compared.")
-    fixed7 = {"shift_from": 2, "shift_to": 1, "fork_force_n": 1500.0}
-    ds, ex = _downshift_extras(ds, fixed7, "delta_rpm", "engine_rpm", ps)
     f_star7 = ds["threshold_force_n"].values
     speeds7 = ds["engine_rpm"].values
     summary["threshold_force"]["fig5_7"] = {
         "shift_from": 2, "shift_to": 1, "fork_force_n": 1500.0, "engine_rpm": [float(v) for v in speeds7],
-        "delta_rpm": [float(d) for d in deltas], "threshold_force_n": [[float(f) for f in row] for row in f_star7]}
+        "delta_rpm": [float(v) for v in ds["delta_rpm"].values],
+        "threshold_force_n": [[float(f) for f in row] for row in f_star7]}
     grows7 = [(v, ds["delta_rpm"].values[ex["grows"][i]]) for i, v in enumerate(speeds7) if ex["grows"][i].any()]
     idle7 = [v for i, v in enumerate(speeds7) if ex["below_idle"][i][1:].any()]
     summary["fig5_7_below_idle_engine_rpm"] = [float(v) for v in idle7]
@@ -485,58 +620,108 @@ def _fig5_5_to_10(ps, out, summary):
               f"{f_star7.max():.0f} N")
     if grows7:
         ours7 += "; 1500 N is below it " + "; ".join(
-            f"from {v:g} rpm at deficits {d.min():g}-{d.max():g} rpm (circles: the gap first grows)" for v, d in grows7)
+            f"from {v:g} rpm at deficits {g.min():g}-{g.max():g} rpm (circles: the gap first grows)" for v, g in grows7)
     else:
         ours7 += "; 1500 N is above it everywhere (the gap closes from the start)"
     ours7 += ("; " + ", ".join(f"{v:g}" for v in idle7) + f" rpm: {IDLE_LABEL}." if idle7 else
               f"; the engine stays above its {idle_rpm:.0f} rpm idle speed on every curve.")
-    suffix7 = {v: f", F* {row.min():.0f}-{row.max():.0f} N" for v, row in zip(speeds7, f_star7)}
-    note7 = ("F = 1500 N; F* = threshold force (torque balance at t = 0),\n"
-             "given per curve in the legend; below it the gap first grows\n"
-             f"idle speed {idle_rpm:.0f} rpm (assumed)")
-    items.append(_grid_item(
-        "fig5_7", "Fig. 5-7: downshift 2\u21921 at 1500 N, varying engine speed at the start",
+    return _grid_item(
+        "fig5_7", FIG5_TITLES["fig5_7"],
         "Synchronization time against deficit, one curve per engine speed at the start of the shift.",
         "\u201cThe time goes up with increasing starting engine speed due to drag.\u201d",
         ours7,
         "The thesis does not list its starting speeds; 1000-4000 rpm are drawn. "
-        + _THRESHOLD_WHY.format(idle=idle_rpm), ds, "delta_rpm", "engine_rpm",
-        out, "{:g}", " rpm", log=True, legend_title="engine speed at start", below_idle=ex["below_idle"],
-        grows=ex["grows"], suffix=suffix7, note=note7, legend_outside=True))
+        + _THRESHOLD_WHY.format(idle=idle_rpm), ds, draw_fig5_7(d), out)
 
-    ds = sweep(dict(up, fork_force_n=1500.0), {"cone_diameter_mm": np.arange(60.0, 101.0, 10.0),
-                                                "delta_rpm": deltas}, params=ps)
+
+def fig5_8_data(params=None) -> dict:
+    """Fig. 5-8: the upshift 1->2 at 1500 N over mean cone diameter (60-100 mm) x deficit.
+
+    Returns ``sweep`` and ``time_reduction_pct`` (60 -> 100 mm, per deficit > 0) [%].
+    """
+    ps = load_params(params)
+    ds = sweep(dict(UPSHIFT, fork_force_n=1500.0), {"cone_diameter_mm": np.arange(60.0, 101.0, 10.0),
+                                                     "delta_rpm": DELTAS_RPM}, params=ps)
     t60 = ds["t_sync_s"].sel(cone_diameter_mm=60.0).values[1:]
     t100 = ds["t_sync_s"].sel(cone_diameter_mm=100.0).values[1:]
-    red = (1.0 - t100 / t60) * 100.0
+    return {"sweep": ds, "time_reduction_pct": (1.0 - t100 / t60) * 100.0}
+
+
+def draw_fig5_8(data):
+    return draw_sweep_curves(data["sweep"], "delta_rpm", "cone_diameter_mm", FIG5_TITLES["fig5_8"], "{:g}", " mm",
+                             legend_title="cone diameter")
+
+
+def _fig5_8(ps, out, summary):
+    d = fig5_8_data(ps)
+    red = d["time_reduction_pct"]
     summary["cone_diameter_60_to_100_time_reduction_pct"] = float(red[-1])
     summary["cone_diameter_60_to_100_time_reduction_range_pct"] = [float(red.min()), float(red.max())]
-    items.append(_grid_item(
-        "fig5_8", "Fig. 5-8: upshift 1\u21922 at 1500 N, varying mean cone diameter",
+    return _grid_item(
+        "fig5_8", FIG5_TITLES["fig5_8"],
         "Synchronization time against deficit, one curve per mean cone diameter.",
         "\u201cBy increasing the mean cone diameter from 60 mm to 100 mm, the synchronization time is reduced "
         "by 23 % for any starting engine speed difference.\u201d",
         f"60 \u2192 100 mm cuts the time by {red.min():.1f}-{red.max():.1f} % over 10-500 rpm.",
-        f"The thesis reads its 23 % off the figure; the model gives {red.min():.1f}-{red.max():.1f} %.", ds, "delta_rpm",
-        "cone_diameter_mm", out, "{:g}", " mm", legend_title="cone diameter"))
+        f"The thesis reads its 23 % off the figure; the model gives {red.min():.1f}-{red.max():.1f} %.", d["sweep"],
+        draw_fig5_8(d), out)
 
-    ds = sweep(dict(up, fork_force_n=1500.0), {"n_cones": np.arange(1.0, 5.0), "delta_rpm": deltas}, params=ps)
-    d_mm = ps.synchronizer.cone_diameter * 1e3
-    t1 = ds["t_sync_s"].sel(n_cones=1.0, delta_rpm=500.0).item()
-    t4 = ds["t_sync_s"].sel(n_cones=4.0, delta_rpm=500.0).item()
-    items.append(_grid_item(
-        "fig5_9", f"Fig. 5-9: upshift 1\u21922 at 1500 N, {d_mm:.3g} mm, varying number of cones",
+
+def fig5_9_data(params=None) -> dict:
+    """Fig. 5-9: the upshift 1->2 at 1500 N over the number of cones (1-4) x deficit.
+
+    Returns ``sweep``, ``cone_diameter_mm`` [mm] and the times at 500 rpm with one and four cones [s].
+    """
+    ps = load_params(params)
+    ds = sweep(dict(UPSHIFT, fork_force_n=1500.0), {"n_cones": np.arange(1.0, 5.0), "delta_rpm": DELTAS_RPM},
+               params=ps)
+    return {"sweep": ds, "cone_diameter_mm": ps.synchronizer.cone_diameter * 1e3,
+            "t_sync_1_cone_500rpm_s": ds["t_sync_s"].sel(n_cones=1.0, delta_rpm=500.0).item(),
+            "t_sync_4_cones_500rpm_s": ds["t_sync_s"].sel(n_cones=4.0, delta_rpm=500.0).item()}
+
+
+def draw_fig5_9(data):
+    return draw_sweep_curves(data["sweep"], "delta_rpm", "n_cones", _fig5_9_title(data["cone_diameter_mm"]), "{:g}",
+                             " cone(s)", legend_title="cones")
+
+
+def _fig5_9(ps, out, summary):
+    d = fig5_9_data(ps)
+    return _grid_item(
+        "fig5_9", _fig5_9_title(d["cone_diameter_mm"]),
         "Synchronization time against deficit, one curve per number of friction cones.",
         "\u201cThe number of friction cones greatly affects the performance of the synchronizer.\u201d",
-        f"At 500 rpm: {_ms(t1)} with one cone, {_ms(t4)} with four.", "", ds, "delta_rpm",
-        "n_cones", out, "{:g}", " cone(s)", legend_title="cones"))
+        f"At 500 rpm: {_ms(d['t_sync_1_cone_500rpm_s'])} with one cone, {_ms(d['t_sync_4_cones_500rpm_s'])} "
+        "with four.", "", d["sweep"], draw_fig5_9(d), out)
 
-    ds = sweep(dict(up, fork_force_n=1500.0), {"mu_cone": np.round(np.arange(0.06, 0.141, 0.02), 2),
-                                                "delta_rpm": deltas}, params=ps)
-    holds, bad, n = _ordering(ds, "mu_cone", increasing=False)
+
+def fig5_10_data(params=None) -> dict:
+    """Fig. 5-10: the upshift 1->2 at 1500 N over the cone friction coefficient (0.06-0.14) x deficit.
+
+    Returns ``sweep``, ``ordering`` (every curve below the one for a lower mu),
+    ``tan_cone_angle`` [-], ``cone_angle_deg`` [deg] and ``self_locking`` (the
+    mu >= tan alpha, Eq. 5).
+    """
+    ps = load_params(params)
+    ds = sweep(dict(UPSHIFT, fork_force_n=1500.0), {"mu_cone": np.round(np.arange(0.06, 0.141, 0.02), 2),
+                                                     "delta_rpm": DELTAS_RPM}, params=ps)
     tan_a = math.tan(ps.synchronizer.cone_angle)
-    angle = math.degrees(ps.synchronizer.cone_angle)
-    over = [m for m in ds["mu_cone"].values if m >= tan_a]     # Eq. 5 fails: the cone self-locks
+    return {"sweep": ds, "ordering": _ordering(ds, "mu_cone", increasing=False), "tan_cone_angle": tan_a,
+            "cone_angle_deg": math.degrees(ps.synchronizer.cone_angle),
+            "self_locking": [m for m in ds["mu_cone"].values if m >= tan_a]}    # Eq. 5 fails: the cone self-locks
+
+
+def draw_fig5_10(data):
+    tan_a, angle = data["tan_cone_angle"], data["cone_angle_deg"]
+    return draw_sweep_curves(data["sweep"], "delta_rpm", "mu_cone", FIG5_TITLES["fig5_10"], "{:.2f}", "",
+                             legend_title=f"mu_cone (tan {angle:g}\u00b0 = {tan_a:.4f})",
+                             styles={m: SELF_LOCKING_STYLE for m in data["self_locking"]})
+
+
+def _fig5_10(ps, out, summary):
+    d = fig5_10_data(ps)
+    holds, bad, n = d["ordering"]
+    tan_a, angle, over = d["tan_cone_angle"], d["cone_angle_deg"], d["self_locking"]
     ours10 = ("Reproduced: every curve lies below the one for a lower mu (see data)" if holds else
               "Not reproduced: " + "; ".join(f"mu = {hi:.2f} is not faster than {lo:.2f} at {w} deficits"
                                              for lo, hi, w in bad) if n else
@@ -550,33 +735,46 @@ def _fig5_5_to_10(ps, out, summary):
     crosses = 0.08 <= tan_a < 0.12
     why10 = (f"The thesis's own range mu = 0.10 \u00b1 0.02 {'crosses' if crosses else 'does not cross'} the "
              f"self-locking limit tan({angle:g} deg) = {tan_a:.4f}.")
-    items.append(_grid_item(
-        "fig5_10", "Fig. 5-10: upshift 1\u21922 at 1500 N, varying cone friction coefficient",
+    return _grid_item(
+        "fig5_10", FIG5_TITLES["fig5_10"],
         "Synchronization time against deficit, one curve per cone friction coefficient.",
         "\u201cThe synchronization time increases with decreasing cone coefficient of friction.\u201d",
-        ours10, why10,
-        ds, "delta_rpm", "mu_cone", out, "{:.2f}", "", legend_title=f"mu_cone (tan {angle:g}\u00b0 = {tan_a:.4f})",
-        styles={m: SELF_LOCKING_STYLE for m in over}))
-    return items
+        ours10, why10, d["sweep"], draw_fig5_10(d), out)
 
 
-def _fig6_2(ps, out, summary):
-    title = "Fig. 6-2: ring stress and yield"
-    missing = _missing(ps, "ring_stress_per_force", "ring_yield_strength")
-    if missing:
-        _skip(summary, "fig6_2", title, missing, "the whole item")
-        return []
-    plt = _plt()
+def _fig5_5_to_10(ps, out, summary):
+    return [writer(ps, out, summary) for writer in (_fig5_5, _fig5_6, _fig5_7, _fig5_8, _fig5_9, _fig5_10)]
+
+
+FIG6_2_TITLE = "Fig. 6-2: ring stress and yield"
+
+
+def fig6_2_data(params=None) -> dict:
+    """Fig. 6-2: the maximum blocker-ring stress (FEA, linear) against fork force, and the force at yield.
+
+    Needs synchronizer.ring_stress_per_force and ring_yield_strength. Returns
+    fork_force_n [N] and max_stress_mpa [MPa] (0-20 kN), stress_at_1500_n_mpa
+    [MPa], yield_force_n [N], yield_strength_mpa [MPa] and
+    sync_torque_per_force_nm_per_n [N m/N].
+    """
+    ps = load_params(params)
+    _require(ps, "fig6_2", "ring_stress_per_force", "ring_yield_strength")
     syn = ps.synchronizer
-    per_n = float(sync_torque_per_force(ps))
-    f_yield = float(physics.ring_yield_force(syn.ring_yield_strength, syn.ring_stress_per_force))
     forces = np.linspace(0.0, 20000.0, 201)
-    stress = physics.ring_stress(forces, syn.ring_stress_per_force) / 1e6
+    return {"fork_force_n": forces, "max_stress_mpa": physics.ring_stress(forces, syn.ring_stress_per_force) / 1e6,
+            "stress_at_1500_n_mpa": float(physics.ring_stress(1500.0, syn.ring_stress_per_force)) / 1e6,
+            "yield_force_n": float(physics.ring_yield_force(syn.ring_yield_strength, syn.ring_stress_per_force)),
+            "yield_strength_mpa": syn.ring_yield_strength / 1e6,
+            "sync_torque_per_force_nm_per_n": float(sync_torque_per_force(ps))}
+
+
+def draw_fig6_2(data):
+    plt = _plt()
+    f_yield = data["yield_force_n"]
     fig, ax = plt.subplots(figsize=(6.5, 4.0), constrained_layout=True)
-    s15 = float(physics.ring_stress(1500.0, syn.ring_stress_per_force)) / 1e6
-    ax.plot(forces / 1e3, stress, label="FEA max. von Mises stress (linear)")
-    ax.axhline(syn.ring_yield_strength / 1e6, color="tab:red", ls="--",
-               label=f"yield strength {syn.ring_yield_strength / 1e6:g} MPa")
+    ax.plot(data["fork_force_n"] / 1e3, data["max_stress_mpa"], label="FEA max. von Mises stress (linear)")
+    ax.axhline(data["yield_strength_mpa"], color="tab:red", ls="--",
+               label=f"yield strength {data['yield_strength_mpa']:g} MPa")
     # labels sit where no line runs: below-right of the rising stress line, left of the yield force
     _thesis_marks(ax, [(1.5, 33.69, "33.69 MPa at 1.5 kN", dict(xytext=(10, -4), va="top")),
                        (17.8, 400.0, "yield ~17.8 kN", dict(xytext=(-10, 8), ha="right", va="bottom"))])
@@ -589,9 +787,22 @@ def _fig6_2(ps, out, summary):
     ax.set_title("Fig. 6-2: maximum ring stress against fork force")
     # in the empty corner below the stress line, left of the yield force
     ax.legend(loc="lower right", fontsize=8, bbox_to_anchor=(0.84, 0.01))
+    return fig
+
+
+def _fig6_2(ps, out, summary):
+    title = FIG6_2_TITLE
+    missing = _missing(ps, "ring_stress_per_force", "ring_yield_strength")
+    if missing:
+        _skip(summary, "fig6_2", title, missing, "the whole item")
+        return []
     import pandas as pd
 
-    data = _csv(pd.DataFrame({"fork_force_n": forces, "max_stress_mpa": stress}), out, "fig6_2")
+    d = fig6_2_data(ps)
+    fig = draw_fig6_2(d)
+    per_n, f_yield, s15 = d["sync_torque_per_force_nm_per_n"], d["yield_force_n"], d["stress_at_1500_n_mpa"]
+    data = _csv(pd.DataFrame({"fork_force_n": d["fork_force_n"], "max_stress_mpa": d["max_stress_mpa"]}), out,
+                "fig6_2")
     summary["ring_yield"] = {"fork_force_n": f_yield, "sync_torque_nm": f_yield * per_n}
     return Item("fig6_2", title, "Maximum blocker-ring stress (FEA) against fork force.",
                 "33.69 MPa at 1500 N; \u201cthe material would not yield unless the force is around 17,800 N\u201d, "
@@ -602,8 +813,58 @@ def _fig6_2(ps, out, summary):
                 _save(fig, out, "fig6_2"), data=[data])
 
 
+FIG6_3_TITLE = "Fig. 6-3: critical torques"
+
+
+def fig6_3_data(params=None) -> dict:
+    """Fig. 6-3: synchronization time against synchronization torque (upshift 1->2, 9000 rpm, 500 rpm deficit).
+
+    Returns ``batch`` (the solve_batch frame over 250 N-20 kN), sync_torque_nm
+    [N m] per row, sync_torque_per_force_nm_per_n [N m/N]; and, when the set
+    has the data, tire_slip_sync_torque_nm / tire_slip_fork_force_n /
+    tire_slip_wheel_torque_nm (else None) and ring_yield_force_n (else None).
+    """
+    ps = load_params(params)
+    syn, veh = ps.synchronizer, ps.vehicle
+    per_n = float(sync_torque_per_force(ps))
+    forces = np.linspace(250.0, 20000.0, 80)
+    df = solve_batch({"shift_from": 1, "shift_to": 2, "engine_rpm": 9000.0, "delta_rpm": 500.0,
+                      "fork_force_n": forces}, params=ps)
+    d = {"batch": df, "sync_torque_nm": forces * per_n, "sync_torque_per_force_nm_per_n": per_n,
+         "tire_slip_sync_torque_nm": None, "tire_slip_fork_force_n": None, "tire_slip_wheel_torque_nm": None,
+         "final_drive_ratio": veh.final_drive_ratio, "ring_yield_force_n": None}
+    if not _missing(ps, "tire_slip_wheel_torque"):
+        hub_slip = float(physics.tire_slip_hub_torque(veh.tire_slip_wheel_torque, veh.final_drive_ratio))
+        d.update(tire_slip_sync_torque_nm=hub_slip, tire_slip_fork_force_n=hub_slip / per_n,
+                 tire_slip_wheel_torque_nm=veh.tire_slip_wheel_torque)
+    if not _missing(ps, "ring_stress_per_force", "ring_yield_strength"):
+        d["ring_yield_force_n"] = float(physics.ring_yield_force(syn.ring_yield_strength, syn.ring_stress_per_force))
+    return d
+
+
+def draw_fig6_3(data):
+    plt = _plt()
+    df, torque, per_n = data["batch"], data["sync_torque_nm"], data["sync_torque_per_force_nm_per_n"]
+    fig, ax = plt.subplots(figsize=(6.5, 4.0), constrained_layout=True)
+    ax.plot(torque, df["t_sync_s"] * 1e3, label="upshift 1\u21922, 9000 rpm, 500 rpm deficit")
+    if data["tire_slip_sync_torque_nm"] is not None:
+        hub_slip, f_slip = data["tire_slip_sync_torque_nm"], data["tire_slip_fork_force_n"]
+        ax.axvline(hub_slip, color="tab:orange", ls="--", label=f"tire slip: {hub_slip:.1f} N m ({f_slip:.0f} N)")
+    if data["ring_yield_force_n"] is not None:
+        f_yield = data["ring_yield_force_n"]
+        ax.axvline(f_yield * per_n, color="tab:red", ls="--",
+                   label=f"ring yield: {f_yield * per_n:.1f} N m ({f_yield / 1e3:.1f} kN)")
+    t_at = np.interp([816.37, 1968.5], torque, df["t_sync_s"] * 1e3)
+    _thesis_marks(ax, [(816.37, t_at[0], "816.37 N m"), (1968.5, t_at[1], "1968.5 N m")])
+    ax.set_xlabel("Synchronization torque [N m]")
+    ax.set_ylabel("Synchronization time [ms]")
+    ax.set_title("Fig. 6-3: critical torques for wheel slip and ring yield")
+    ax.legend(fontsize=8)
+    return fig
+
+
 def _fig6_3(ps, out, summary):
-    title = "Fig. 6-3: critical torques"
+    title = FIG6_3_TITLE
     no_slip = _missing(ps, "tire_slip_wheel_torque")
     no_ring = _missing(ps, "ring_stress_per_force", "ring_yield_strength")
     if no_slip and no_ring:
@@ -613,37 +874,20 @@ def _fig6_3(ps, out, summary):
         _skip(summary, "fig6_3", title, no_slip, "the tire-slip torque")
     if no_ring:
         _skip(summary, "fig6_3", title, no_ring, "the ring-yield torque")
-    plt = _plt()
-    syn, veh = ps.synchronizer, ps.vehicle
-    per_n = float(sync_torque_per_force(ps))
-    forces = np.linspace(250.0, 20000.0, 80)
-    df = solve_batch({"shift_from": 1, "shift_to": 2, "engine_rpm": 9000.0, "delta_rpm": 500.0,
-                      "fork_force_n": forces}, params=ps)
-    torque = forces * per_n
-    fig, ax = plt.subplots(figsize=(6.5, 4.0), constrained_layout=True)
-    ax.plot(torque, df["t_sync_s"] * 1e3, label="upshift 1\u21922, 9000 rpm, 500 rpm deficit")
+    d = fig6_3_data(ps)
+    fig = draw_fig6_3(d)
+    per_n = d["sync_torque_per_force_nm_per_n"]
     ours, why = [], ""
     if not no_slip:
-        hub_slip = float(physics.tire_slip_hub_torque(veh.tire_slip_wheel_torque, veh.final_drive_ratio))
-        f_slip = hub_slip / per_n
-        ax.axvline(hub_slip, color="tab:orange", ls="--", label=f"tire slip: {hub_slip:.1f} N m ({f_slip:.0f} N)")
+        hub_slip, f_slip = d["tire_slip_sync_torque_nm"], d["tire_slip_fork_force_n"]
         summary["tire_slip"] = {"sync_torque_nm": hub_slip, "fork_force_n": f_slip,
-                                "wheel_torque_nm": veh.tire_slip_wheel_torque}
+                                "wheel_torque_nm": d["tire_slip_wheel_torque_nm"]}
         ours.append(f"tire slip at {hub_slip:.1f} N m = {f_slip:.1f} N")
-        why = (f"{hub_slip:.1f} N m is {veh.tire_slip_wheel_torque:g} N m at the wheels through the final drive "
-               f"r_FD = {veh.final_drive_ratio:g}.")
+        why = (f"{hub_slip:.1f} N m is {d['tire_slip_wheel_torque_nm']:g} N m at the wheels through the final drive "
+               f"r_FD = {d['final_drive_ratio']:g}.")
     if not no_ring:
-        f_yield = float(physics.ring_yield_force(syn.ring_yield_strength, syn.ring_stress_per_force))
-        ax.axvline(f_yield * per_n, color="tab:red", ls="--",
-                   label=f"ring yield: {f_yield * per_n:.1f} N m ({f_yield / 1e3:.1f} kN)")
-        ours.append(f"ring yield at {f_yield * per_n:.1f} N m")
-    t_at = np.interp([816.37, 1968.5], torque, df["t_sync_s"] * 1e3)
-    _thesis_marks(ax, [(816.37, t_at[0], "816.37 N m"), (1968.5, t_at[1], "1968.5 N m")])
-    ax.set_xlabel("Synchronization torque [N m]")
-    ax.set_ylabel("Synchronization time [ms]")
-    ax.set_title("Fig. 6-3: critical torques for wheel slip and ring yield")
-    ax.legend(fontsize=8)
-    data = _csv(df.assign(sync_torque_nm=torque), out, "fig6_3")
+        ours.append(f"ring yield at {d['ring_yield_force_n'] * per_n:.1f} N m")
+    data = _csv(d["batch"].assign(sync_torque_nm=d["sync_torque_nm"]), out, "fig6_3")
     if no_slip or no_ring:
         ours.append("not drawn: the " + " and the ".join(
             w for w, m in (("tire-slip torque", no_slip), ("ring-yield torque", no_ring)) if m)
@@ -655,23 +899,39 @@ def _fig6_3(ps, out, summary):
                 "; ".join(ours), why, _save(fig, out, "fig6_3"), data=[data])
 
 
-def _fig6_6(ps, out, summary):
-    plt = _plt()
-    speeds = np.linspace(1000.0, 9000.0, 81)
-    fig, ax = plt.subplots(figsize=(6.5, 4.0), constrained_layout=True)
-    import pandas as pd
+def fig6_6_data(params=None) -> dict:
+    """Fig. 6-6: the minimum fork force for full engagement (Eq. 7) against target engine speed, every gear.
 
+    Returns ``forces`` (column -> values: target_engine_rpm [rpm] 1000-9000,
+    min_force_gear<g>_n [N]), gear ``ratios``, and the case-study shifts:
+    upshift_target_rpm / upshift_1_2_n (1->2 from 9000 rpm) and
+    downshift_target_rpm / downshift_2_1_n (2->1 from 2000 rpm).
+    """
+    ps = load_params(params)
+    speeds = np.linspace(1000.0, 9000.0, 81)
     cols = {"target_engine_rpm": speeds}
-    colors = plt.cm.plasma(np.linspace(0.0, 0.85, ps.gearbox.n_gears))
     for g in range(1, ps.gearbox.n_gears + 1):
-        f = minimum_engagement_force_at(ps, g, speeds * RPM)
-        cols[f"min_force_gear{g}_n"] = f
-        ax.plot(speeds, f / 1e3, color=colors[g - 1], label=f"into gear {g} (r = {ps.gearbox.ratio(g):g})")
+        cols[f"min_force_gear{g}_n"] = minimum_engagement_force_at(ps, g, speeds * RPM)
     r1, r2 = ps.gearbox.ratio(1), ps.gearbox.ratio(2)
     up_target = 9000.0 * r2 / r1
     down_target = 2000.0 * r1 / r2
-    f_up = float(minimum_engagement_force_at(ps, 2, up_target * RPM))
-    f_down = float(minimum_engagement_force_at(ps, 1, down_target * RPM))
+    return {"forces": cols, "ratios": [ps.gearbox.ratio(g) for g in range(1, ps.gearbox.n_gears + 1)],
+            "upshift_target_rpm": up_target,
+            "upshift_1_2_n": float(minimum_engagement_force_at(ps, 2, up_target * RPM)),
+            "downshift_target_rpm": down_target,
+            "downshift_2_1_n": float(minimum_engagement_force_at(ps, 1, down_target * RPM))}
+
+
+def draw_fig6_6(data):
+    plt = _plt()
+    cols, ratios = data["forces"], data["ratios"]
+    speeds = cols["target_engine_rpm"]
+    fig, ax = plt.subplots(figsize=(6.5, 4.0), constrained_layout=True)
+    colors = plt.cm.plasma(np.linspace(0.0, 0.85, len(ratios)))
+    for g, ratio in enumerate(ratios, 1):
+        ax.plot(speeds, cols[f"min_force_gear{g}_n"] / 1e3, color=colors[g - 1], label=f"into gear {g} (r = {ratio:g})")
+    up_target, down_target = data["upshift_target_rpm"], data["downshift_target_rpm"]
+    f_up, f_down = data["upshift_1_2_n"], data["downshift_2_1_n"]
     ax.plot([up_target, down_target], [f_up / 1e3, f_down / 1e3], "ko", ms=4)
     _thesis_marks(ax, [(6391.0, 3.3, ""), (2800.0, 2.8, "")])
     # the lines fill a band from lower left to upper right: labels go in the empty corners, with arrows
@@ -689,7 +949,17 @@ def _fig6_6(ps, out, summary):
     ax.set_ylabel("Minimum fork force for full engagement [kN]")
     ax.set_title("Fig. 6-6: minimum force for full engagement (Eq. 7)")
     ax.legend(fontsize=7.5, ncol=2, loc="upper left")
-    data = _csv(pd.DataFrame(cols), out, "fig6_6")
+    return fig
+
+
+def _fig6_6(ps, out, summary):
+    import pandas as pd
+
+    d = fig6_6_data(ps)
+    fig = draw_fig6_6(d)
+    up_target, down_target = d["upshift_target_rpm"], d["downshift_target_rpm"]
+    f_up, f_down = d["upshift_1_2_n"], d["downshift_2_1_n"]
+    data = _csv(pd.DataFrame(d["forces"]), out, "fig6_6")
     summary["minimum_engagement_force"] = {"upshift_1_2_n": f_up, "upshift_target_rpm": up_target,
                                            "downshift_2_1_n": f_down, "downshift_target_rpm": down_target}
     return Item("fig6_6", "Fig. 6-6: minimum force for full engagement",
@@ -703,12 +973,23 @@ def _fig6_6(ps, out, summary):
                 _save(fig, out, "fig6_6"), data=[data])
 
 
-def _table3(ps, out, summary):
+def table3_data(params=None) -> dict:
+    """Table 3: the car's reflected inertia J_h [kg m^2] (Eq. 10) and drag coefficients (Eq. 14) of the set."""
+    ps = load_params(params)
     veh = ps.vehicle
     jh = float(physics.reflected_car_inertia(veh.mass, veh.wheel_radius, veh.final_drive_ratio))
     k2, k1, k0 = physics.reflected_car_drag_coefficients(
         veh.mass, veh.wheel_radius, veh.final_drive_ratio, veh.rolling_resistance_constant,
         veh.rolling_resistance_slope, veh.drag_area, veh.air_density, veh.gravity)
+    return {"car_reflected_inertia_kg_m2": jh, "car_drag_quadratic": k2, "car_drag_linear": k1,
+            "car_drag_constant_nm": k0}
+
+
+def _table3(ps, out, summary):
+    veh = ps.vehicle
+    d = table3_data(ps)
+    jh, k2, k1, k0 = (d[k] for k in ("car_reflected_inertia_kg_m2", "car_drag_quadratic", "car_drag_linear",
+                                     "car_drag_constant_nm"))
     reflect = veh.engine_drag_reflection
     drag_form = (f"{veh.engine_viscous_drag:g} r w_g + {veh.engine_coulomb_drag:g} r" if reflect == "thesis" else
                  f"{veh.engine_viscous_drag:g} r^2 w_g + {veh.engine_coulomb_drag:g} r")
@@ -743,17 +1024,33 @@ def _table3(ps, out, summary):
 TABLE4_THESIS = [0.47, 0.51, 0.56, 0.61, 0.65, 0.70, 0.75, 0.79, 0.84, 0.89, 0.93]
 
 
+def table4_data(params=None) -> dict:
+    """Table 4: the specific energy dissipation rate E_dis / (A t_sync) (Eq. 20) at 1.0-2.0 kN.
+
+    The upshift 1->2 from 9000 rpm with a 500 rpm deficit; needs a friction
+    area. Returns fork_force_kn [kN], thesis_w_mm2 (as printed),
+    specific_power_w_mm2 and cone_specific_power_w_mm2 [W/mm^2], and
+    friction_area_mm2 [mm^2].
+    """
+    ps = load_params(params)
+    _require(ps, "table4", "friction_area")
+    forces = np.round(np.arange(1.0, 2.01, 0.1), 1)
+    df = solve_batch({"shift_from": 1, "shift_to": 2, "engine_rpm": 9000.0, "delta_rpm": 500.0,
+                      "fork_force_n": forces * 1e3}, params=ps)
+    return {"fork_force_kn": forces, "thesis_w_mm2": TABLE4_THESIS,
+            "specific_power_w_mm2": df["specific_power_w_mm2"].to_numpy(),
+            "cone_specific_power_w_mm2": df["cone_specific_power_w_mm2"].to_numpy(),
+            "friction_area_mm2": ps.synchronizer.area() * 1e6}
+
+
 def _table4(ps, out, summary):
     title = "Table 4: specific energy dissipation rate against fork force"
     missing = _missing(ps, "friction_area")
     if missing:
         _skip(summary, "table4", title, missing, "the whole item")
         return []
-    forces = np.round(np.arange(1.0, 2.01, 0.1), 1)
-    df = solve_batch({"shift_from": 1, "shift_to": 2, "engine_rpm": 9000.0, "delta_rpm": 500.0,
-                      "fork_force_n": forces * 1e3}, params=ps)
-    sp = df["specific_power_w_mm2"].to_numpy()
-    cone = df["cone_specific_power_w_mm2"].to_numpy()
+    d = table4_data(ps)
+    forces, sp, cone = d["fork_force_kn"], d["specific_power_w_mm2"], d["cone_specific_power_w_mm2"]
     rows = [(f"{f:.1f}", f"{t:.2f}", f"{s:.4f}", f"{s - t:+.4f}", f"{c:.4f}")
             for f, t, s, c in zip(forces, TABLE4_THESIS, sp, cone)]
     import pandas as pd
@@ -763,7 +1060,7 @@ def _table4(ps, out, summary):
     summary["table4"] = [{"fork_force_kn": float(f), "specific_power_w_mm2": float(s),
                           "cone_specific_power_w_mm2": float(c)} for f, s, c in zip(forces, sp, cone)]
     worst = float(np.max(np.abs(sp - TABLE4_THESIS)))
-    area = ps.synchronizer.area() * 1e6
+    area = d["friction_area_mm2"]
     fits = worst <= 0.01
     return Item("table4", title,
                 "E_dis / (A t_sync) (Eq. 20) for the upshift 1\u21922 from 9000 rpm with a 500 rpm deficit.",
@@ -792,8 +1089,43 @@ def _table4_line():
     return float(intercept), float(slope)
 
 
+#: The case-study shifts of 6.4: (from gear, to gear, engine speed at the start [rpm]), 100 rpm deficit.
+CASE_STUDY_SHIFTS = {"upshift": (1, 2, 9000.0), "downshift": (2, 1, 2000.0)}
+
+
+def case_study_data(params=None) -> dict:
+    """Case study 6.4: the upshift 1->2 from 9000 rpm and the downshift 2->1 from 2000 rpm, 100 rpm deficit.
+
+    Returns, per case ("upshift", "downshift"): ``result`` (the shift at
+    2000 N), ``target_engine_rpm`` [rpm], ``min_engagement_force_n`` (Eq. 7)
+    [N], ``at_min_force`` (the shift at that force), and
+    ``table4_shift_w_mm2`` / ``table4_shift_cone_w_mm2`` (Table 4's shift
+    simulated at :data:`CASE_STUDY_EXTENSION_FORCE`) [W/mm^2] (NaN without a
+    friction area); and ``table4_line`` (intercept [W/mm^2], slope [W/mm^2
+    per kN]) of the printed Table 4.
+    """
+    ps = load_params(params)
+    ext = CASE_STUDY_EXTENSION_FORCE
+    # Table 4's own shift (upshift 1->2 from 9000 rpm, 500 rpm deficit) simulated at the extension forces
+    t4 = solve_batch({"shift_from": 1, "shift_to": 2, "engine_rpm": 9000.0, "delta_rpm": 500.0,
+                      "fork_force_n": np.array([ext["upshift"], ext["downshift"]])}, params=ps)
+    t4_sp = dict(zip(("upshift", "downshift"), t4["specific_power_w_mm2"].to_numpy(dtype=float)))
+    t4_cone = dict(zip(("upshift", "downshift"), t4["cone_specific_power_w_mm2"].to_numpy(dtype=float)))
+    out = {"table4_line": _table4_line()}
+    for name, (a, b, rpm) in CASE_STUDY_SHIFTS.items():
+        r = simulate_shift(a, b, engine_rpm=rpm, delta_rpm=100.0, fork_force_n=2000.0, params=ps, traces=False)
+        target = rpm * ps.gearbox.ratio(b) / ps.gearbox.ratio(a)
+        f_min = float(minimum_engagement_force_at(ps, b, target * RPM))
+        out[name] = {"result": r, "target_engine_rpm": target, "min_engagement_force_n": f_min,
+                     "at_min_force": simulate_shift(a, b, engine_rpm=rpm, delta_rpm=100.0, fork_force_n=f_min,
+                                                    params=ps, traces=False),
+                     "table4_shift_w_mm2": t4_sp[name], "table4_shift_cone_w_mm2": t4_cone[name],
+                     "hub_speed_rad_s": rpm * RPM / ps.gearbox.ratio(a)}
+    return out
+
+
 def _case_study(ps, out, summary):
-    cases = {"upshift": (1, 2, 9000.0), "downshift": (2, 1, 2000.0)}
+    cases = CASE_STUDY_SHIFTS
     thesis = {"upshift": ("under 10 ms", "about 3.3 kN", "about 1.5 W/mm^2 (extrapolated from Table 4)"),
               "downshift": ("under 50 ms", "about 2800 N", "about 1.3 W/mm^2 (extrapolated from Table 4)")}
     thesis_target = {"upshift": "6391 rpm", "downshift": "\u2248 2800 rpm"}
@@ -801,20 +1133,16 @@ def _case_study(ps, out, summary):
     no_area = _missing(ps, "friction_area")
     if no_area:
         _skip(summary, "case_study", CASE_STUDY_TITLE, no_area, "the specific powers")
-    intercept, slope = _table4_line()
+    d = case_study_data(ps)
+    intercept, slope = d["table4_line"]
     ext = CASE_STUDY_EXTENSION_FORCE
-    # Table 4's own shift (upshift 1->2 from 9000 rpm, 500 rpm deficit) simulated at the extension forces
-    t4 = solve_batch({"shift_from": 1, "shift_to": 2, "engine_rpm": 9000.0, "delta_rpm": 500.0,
-                      "fork_force_n": np.array([ext["upshift"], ext["downshift"]])}, params=ps)
-    t4_sp = dict(zip(("upshift", "downshift"), t4["specific_power_w_mm2"].to_numpy(dtype=float)))
-    t4_cone = dict(zip(("upshift", "downshift"), t4["cone_specific_power_w_mm2"].to_numpy(dtype=float)))
+    t4_sp = {name: d[name]["table4_shift_w_mm2"] for name in cases}
+    t4_cone = {name: d[name]["table4_shift_cone_w_mm2"] for name in cases}
     rows, compare, why_parts = [], [], {}
     summary["case_study"] = {}
     for name, (a, b, rpm) in cases.items():
-        r = simulate_shift(a, b, engine_rpm=rpm, delta_rpm=100.0, fork_force_n=2000.0, params=ps, traces=False)
-        target = rpm * ps.gearbox.ratio(b) / ps.gearbox.ratio(a)
-        f_min = float(minimum_engagement_force_at(ps, b, target * RPM))
-        r_min = simulate_shift(a, b, engine_rpm=rpm, delta_rpm=100.0, fork_force_n=f_min, params=ps, traces=False)
+        c = d[name]
+        r, target, f_min, r_min = c["result"], c["target_engine_rpm"], c["min_engagement_force_n"], c["at_min_force"]
         sp_min = r_min.energies.specific_power
         cone_min = r_min.energies.cone_specific_power
         lin = intercept + slope * ext[name] / 1e3
@@ -830,11 +1158,11 @@ def _case_study(ps, out, summary):
             "table4_linear_extension_w_mm2": lin,
             "table4_shift_at_extension_force_w_mm2": _finite_or_none(t4_sp[name]),
             "table4_shift_cone_at_extension_force_w_mm2": _finite_or_none(t4_cone[name]),
-            "hub_speed_rad_s": rpm * RPM / ps.gearbox.ratio(a)}
+            "hub_speed_rad_s": c["hub_speed_rad_s"]}
         if math.isfinite(sp_min):
             rel = "lower" if sp_min < thesis_sp[name] else "higher"
             compare.append(f"the {name}'s {sp_min:.3f} W/mm^2 is {rel} than the thesis's ~{thesis_sp[name]:g}")
-            why_parts[name] = (sp_min, cone_min, lin, t4_sp[name], t4_cone[name], rpm * RPM / ps.gearbox.ratio(a))
+            why_parts[name] = (sp_min, cone_min, lin, t4_sp[name], t4_cone[name], c["hub_speed_rad_s"])
         if r_min.status == "synced":
             compare.append(f"at {f_min / 1e3:.2f} kN the {name} closes 100 rpm in {r_min.t_sync * 1e3:.1f} ms")
         else:
@@ -946,7 +1274,7 @@ def reproduce(out_dir, params=None, progress=None) -> dict:
     summary = {"parameter_set": ps.name, "skipped": []}
     say = progress or (lambda msg: None)
     items = []
-    from ..rig.report import rig_step  # Sections 3-4 on synthetic rig records
+    from ..rig.rig_report import rig_step  # Sections 3-4 on synthetic rig records
 
     steps = [_fig5_3, _fig5_4, _fig5_5_to_10, _fig6_2, _fig6_3, _fig6_6, _table3, _table4, _case_study, rig_step]
     for k, step in enumerate(steps, 1):

@@ -30,7 +30,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import InputError
-from ..model import RPM, ShiftCoefficients, shift_coefficients
+from ..model import ShiftCoefficients, shift_coefficients
 from ..params import load_params
 
 __all__ = ["initial_gap_rate", "initial_gap_rate_terms", "threshold_force", "threshold_force_from"]
@@ -79,10 +79,10 @@ def threshold_force(shift_from=None, shift_to=None, *, engine_rpm=None, delta_rp
     >>> round(threshold_force(2, 1, engine_rpm=2000, delta_rpm=100))
     1179
     """
-    from ..api import INPUT_COLUMNS, _defaults, _validate
+    from .. import scenario
 
     params = load_params(params)
-    d = _defaults(params)
+    d = scenario.defaults(params)
     given = {"shift_from": shift_from, "shift_to": shift_to, "engine_rpm": engine_rpm, "delta_rpm": delta_rpm,
              "fork_force_n": None, "mu_cone": mu_cone, "cone_diameter_mm": cone_diameter_mm, "n_cones": n_cones}
     arrays = {}
@@ -99,13 +99,12 @@ def threshold_force(shift_from=None, shift_to=None, *, engine_rpm=None, delta_rp
         shape = np.broadcast_shapes(*(a.shape for a in arrays.values()))
     except ValueError:
         raise InputError("threshold_force: the array inputs have different lengths; they must match") from None
-    cols = {k: np.broadcast_to(arrays[k], shape).ravel().copy() for k in INPUT_COLUMNS}
-    messages = np.full(cols["shift_from"].size, "", dtype=object)
-    bad = _validate(cols, params, messages)
+    cols = {k: np.broadcast_to(arrays[k], shape).ravel().copy() for k in arrays}
+    bad, messages = scenario.validate(cols, params)
     if bad.any():
         raise InputError(messages[int(np.flatnonzero(bad)[0])])
-    c = shift_coefficients(params, cols["shift_from"], cols["shift_to"], cols["engine_rpm"] * RPM,
-                           cols["delta_rpm"] * RPM, cols["mu_cone"], cols["cone_diameter_mm"] * 1e-3,
-                           cols["n_cones"])
+    si = scenario.to_si(cols)
+    c = shift_coefficients(params, si["shift_from"], si["shift_to"], si["engine_speed"], si["speed_deficit"],
+                           si["mu_cone"], si["cone_diameter"], si["n_cones"])
     out = threshold_force_from(c).reshape(shape)
     return float(out) if out.ndim == 0 else out

@@ -3,7 +3,7 @@
 The pages pass plain dictionaries of input values in the units shown on the
 screen (rpm, N, mm, deg, ...) and get back the library's own objects
 (:class:`~synchrosim.result.ShiftResult`, the checks of
-:func:`~synchrosim.analyses.limits.design_checks`, the Dataset of
+:func:`~synchrosim.analyses.design_checks.design_checks`, the Dataset of
 :func:`~synchrosim.analyses.sweep.sweep`), figures drawn by the library's
 plotting functions, and download payloads. Every number on the screen comes
 from those functions; nothing here evaluates user text.
@@ -22,9 +22,10 @@ from typing import Optional
 
 import numpy as np
 
+from .. import scenario
 from ..errors import InputError, ParameterError, SynchrosimError
-from ..params import ParameterSet, builtin_sets, load_params, schema
-from ..params.units import _factor, from_si
+from ..params import ParameterSet, builtin_sets, load_params, load_params_text, schema
+from ..params.units import factor as _factor, from_si
 
 __all__ = [
     "InputSpec", "SCENARIO_INPUTS", "SYNCHRONIZER_INPUTS", "ALL_INPUTS", "input_defaults", "input_specs",
@@ -36,6 +37,26 @@ __all__ = [
 ]
 
 RPM = 2.0 * math.pi / 60.0
+
+_POWERS = __import__("re").compile(r"(?<=[A-Za-z])\^([23])(?![0-9])")
+_PRODUCT = __import__("re").compile(r"\b(N|kg|W|J|m|s|Pa|MPa|Mg)\*(?=[A-Za-z])")
+_SPACED = ((__import__("re").compile(r"\bkg m(?![A-Za-z])"), "kg·m"),
+           (__import__("re").compile(r"\bN m s(?![A-Za-z])"), "N·m·s"),
+           (__import__("re").compile(r"\bN m(?![A-Za-z])|\bNm\b"), "N·m"))
+
+
+def pretty_units(text) -> str:
+    """Units written one way on every page: W/mm², mm², kg·m², N·m (``W/mm^2``, ``N*m``, ``N m``, ``Nm``
+    rewritten).
+
+    >>> pretty_units("tau = 3.1 N m, 0.7 W/mm^2, 2 kg*m^2, J = 0.04 kg m^2, D [N m s], c_1 [N*m*s], 1500 N must")
+    'tau = 3.1 N·m, 0.7 W/mm², 2 kg·m², J = 0.04 kg·m², D [N·m·s], c_1 [N·m·s], 1500 N must'
+    """
+    text = _POWERS.sub(lambda m: "²" if m.group(1) == "2" else "³", str(text))
+    text = _PRODUCT.sub(r"\1·", text)
+    for pattern, unit in _SPACED:
+        text = pattern.sub(unit, text)
+    return text
 
 
 # --------------------------------------------------------------------------- inputs
@@ -57,6 +78,8 @@ class InputSpec:
     help: str = ""
     section: str = "scenario"   # scenario | synchronizer
     si_unit: str = ""           # for synchronizer fields set through ParameterSet.replace
+    lo_open: bool = False       # the allowed range excludes lo / hi
+    hi_open: bool = False
 
     @property
     def full_label(self) -> str:
@@ -66,13 +89,15 @@ class InputSpec:
 def _sync_field(key: str, step: float, label: Optional[str] = None, widget: str = "number", lo=None, hi=None,
                 fmt: str = "%g") -> InputSpec:
     f = schema.SYNCHRONIZER[key]
-    unit = f.display_unit or "-"
+    unit = pretty_units(f.display_unit) or "-"
     sym = f" {f.symbol}" if f.symbol and widget != "slider" else ""
     rng = _describe(f)
-    doc = f"{f.doc}{sym}. Allowed range {rng}." + ("" if f.required else " Optional: leave empty if unknown.")
-    return InputSpec(key, label or f.doc, unit, widget, lo=lo if lo is not None else f.lo, hi=hi, step=step,
-                     fmt=fmt, integer=f.kind == "int", optional=not f.required, help=doc,
-                     section="synchronizer", si_unit=f.si_unit)
+    doc = pretty_units(f"{f.doc}{sym}. Allowed range {rng}." +
+                       ("" if f.required else " Optional: leave empty if unknown."))
+    return InputSpec(key, label or f.doc, unit, widget, lo=lo if lo is not None else f.lo,
+                     hi=hi if hi is not None else f.hi, step=step, fmt=fmt, integer=f.kind == "int",
+                     optional=not f.required, help=doc, section="synchronizer", si_unit=f.si_unit,
+                     lo_open=f.lo_open if lo is None else False, hi_open=f.hi_open if hi is None else False)
 
 
 def _describe(f) -> str:
@@ -81,32 +106,48 @@ def _describe(f) -> str:
     return describe_range(f.lo, f.hi, f.lo_open, f.hi_open, f.display_unit)
 
 
-#: The scenario: gears, speeds, force and horizon (the batch columns' names and units).
-SCENARIO_INPUTS = (
-    InputSpec("shift_from", "From gear", "-", "gear", integer=True,
-              help="Gear engaged before the shift (1 = first gear)."),
-    InputSpec("shift_to", "To gear", "-", "gear", integer=True, help="Target gear: the one the synchronizer engages."),
-    InputSpec("engine_rpm", "Engine speed at the start", "rpm", "slider", 500.0, 12000.0, 50.0, "%.0f",
-              help="Engine speed when the shift starts. The upshift design condition is 9000 rpm."),
-    InputSpec("delta_rpm", "Speed deficit to synchronize", "rpm", "slider", 0.0, 3000.0, 10.0, "%.0f",
-              help="Engine speed still to synchronize when the fork engages (Fig. 5-4: 500 rpm)."),
-    InputSpec("fork_force_n", "Fork force", "N", "slider", 0.0, 5000.0, 10.0, "%.0f",
-              help="Constant axial force of the shift fork on the sleeve."),
-    InputSpec("horizon_s", "Horizon", "s", "number", 0.01, 100.0, 0.5, "%g",
+def _scenario_field(name: str) -> InputSpec:
+    """A scenario input's widget as :func:`synchrosim.scenario.widget_spec` declares it."""
+    w = scenario.widget_spec(name)
+    return InputSpec(name, w["label"], pretty_units(w["unit"]), w["widget"], lo=w["lo"], hi=w["hi"], step=w["step"],
+                     fmt=w["fmt"], integer=w["integer"], help=pretty_units(w["help"]))
+
+
+#: Scenario inputs of the Shift page (the others, mu_cone, cone diameter and n_cones, are set as
+#: synchronizer parameters), from :data:`synchrosim.scenario.INPUTS`.
+_PAGE_SCENARIO = ("shift_from", "shift_to", "engine_rpm", "delta_rpm", "fork_force_n", "force_rise_ms")
+
+#: The scenario: gears, speeds, force and its rise, and the horizon (the batch columns' names and units).
+SCENARIO_INPUTS = tuple(_scenario_field(n) for n in _PAGE_SCENARIO) + (
+    InputSpec("horizon_s", "Horizon", "s", "number", 0.0, 100.0, 0.5, "%g", lo_open=True,
               help="Longest time simulated; a shift not synchronized by then is reported as such."),
 )
 
+
+def _schema_slider(key: str) -> dict:
+    """The slider range and format of the scenario input whose default is ``synchronizer.key``."""
+    w = scenario.widget_spec(scenario.sweep_aliases()[key])
+    return dict(lo=w["lo"], hi=w["hi"], fmt=w["fmt"])
+
+
+def _page_key(name: str) -> str:
+    """The Shift page's key of a scenario input: its name, or the synchronizer key it is read from."""
+    default = scenario.get(name).default
+    return default.split(".", 1)[1] if isinstance(default, str) and default.startswith("synchronizer.") else name
+
 #: Every synchronizer parameter, in the units of the parameter files.
 SYNCHRONIZER_INPUTS = (
-    _sync_field("mu_cone", 0.005, "Cone friction coefficient", "slider", lo=0.01, hi=0.30, fmt="%.3f"),
-    _sync_field("cone_diameter", 0.1, "Mean cone diameter", "slider", lo=30.0, hi=200.0, fmt="%.1f"),
-    _sync_field("n_cones", 1, "Number of cones", "slider", lo=1, hi=8, fmt="%d"),
+    _sync_field("mu_cone", 0.005, scenario.get("mu_cone").label, "slider", **_schema_slider("mu_cone")),
+    _sync_field("cone_diameter", 0.1, scenario.get("cone_diameter_mm").label, "slider",
+                **_schema_slider("cone_diameter")),
+    _sync_field("n_cones", 1, scenario.get("n_cones").label, "slider", **_schema_slider("n_cones")),
     _sync_field("cone_angle", 0.05, "Cone angle"),
     _sync_field("generatrix_half_length", 0.1, "Half length of the cone generatrix"),
     _sync_field("sleeve_diameter", 0.1, "Mean sleeve diameter"),
     _sync_field("flank_angle", 0.5, "Spline flank angle"),
     _sync_field("mu_flank", 0.005, "Flank friction coefficient"),
     _sync_field("mu_fork", 0.005, "Fork friction coefficient"),
+    _sync_field("cone_width", 0.1, "Width of one cone's friction surface"),
     _sync_field("friction_area", 10.0, "Total friction area"),
     _sync_field("ring_stress_per_force", 0.0001, "Ring stress per fork force", fmt="%.5f"),
     _sync_field("ring_yield_strength", 1.0, "Ring yield strength"),
@@ -134,9 +175,9 @@ def input_specs(params: ParameterSet, values: Optional[dict] = None) -> dict:
 
 def input_defaults(params: ParameterSet) -> dict:
     """Every Shift-page input at the parameter set's value, in display units."""
-    sc, syn = params.scenario, params.synchronizer
-    d = {"shift_from": sc.shift_from, "shift_to": sc.shift_to, "engine_rpm": sc.engine_speed / RPM,
-         "delta_rpm": sc.speed_deficit / RPM, "fork_force_n": sc.fork_force, "horizon_s": 10.0}
+    syn = params.synchronizer
+    d = {k: v for k, v in scenario.defaults(params).items() if k in _PAGE_SCENARIO}
+    d["horizon_s"] = 10.0
     for s in SYNCHRONIZER_INPUTS:
         v = getattr(syn, s.name)
         if v is None:
@@ -187,6 +228,36 @@ def params_for(params: ParameterSet, values: dict) -> ParameterSet:
     return p
 
 
+def number_problem(value, *, lo=None, hi=None, lo_open=False, hi_open=False, integer=False, optional=False,
+                   unit="") -> Optional[str]:
+    """Why a number typed into a field cannot be used (None when it can): the allowed range, in the field's unit.
+
+    >>> number_problem(-5.0, lo=0.0, unit="N")
+    'allowed range >= 0 N'
+    >>> number_problem(2.5, lo=1, integer=True) is None, number_problem(2.5, lo=1, integer=True)[:5]
+    (False, 'whole')
+    """
+    from ..errors import describe_range
+
+    rng = "allowed range " + describe_range(lo, hi, lo_open, hi_open, pretty_units(unit) if unit != "-" else "")
+    if value is None:
+        return None if optional else "a value is needed; " + rng
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        return "not a number; " + rng
+    bad = not math.isfinite(v)
+    if not bad and lo is not None:
+        bad = v <= lo if lo_open else v < lo
+    if not bad and hi is not None:
+        bad = v >= hi if hi_open else v > hi
+    if bad:
+        return rng
+    if integer and v != int(v):
+        return "whole numbers only; " + rng
+    return None
+
+
 def _positive(x) -> bool:
     try:
         return math.isfinite(float(x)) and float(x) > 0
@@ -217,6 +288,7 @@ def run_shift(params: ParameterSet, values: dict, n_points: int = 400) -> ShiftO
         p = params_for(params, values)
         result = simulate_shift(int(values["shift_from"]), int(values["shift_to"]), engine_rpm=values["engine_rpm"],
                                 delta_rpm=values["delta_rpm"], fork_force_n=values["fork_force_n"],
+                                force_rise_ms=values.get("force_rise_ms", 0.0),
                                 horizon_s=values.get("horizon_s", 10.0), params=p, n_points=n_points)
     except SynchrosimError as e:
         return ShiftOutcome(error=str(e), values=dict(values), parameter_set=name)
@@ -231,7 +303,7 @@ def run_shift(params: ParameterSet, values: dict, n_points: int = 400) -> ShiftO
 
 def shift_checks(params: ParameterSet, values: dict) -> list:
     """The design checks of this one shift, at its engine speed, deficit and force."""
-    from ..analyses.limits import design_checks
+    from ..analyses.design_checks import design_checks
 
     return design_checks(params, fork_force_n=values["fork_force_n"], delta_rpm=values["delta_rpm"],
                          shifts=[(int(values["shift_from"]), int(values["shift_to"]))])
@@ -245,6 +317,7 @@ def shift_figure_png(result, dpi: int = 110) -> bytes:
     fig.subplots_adjust(left=0.075, right=0.985, top=0.91, bottom=0.135)  # fixed: constrained layout costs ~40 %
     ax = fig.add_subplot()
     result.plot(ax=ax)
+    _pretty_figure(fig)
     return _png(fig, dpi)
 
 
@@ -254,9 +327,17 @@ def _png(fig, dpi) -> bytes:
     return buf.getvalue()
 
 
-def scenario_json(outcome: ShiftOutcome) -> str:
-    """The scenario (every input, with units in the key names) and its result, as JSON."""
-    doc = {"synchrosim_scenario": 1, "parameter_set": outcome.parameter_set, "inputs": _inputs_with_units(outcome.values)}
+def scenario_json(outcome: ShiftOutcome, parameter_file: Optional[tuple] = None) -> str:
+    """The scenario (every input, with units in the key names) and its result, as JSON.
+
+    ``parameter_file`` is ``(file name, TOML text)`` of an uploaded parameter
+    set: it goes into the file, so that :func:`scenario_from_json` restores
+    the set too (a built-in set is restored by its name).
+    """
+    doc = {"synchrosim_scenario": 1, "parameter_set": outcome.parameter_set,
+           "inputs": _inputs_with_units(outcome.values)}
+    if parameter_file is not None:
+        doc["parameter_file"] = {"name": str(parameter_file[0]), "toml": str(parameter_file[1])}
     if outcome.result is not None:
         doc["result"] = outcome.result.to_dict()
         doc["checks"] = [c.to_dict() for c in outcome.checks]
@@ -276,7 +357,80 @@ def _inputs_with_units(values: dict) -> dict:
 
 
 def _slug(unit: str) -> str:
-    return unit.replace("^", "").replace("*", "_").replace("/", "_per_").lower()
+    return (unit.replace("^", "").replace("²", "2").replace("³", "3").replace("*", "_").replace("·", "_")
+            .replace("/", "_per_").lower())
+
+
+#: Largest scenario file accepted by upload. [bytes]
+MAX_SCENARIO_UPLOAD_BYTES = 2 * 1024 * 1024
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A scenario read back from its JSON: the page's inputs and where its parameter set comes from."""
+
+    values: dict
+    parameter_set: str
+    parameter_file: Optional[tuple] = None      # (file name, TOML text) of an uploaded set
+    missing: tuple = ()                         # inputs the file lacks (left at the set's values)
+
+
+def scenario_from_json(filename: str, data: bytes) -> Scenario:
+    """Read a file written by :func:`scenario_json` (the Shift page's "Scenario JSON").
+
+    Raises InputError naming the file and the problem (not JSON, not a
+    scenario, an input that is not a number, ...). The values are checked
+    again by the library when the page runs them.
+    """
+    if Path(filename).suffix.lower() != ".json":
+        raise InputError(f"'{filename}' is not a scenario file: the explorer takes the .json files of its "
+                         f"\"Scenario JSON\" download")
+    if len(data) > MAX_SCENARIO_UPLOAD_BYTES:
+        raise InputError(f"scenario file '{filename}' is {len(data):,} bytes; the explorer accepts at most "
+                         f"{MAX_SCENARIO_UPLOAD_BYTES // 1024 ** 2} MB")
+    try:
+        doc = json.loads(data.decode("utf-8"))
+    except UnicodeDecodeError:
+        raise InputError(f"scenario file '{filename}' is not UTF-8 text") from None
+    except json.JSONDecodeError as e:
+        raise InputError(f"scenario file '{filename}' is not valid JSON (line {e.lineno}, column {e.colno}: "
+                         f"{e.msg})") from None
+    if not isinstance(doc, dict) or doc.get("synchrosim_scenario") != 1 or not isinstance(doc.get("inputs"), dict):
+        raise InputError(f"'{filename}' is not a synchrosim scenario: it lacks \"synchrosim_scenario\": 1 and "
+                         f"an \"inputs\" object (download one with \"Scenario JSON\" on the Shift page)")
+    inputs = doc["inputs"]
+    keys = {k: s for s, k in ((s, next(iter(_inputs_with_units({s.name: 0})))) for s in ALL_INPUTS)}
+    unknown = sorted(set(inputs) - set(keys))
+    if unknown:
+        raise InputError(f"scenario file '{filename}': unknown input(s) {', '.join(unknown)}")
+    values, missing = {}, []
+    for key, spec in keys.items():
+        if key not in inputs:
+            missing.append(key)
+            continue
+        v = inputs[key]
+        if v is None and spec.optional:
+            values[spec.name] = None
+            continue
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(float(v)):
+            raise InputError(f"scenario file '{filename}': {key} = {v!r} is not a number")
+        if spec.integer:
+            if float(v) != int(v):
+                raise InputError(f"scenario file '{filename}': {key} = {v!r} must be a whole number")
+            v = int(v)
+        else:
+            v = float(v)
+        values[spec.name] = v
+    name = doc.get("parameter_set")
+    if not isinstance(name, str) or not name:
+        raise InputError(f"scenario file '{filename}': \"parameter_set\" must name the parameter set")
+    pf = doc.get("parameter_file")
+    if pf is not None:
+        if not (isinstance(pf, dict) and isinstance(pf.get("name"), str) and isinstance(pf.get("toml"), str)):
+            raise InputError(f"scenario file '{filename}': \"parameter_file\" must hold a \"name\" and the "
+                             f"\"toml\" text")
+        pf = (pf["name"], pf["toml"])
+    return Scenario(values=values, parameter_set=name, parameter_file=pf, missing=tuple(missing))
 
 
 def scenario_csv(outcome: ShiftOutcome) -> str:
@@ -284,9 +438,9 @@ def scenario_csv(outcome: ShiftOutcome) -> str:
     import pandas as pd
 
     v = outcome.values
-    row = {"shift_from": v.get("shift_from"), "shift_to": v.get("shift_to"), "engine_rpm": v.get("engine_rpm"),
-           "delta_rpm": v.get("delta_rpm"), "fork_force_n": v.get("fork_force_n"), "mu_cone": v.get("mu_cone"),
-           "cone_diameter_mm": v.get("cone_diameter"), "n_cones": v.get("n_cones")}
+    row = {n: v.get(_page_key(n)) for n in scenario.NAMES}       # the batch columns, in order
+    if row["force_rise_ms"] is None:
+        row["force_rise_ms"] = 0.0          # a page without the rise: a step
     if outcome.result is not None:
         d = outcome.result.to_dict()
         row.update({"status": d["status"], "t_sync_s": d["t_sync_s"],
@@ -313,17 +467,18 @@ def fmt(x, spec: str = "{:.4g}", none: str = "—") -> str:
 
 #: Readable names of the checks.
 CHECK_SHORT = {"self_locking": "Self-locking", "blocking_safety": "Blocking", "full_engagement": "Engagement",
-               "tire_slip": "Tire slip", "ring_yield": "Ring yield", "specific_power": "Spec. power"}
+               "engine_idle": "Above idle", "tire_slip": "Tire slip", "ring_yield": "Ring yield",
+               "specific_power": "Spec. power"}
 CHECK_LABELS = {
     "self_locking": "Self-locking (Eq. 5)", "blocking_safety": "Blocking safety", "full_engagement":
-        "Full engagement (Eq. 7)", "tire_slip": "Tire slip", "ring_yield": "Ring yield",
-    "specific_power": "Specific power",
+        "Full engagement (Eq. 7)", "engine_idle": "Engine above idle", "tire_slip": "Tire slip",
+    "ring_yield": "Ring yield", "specific_power": "Specific power",
 }
 
 
 def run_checks(params: ParameterSet, fork_force_n=None, mu_cone=None, delta_rpm=None) -> list:
     """All shifts of ``synchrosim check`` for the parameter set."""
-    from ..analyses.limits import design_checks
+    from ..analyses.design_checks import design_checks
 
     return design_checks(params, fork_force_n=fork_force_n, mu_cone=mu_cone, delta_rpm=delta_rpm)
 
@@ -333,8 +488,8 @@ def checks_frame(checks):
     import pandas as pd
 
     return pd.DataFrame([{"shift": c.shift, "check": CHECK_LABELS.get(c.name, c.name), "status": c.status,
-                          "value": c.value, "limit": c.limit, "margin": c.margin, "unit": c.unit,
-                          "detail": c.detail} for c in checks])
+                          "value": c.value, "limit": c.limit, "margin": c.margin, "unit": pretty_units(c.unit),
+                          "detail": pretty_units(c.detail)} for c in checks])
 
 
 def checks_matrix(checks):
@@ -347,7 +502,7 @@ def checks_matrix(checks):
             shifts.append(c.shift)
         if c.name not in names:
             names.append(c.name)
-    table = pd.DataFrame("", index=shifts, columns=[CHECK_LABELS.get(n, n) for n in names])
+    table = pd.DataFrame("—", index=shifts, columns=[CHECK_LABELS.get(n, n) for n in names])  # — : not checked
     for c in checks:
         table.loc[c.shift, CHECK_LABELS.get(c.name, c.name)] = c.status
     table.index.name = "shift"
@@ -382,10 +537,12 @@ class SweepDim:
 
 def sweepable(params: ParameterSet) -> dict:
     """Inputs the Sweep page can vary: the scenario, the synchronizer and the vehicle's numbers."""
-    from ..api import _defaults
-
-    d = _defaults(params)
+    d = scenario.defaults(params)
     out = {}
+
+    def label(name):        # a scenario input's label and unit, as the schema declares them
+        i = scenario.get(name)
+        return i.label, i.unit_text
 
     def add(name, label, unit, value, integer=False, lo=None, hi=None):
         if integer:
@@ -397,14 +554,15 @@ def sweepable(params: ParameterSet) -> dict:
             a, b, n = float(f"{a:.3g}"), float(f"{b:.3g}"), 21
         out[name] = SweepDim(name, label, unit, a, b, n, integer)
 
-    out["fork_force_n"] = SweepDim("fork_force_n", "Fork force", "N", 250.0, 4000.0, 16)
-    out["delta_rpm"] = SweepDim("delta_rpm", "Speed deficit", "rpm", 0.0, 1000.0, 21)
-    add("engine_rpm", "Engine speed", "rpm", d["engine_rpm"])
-    add("mu_cone", "Cone friction coefficient", "-", d["mu_cone"])
-    add("cone_diameter_mm", "Mean cone diameter", "mm", d["cone_diameter_mm"])
-    add("n_cones", "Number of cones", "-", d["n_cones"], integer=True, lo=1, hi=4)
+    out["fork_force_n"] = SweepDim("fork_force_n", *label("fork_force_n"), 250.0, 4000.0, 16)
+    out["delta_rpm"] = SweepDim("delta_rpm", *label("delta_rpm"), 0.0, 1000.0, 21)
+    add("engine_rpm", *label("engine_rpm"), d["engine_rpm"])
+    add("mu_cone", *label("mu_cone"), d["mu_cone"])
+    add("cone_diameter_mm", *label("cone_diameter_mm"), d["cone_diameter_mm"])
+    add("n_cones", *label("n_cones"), d["n_cones"], integer=True, lo=1, hi=4)
     n = params.gearbox.n_gears
-    out["shift_to"] = SweepDim("shift_to", "Target gear", "-", 1, n, n, True)
+    out["shift_to"] = SweepDim("shift_to", *label("shift_to"), 1, n, n, True)
+    out["force_rise_ms"] = SweepDim("force_rise_ms", *label("force_rise_ms"), 0.0, 40.0, 21)
     for section in ("synchronizer", "vehicle"):
         obj = getattr(params, section)
         for key, f in schema.SECTIONS[section].items():
@@ -416,10 +574,11 @@ def sweepable(params: ParameterSet) -> dict:
             if v is None:
                 continue
             shown = from_si(float(v), f.si_unit, f.display_unit) if f.display_unit else float(v)
+            unit = pretty_units(f.display_unit) or "-"
             if section == "synchronizer":
-                add(key, _SPEC[key].label, f.display_unit or "-", _round(shown))
+                add(key, _SPEC[key].label if key in _SPEC else f.doc, unit, _round(shown))
             else:
-                add(f"vehicle.{key}", "Vehicle " + key.replace("_", " "), f.display_unit or "-", _round(shown))
+                add(f"vehicle.{key}", "Vehicle " + key.replace("_", " "), unit, _round(shown))
     return out
 
 
@@ -433,10 +592,10 @@ def output_label(name: str) -> str:
     from ..analyses.sweep import RESULT_VARIABLES
 
     if name in LABELS:
-        return LABELS[name]
+        return pretty_units(LABELS[name])
     extra = {"omega_gear_end_rad_s": "Gear speed at end", "omega_hub_end_rad_s": "Hub speed at end",
              "engine_drag_energy_j": "Engine drag energy", "car_drag_energy_j": "Car drag energy"}
-    return f"{extra.get(name, name)} [{RESULT_VARIABLES[name]}]"
+    return pretty_units(f"{extra.get(name, name)} [{RESULT_VARIABLES[name]}]")
 
 
 def sweep_points(dims) -> int:
@@ -462,6 +621,40 @@ def _grid(dim_name, start, stop, count, integer):
     return values
 
 
+def sweep_problems(dims, specs: Optional[dict] = None) -> list:
+    """Why a requested grid has nothing to draw, in the user's terms ([] when it is fine).
+
+    ``dims`` is ``[(name, start, stop, count), ...]`` as on the page; ``specs``
+    (from :func:`sweepable`) gives the labels and units.
+    """
+    specs = specs or {}
+    out = []
+    for i, (name, start, stop, count) in enumerate(dims):
+        dim = specs.get(name)
+        label = dim.label if dim else name
+        unit = "" if dim is None or dim.unit in ("", "-") else f" {dim.unit}"
+        if not (math.isfinite(float(start)) and math.isfinite(float(stop))):
+            out.append(f"{label}: start and stop must be finite numbers")
+            continue
+        if int(count) > 1 and float(start) == float(stop):
+            out.append(f"{label}: start = stop = {float(start):g}{unit}, so its {int(count)} points are one value. "
+                       f"Set a stop different from the start, or 1 point.")
+        elif i == 0 and (int(count) < 2 or float(start) == float(stop)):
+            out.append(f"{label} is the x axis but has a single value ({float(start):g}{unit}): there is no curve "
+                       f"to draw. Give it at least 2 points and a stop different from the start.")
+        elif dim is not None and dim.integer and int(count) > 1:
+            values = np.unique(np.round(np.linspace(float(start), float(stop), int(count))))
+            if len(values) < 2 and i == 0:
+                out.append(f"{label} takes whole values only: {float(start):g} to {float(stop):g} holds one, "
+                           f"nothing to draw along the x axis.")
+    return out
+
+
+def drawable_points(ds, variable: str) -> int:
+    """Grid points at which ``variable`` has a finite value (the rest are left out of the plot)."""
+    return int(np.isfinite(np.asarray(ds[variable].values, dtype=float)).sum())
+
+
 def run_sweep(params: ParameterSet, base: dict, dims, horizon_s: float = 10.0):
     """Solve the grid with :func:`synchrosim.sweep`; ``dims`` is ``[(name, start, stop, count), ...]``.
 
@@ -483,18 +676,20 @@ def run_sweep(params: ParameterSet, base: dict, dims, horizon_s: float = 10.0):
     for name, start, stop, count in dims:
         integer = specs[name].integer if name in specs else False
         vary[name] = _grid(name, start, stop, count, integer)
-    columns = {"shift_from", "shift_to", "engine_rpm", "delta_rpm", "fork_force_n", "mu_cone",
-               "cone_diameter_mm", "n_cones"}
+    columns = set(scenario.NAMES)
     fixed = {k: v for k, v in base.items() if k in columns and k not in vary}
     return sweep(fixed, vary, params=params, horizon_s=horizon_s, progress=False)
 
 
 def sweep_base(values: dict) -> dict:
     """The fixed scenario of a sweep: the Shift page's inputs as batch columns."""
-    return {"shift_from": int(values["shift_from"]), "shift_to": int(values["shift_to"]),
-            "engine_rpm": float(values["engine_rpm"]), "delta_rpm": float(values["delta_rpm"]),
-            "fork_force_n": float(values["fork_force_n"]), "mu_cone": float(values["mu_cone"]),
-            "cone_diameter_mm": float(values["cone_diameter"]), "n_cones": int(values["n_cones"])}
+    out = {}
+    for n in scenario.NAMES:
+        v = values.get(_page_key(n))
+        if v is None and n == "force_rise_ms":
+            v = 0.0                           # a page without the rise: a step
+        out[n] = int(v) if scenario.get(n).integer else float(v)
+    return out
 
 
 def sweep_figure_png(ds, variable: str, x: Optional[str] = None, title: Optional[str] = None,
@@ -507,7 +702,20 @@ def sweep_figure_png(ds, variable: str, x: Optional[str] = None, title: Optional
     fig = Figure(figsize=(8.4, 4.2), layout="constrained")
     ax = fig.add_subplot()
     plot_sweep(ds, variable, x=x, ax=ax, title=title)
+    _pretty_figure(fig)
     return _png(fig, dpi)
+
+
+def _pretty_figure(fig) -> None:
+    """Axis labels, titles and legends of a library figure in the explorer's unit spelling."""
+    for ax in fig.axes:
+        ax.set_xlabel(pretty_units(ax.get_xlabel()))
+        ax.set_ylabel(pretty_units(ax.get_ylabel()))
+        ax.set_title(pretty_units(ax.get_title()), fontsize=10)
+        legend = ax.get_legend()
+        texts = list(ax.texts) + (list(legend.get_texts()) if legend is not None else [])
+        for t in texts:
+            t.set_text(pretty_units(t.get_text()))
 
 
 def sweep_csv(ds) -> str:
@@ -544,13 +752,22 @@ def shift_param_sets() -> list:
     return out
 
 
+PARAM_TYPES = ("toml",)
+
+
 def load_uploaded_params(filename: str, data: bytes) -> ParameterSet:
     """Validate an uploaded TOML parameter file and load it with :func:`load_params`.
 
     The file may start from a built-in set (``base = "antonini2016"``) but not
-    from another file on the server. Raises ParameterError with a message
-    that names the problem.
+    from another file on the server. A number without a unit for a quantity
+    that has one (``cone_diameter = 95``) is refused by the loader: the file
+    must say ``"95 mm"``. Raises ParameterError with a message that names the
+    problem.
     """
+    suffix = Path(filename).suffix.lower().lstrip(".")
+    if suffix not in PARAM_TYPES:
+        raise ParameterError(f"'{filename}' is not a parameter file: the explorer takes TOML files (.toml), "
+                             f"this one is " + (f"a .{suffix} file" if suffix else "a file without extension"))
     if len(data) > MAX_PARAM_UPLOAD_BYTES:
         raise ParameterError(f"parameter file '{filename}' is {len(data):,} bytes; the explorer accepts at most "
                              f"{MAX_PARAM_UPLOAD_BYTES // 1024 ** 2} MB")
@@ -567,14 +784,15 @@ def load_uploaded_params(filename: str, data: bytes) -> ParameterSet:
         raise ParameterError(f"parameter file '{filename}': base = {base!r}; an uploaded file may only start from "
                              f"a built-in set ({', '.join(shift_param_sets())})")
     stem = "".join(ch if ch.isalnum() or ch in "-_." else "_" for ch in Path(filename).stem)[:64] or "uploaded"
-    with tempfile.TemporaryDirectory(prefix="synchrosim-upload-") as tmp:
-        path = Path(tmp) / f"{stem}.toml"
-        path.write_text(text, encoding="utf-8")
-        try:
-            ps = load_params(path)
-        except ParameterError as e:
-            raise ParameterError(str(e).replace(str(path), filename)) from None
-    return ps
+    return load_params_text(text, name=stem)
+
+
+def upload_warnings(params: ParameterSet) -> list:
+    """Values far outside what synchronizers and cars have (a cone diameter of metres), as sentences
+    (:func:`synchrosim.params.plausibility_warnings`, units written the explorer's way)."""
+    from ..params import plausibility_warnings
+
+    return [pretty_units(w) for w in plausibility_warnings(params)]
 
 
 # --------------------------------------------------------------------------- rig page
@@ -693,6 +911,7 @@ def identification_png(ident, dpi: int = 100) -> bytes:
 
     fig = ident.plot()
     try:
+        _pretty_figure(fig)
         return _png(fig, dpi)
     finally:
         plt.close(fig)

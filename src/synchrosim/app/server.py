@@ -26,8 +26,10 @@ __all__ = ["DEFAULT_ADDRESS", "DEFAULT_PORT", "streamlit_command", "port_in_use"
 
 DEFAULT_ADDRESS = "127.0.0.1"
 DEFAULT_PORT = 8501
-#: Largest upload the server accepts at all [MB]; the pages bound each kind of file further.
-MAX_UPLOAD_MB = 8
+#: Largest upload the server accepts at all [MB]. The pages bound each kind of file further (1 MB for a
+#: parameter file, 8 MB for a rig record) and say so on the page; only a file past this bound is refused
+#: by the browser itself.
+MAX_UPLOAD_MB = 64
 
 
 def streamlit_command(port: int = DEFAULT_PORT, address: str = DEFAULT_ADDRESS) -> list:

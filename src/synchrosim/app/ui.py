@@ -5,6 +5,15 @@ each page keeps its inputs in the sidebar and its results in the main area.
 The Shift page's inputs are the scenario of the other pages too, and the
 parameter set in use (built-in or uploaded on the Design check page) is
 shared by all of them.
+
+State: every page keeps its inputs when the user visits another page
+(``persist_state="session"``, and the Shift page's values in
+``session_state["values"]``). Inputs are moved by setting their widget keys
+(Reset, a new parameter set, a loaded scenario), so the fields show what is
+used. A number field takes any number and checks it here: a value outside
+its range is not applied, the field goes back to the value in use and the
+page says so next to the field (a browser-side bound would refuse it with
+only a tooltip).
 """
 
 from __future__ import annotations
@@ -17,13 +26,15 @@ from pathlib import Path
 
 import streamlit as st
 
-from ..errors import SynchrosimError
+from ..errors import InputError, SynchrosimError
 from ..params import ParameterSet, load_params
 from . import logic
+from .server import MAX_UPLOAD_MB
 
 __all__ = ["main", "shift_page", "sweep_page", "check_page", "rig_page", "PAGES"]
 
 _HASH = {ParameterSet: repr}
+_KEEP = "session"        # persist_state: inputs survive a visit to another page
 _STATUS_COLOR = {"PASS": "green", "WARN": "orange", "FAIL": "red"}
 _STATUS_BG = {"PASS": "#d4edda", "WARN": "#ffe8c2", "FAIL": "#f8d0d0"}
 _SHIFT_STATUS = {"synced": ("green", "Synchronized"), "not_synced_within_horizon": ("orange", "Not synchronized "
@@ -78,20 +89,50 @@ def _initial_params() -> ParameterSet:
 
 def _init_state() -> None:
     ss = st.session_state
+    ss.setdefault("_last", {})        # widget key -> value in use (a rejected number goes back to it)
+    ss.setdefault("_rejected", {})    # widget key -> why the typed number was not applied
     if "ps" not in ss:
         _use_params(_initial_params(), "start-up")
 
 
-def _use_params(ps: ParameterSet, origin: str) -> None:
-    """Make ``ps`` the parameter set in use and reset the Shift page's inputs to its values."""
+def _check_defaults(ps: ParameterSet) -> dict:
+    sc = ps.scenario
+    return {"ck_force": float(sc.fork_force), "ck_mu": float(ps.synchronizer.mu_cone),
+            "ck_delta": round(sc.speed_deficit / logic.RPM, 6)}
+
+
+def _set_input(key: str, value) -> None:
+    """Move a widget (its key) to ``value``: the field shows it at the next run."""
+    ss = st.session_state
+    ss[key] = value
+    ss["_last"][key] = value
+    ss["_rejected"].pop(key, None)
+
+
+def _use_params(ps: ParameterSet, origin: str, text=None) -> None:
+    """Make ``ps`` the parameter set in use and move the Shift and Design check inputs to its values.
+
+    ``text`` is ``(file name, TOML text)`` of an uploaded set (kept for the scenario download).
+    """
     ss = st.session_state
     ss["ps"] = ps
     ss["ps_origin"] = origin
-    ss["values"] = logic.input_defaults(ps)
+    ss["ps_text"] = text
+    ss["ps_warnings"] = logic.upload_warnings(ps)
+    _apply_values(logic.input_defaults(ps))
+    for key, value in _check_defaults(ps).items():
+        _set_input(key, value)
+
+
+def _apply_values(values: dict) -> None:
+    """The Shift page's inputs: the values behind the pages and the widgets that show them."""
+    ss = st.session_state
+    ss["values"] = dict(values)
     for spec in logic.ALL_INPUTS:
-        ss.pop(f"in_{spec.name}", None)
-    for key in ("ck_force", "ck_mu", "ck_delta"):
-        ss.pop(key, None)
+        v = values.get(spec.name)
+        if spec.widget == "slider" and v is not None:
+            v = int(v) if spec.integer else float(v)
+        _set_input(f"in_{spec.name}", v)
 
 
 _MD_SPECIAL = re.compile(r"([\\`*_{}\[\]()#+\-.!|<>~:$])")
@@ -100,6 +141,11 @@ _MD_SPECIAL = re.compile(r"([\\`*_{}\[\]()#+\-.!|<>~:$])")
 def _md(text: str) -> str:
     """Text from files and messages shown literally: Markdown's special characters escaped."""
     return _MD_SPECIAL.sub(r"\\\1", str(text))
+
+
+def _msg(text) -> str:
+    """A library message for the page: units written the explorer's way, Markdown escaped."""
+    return _md(logic.pretty_units(text))
 
 
 def _ps() -> ParameterSet:
@@ -116,16 +162,77 @@ def _items(values: dict) -> tuple:
 
 def _store(name: str, key: str) -> None:
     st.session_state["values"][name] = st.session_state[key]
+    st.session_state.pop("scenario_msg", None)      # "restored" / "reset" no longer describes the inputs
 
 
 def _reset_inputs() -> None:
-    _use_params(_ps(), st.session_state.get("ps_origin", ""))
+    ss = st.session_state
+    _use_params(_ps(), ss.get("ps_origin", ""), ss.get("ps_text"))
+    ss["scenario_msg"] = ("success", f"Every input is back at the values of '{_ps().name}'.")
+
+
+# --------------------------------------------------------------------------- checked number fields
+
+def _g(x) -> str:
+    if x is None:
+        return "empty"
+    return f"{x:g}" if isinstance(x, (int, float)) else str(x)
+
+
+def _number_changed(key: str, label: str, rule: dict, name) -> None:
+    """on_change of a number field: apply the typed value, or put the field back and say why."""
+    ss = st.session_state
+    new = ss.get(key)
+    problem = logic.number_problem(new, **rule)
+    if problem:
+        old = ss["_last"].get(key)
+        ss[key] = old
+        ss["_rejected"][key] = (f"{label} = {_g(new)} was not applied: {problem}. The field is back at {_g(old)}, "
+                                f"the value in use.")
+        return
+    ss["_rejected"].pop(key, None)
+    ss["_last"][key] = new
+    if name is not None:
+        _store(name, key)
+
+
+def _number(label: str, key: str, default, *, rule: dict, step, fmt=None, help=None, name=None, persist=True,
+            placeholder=None):
+    """A number field that takes any number and applies only allowed ones (see the module's docstring)."""
+    ss = st.session_state
+    kw = dict(key=key, step=step, help=help, on_change=_number_changed, args=(key, label, rule, name),
+              placeholder=placeholder)
+    if fmt:
+        kw["format"] = fmt
+    if persist:
+        kw["persist_state"] = _KEEP
+    value = st.number_input(label, value=default, **kw)
+    ss["_last"][key] = value
+    why = ss["_rejected"].get(key)
+    if why:
+        st.error(_msg(why), icon=":material/block:")
+    return value
+
+
+def _rejections(prefixes) -> None:
+    """In the main area: which typed numbers of this page were not applied."""
+    why = [m for k, m in st.session_state["_rejected"].items() if k.startswith(prefixes)]
+    if why:
+        st.warning("Input not applied, the results use the previous value: " + "; ".join(_msg(m) for m in why),
+                   icon=":material/block:")
 
 
 # --------------------------------------------------------------------------- widgets
 
 def _input(spec: logic.InputSpec, value, n_gears: int, ratios=()):
     key = f"in_{spec.name}"
+    if spec.widget == "number":
+        rule = dict(lo=spec.lo, hi=spec.hi, lo_open=spec.lo_open, hi_open=spec.hi_open, integer=spec.integer,
+                    optional=spec.optional, unit=spec.unit)
+        default = None if value is None else (int(value) if spec.integer else float(value))
+        return _number(spec.full_label, key, default, rule=rule, step=int(spec.step) if spec.integer else
+                       float(spec.step), fmt=None if spec.integer else spec.fmt, help=spec.help or None,
+                       name=spec.name, persist=False, placeholder="not set" if spec.optional else None)
     common = dict(key=key, help=spec.help or None, on_change=_store, args=(spec.name, key))
     label = spec.full_label
     if spec.widget == "gear":
@@ -139,18 +246,17 @@ def _input(spec: logic.InputSpec, value, n_gears: int, ratios=()):
             return st.slider(label, int(spec.lo), int(spec.hi), int(value), int(spec.step), **common)
         return st.slider(label, float(spec.lo), float(spec.hi), float(value), float(spec.step), format=spec.fmt,
                          **common)
-    if spec.integer:
-        return st.number_input(label, min_value=None if spec.lo is None else int(spec.lo), value=value,
-                               step=int(spec.step), **common)
-    return st.number_input(label, min_value=None if spec.lo is None else float(spec.lo),
-                           max_value=None if spec.hi is None else float(spec.hi),
-                           value=None if value is None else float(value), step=float(spec.step), format=spec.fmt,
-                           placeholder="not set" if spec.optional else None, **common)
+    raise ValueError(f"unknown widget kind {spec.widget!r}")
 
 
 def _shift_inputs() -> dict:
     ps = _ps()
     values = _values()
+    ss = st.session_state
+    for spec in logic.ALL_INPUTS:     # a key left from a visit to another page must not override the values
+        key = f"in_{spec.name}"
+        if key in ss and ss[key] != values.get(spec.name):
+            _set_input(key, values.get(spec.name))
     specs = logic.input_specs(ps, values)
     n, ratios = ps.gearbox.n_gears, ps.gearbox.ratios
     sb = st.sidebar
@@ -161,7 +267,7 @@ def _shift_inputs() -> dict:
             _input(specs["shift_from"], values["shift_from"], n, ratios)
         with c2:
             _input(specs["shift_to"], values["shift_to"], n, ratios)
-        for name in ("engine_rpm", "delta_rpm", "fork_force_n"):
+        for name in ("engine_rpm", "delta_rpm", "fork_force_n", "force_rise_ms"):
             _input(specs[name], values[name], n)
         st.markdown("**Synchronizer**")
         for name in ("mu_cone", "cone_diameter", "n_cones"):
@@ -172,7 +278,48 @@ def _shift_inputs() -> dict:
             _input(specs["horizon_s"], values["horizon_s"], n)
         st.button("Reset to the parameter set", on_click=_reset_inputs, key="reset_inputs",
                   help=f"Every input back to the values of '{ps.name}'")
+        st.markdown("**Load a scenario**")
+        st.file_uploader("Scenario file (.json of the Scenario JSON download)", key="scenario_file",
+                         on_change=_load_scenario, max_upload_size=MAX_UPLOAD_MB,
+                         help="A file saved with the Scenario JSON download: it restores every input, and the "
+                              "parameter set it was computed with.")
+        msg = st.session_state.get("scenario_msg")
+        if msg:
+            (st.error if msg[0] == "error" else st.success)(_msg(msg[1]))
     return dict(st.session_state["values"])
+
+
+def _load_scenario() -> None:
+    """on_change of the scenario upload: restore the parameter set and every input of the file."""
+    ss = st.session_state
+    up = ss.get("scenario_file")
+    if up is None:
+        return
+    try:
+        sc = logic.scenario_from_json(up.name, up.getvalue())
+        if sc.parameter_file is not None:
+            name, text = sc.parameter_file
+            ps, origin, text = logic.load_uploaded_params(name, text.encode("utf-8")), f"upload:{name}", (name, text)
+        elif sc.parameter_set == _ps().name:
+            ps, origin, text = _ps(), ss.get("ps_origin", ""), ss.get("ps_text")
+        elif sc.parameter_set in logic.shift_param_sets():
+            ps, origin, text = load_params(sc.parameter_set), "built-in", None
+        else:
+            raise InputError(f"'{up.name}' was computed with the parameter set '{sc.parameter_set}', which is not "
+                             f"built in and not in the file: upload that parameter file on the Design check page, "
+                             f"then load the scenario again")
+        values = {**logic.input_defaults(ps), **sc.values}
+        n = ps.gearbox.n_gears
+        for g in ("shift_from", "shift_to"):
+            if not 1 <= values[g] <= n:
+                raise InputError(f"'{up.name}': {g} = {values[g]} is not a gear of '{ps.name}' (1 to {n})")
+    except SynchrosimError as e:
+        ss["scenario_msg"] = ("error", str(e) if f"'{up.name}'" in str(e) else f"'{up.name}' was not loaded: {e}")
+        return
+    _use_params(ps, origin, text)
+    _apply_values(values)
+    note = f"; not in the file, left at the set's values: {', '.join(sc.missing)}" if sc.missing else ""
+    ss["scenario_msg"] = ("success", f"Scenario '{up.name}' restored with the parameter set '{ps.name}'{note}.")
 
 
 def _page_caption(extra: str = "") -> None:
@@ -180,12 +327,17 @@ def _page_caption(extra: str = "") -> None:
     origin = st.session_state.get("ps_origin", "")
     src = f" (uploaded file {origin[len('upload:'):]})" if origin.startswith("upload:") else ""
     st.caption(f"Parameter set **{_md(ps.name)}**{_md(src)}" + (f" · {extra}" if extra else ""))
+    warnings = st.session_state.get("ps_warnings") or []
+    if warnings:
+        st.warning(f"Implausible values in the parameter set '{_md(ps.name)}': " + "; ".join(_msg(w) for w in warnings)
+                   + ".", icon=":material/warning:")
 
 
 def _shift_title(v: dict) -> str:
     kind = "upshift" if v["shift_to"] > v["shift_from"] else "downshift"
+    rise = v.get("force_rise_ms") or 0.0
     return (f"{kind} {v['shift_from']}→{v['shift_to']}, {v['engine_rpm']:g} rpm, deficit {v['delta_rpm']:g} rpm, "
-            f"{v['fork_force_n']:g} N")
+            f"{v['fork_force_n']:g} N" + (f" reached in {rise:g} ms" if rise else ""))
 
 
 # --------------------------------------------------------------------------- pages
@@ -198,12 +350,13 @@ def shift_page() -> None:
     out = _shift(ps, items)
     st.subheader("Shift")
     _page_caption(_shift_title(values))
+    _rejections("in_")
     if out.error:
-        st.error(f"Cannot simulate this shift: {_md(out.error)}", icon=":material/error:")
+        st.error(f"Cannot simulate this shift: {_msg(out.error)}", icon=":material/error:")
         return
     r = out.result
     color, text = _SHIFT_STATUS[r.status]
-    st.markdown(f":{color}-badge[{text}] &nbsp; {_md(r.reason)}")
+    st.markdown(f":{color}-badge[{text}] &nbsp; {_msg(r.reason)}")
     e = r.energies
     cols = st.columns(6)
     metrics = [
@@ -228,25 +381,26 @@ def shift_page() -> None:
         st.image(png, width="stretch")
     d1, d2, d3, _ = st.columns([1, 1, 1, 2])
     stem = f"shift_{values['shift_from']}-{values['shift_to']}"
-    d1.download_button("Scenario JSON", logic.scenario_json(out), f"{stem}.json", "application/json",
-                       key="dl_json", icon=":material/download:", on_click="ignore")
+    d1.download_button("Scenario JSON", logic.scenario_json(out, st.session_state.get("ps_text")), f"{stem}.json",
+                       "application/json", key="dl_json", icon=":material/download:", on_click="ignore",
+                       help="Every input and the result; load it again in the sidebar (Load a scenario).")
     d2.download_button("Scenario CSV", logic.scenario_csv(out), f"{stem}.csv", "text/csv", key="dl_csv",
                        icon=":material/download:", on_click="ignore",
                        help="One row in the format of `synchrosim batch`, with the result.")
     d3.download_button("Speed traces CSV", logic.traces_csv(r), f"{stem}_traces.csv", "text/csv", key="dl_traces",
                        icon=":material/download:", on_click="ignore")
     with st.expander("Result as text"):
-        st.code(r.summary(), language=None)
+        st.code(logic.pretty_units(r.summary()), language=None)
 
 
 def _check_strip(out) -> None:
     """One line of PASS/WARN/FAIL badges, the values in an expander below."""
     if out.check_error:
-        st.warning(f"Design checks unavailable: {_md(out.check_error)}")
+        st.warning(f"Design checks unavailable: {_msg(out.check_error)}")
         return
     if not out.checks:
         return
-    badges = " ".join(f":{_STATUS_COLOR[c.status]}-badge[{c.status} · {logic.CHECK_SHORT[c.name]}]"
+    badges = " ".join(f":{_STATUS_COLOR[c.status]}-badge[{c.status} · {logic.CHECK_SHORT.get(c.name, c.name)}]"
                       for c in out.checks)
     st.markdown(f"Checks: {badges}")
     with st.expander("Check values, limits and margins"):
@@ -263,7 +417,7 @@ def sweep_page() -> None:
         pv = logic.params_for(ps, values)
     except SynchrosimError as e:
         st.subheader("Sweep")
-        st.error(f"The Shift page's inputs are invalid: {_md(str(e))}")
+        st.error(f"The Shift page's inputs are invalid: {_msg(e)}")
         return
     specs = _sweepable(pv)
     names = list(specs)
@@ -271,35 +425,41 @@ def sweep_page() -> None:
     dims = []
     with st.sidebar:
         st.markdown("**Inputs to vary**")
-        first = st.selectbox("First input (x axis)", names, index=0, format_func=labels.get, key="sw_dim1")
+        first = st.selectbox("First input (x axis)", names, index=0, format_func=labels.get, key="sw_dim1",
+                             persist_state=_KEEP)
         dims.append(_range_inputs(specs[first], "sw1"))
-        two = st.checkbox("Vary a second input", value=True, key="sw_two")
+        two = st.checkbox("Vary a second input", value=True, key="sw_two", persist_state=_KEEP)
         if two:
             rest = [n for n in names if n != first]
             default = rest.index("delta_rpm") if "delta_rpm" in rest else 0
             second = st.selectbox("Second input (curves or heatmap)", rest, index=default, format_func=labels.get,
-                                  key="sw_dim2")
+                                  key="sw_dim2", persist_state=_KEEP)
             dims.append(_range_inputs(specs[second], "sw2"))
         st.markdown("**Output**")
         variable = st.selectbox("Output to plot", list(logic.SWEEP_OUTPUTS), format_func=logic.output_label,
-                                key="sw_output")
+                                key="sw_output", persist_state=_KEEP)
         n = logic.sweep_points(dims)
         over = n > logic.MAX_SWEEP_POINTS
+        problems = logic.sweep_problems(dims, specs)
         st.caption(f"{n:,} points (at most {logic.MAX_SWEEP_POINTS:,} per request)")
-        run = st.button("Run sweep", type="primary", disabled=over, key="sw_run", icon=":material/play_arrow:")
+        run = st.button("Run sweep", type="primary", disabled=over or bool(problems), key="sw_run",
+                        icon=":material/play_arrow:")
     st.subheader("Sweep")
     base = logic.sweep_base(values)
     _page_caption("fixed inputs from the Shift page: " + _shift_title(values) +
                   f", μ = {values['mu_cone']:g}, D = {values['cone_diameter']:g} mm, {values['n_cones']} cones")
+    _rejections("sw")
+    for problem in problems:
+        st.error(f"Nothing to sweep: {_msg(problem)}", icon=":material/block:")
     if over:
         st.error(f"{n:,} points requested: the explorer solves at most {logic.MAX_SWEEP_POINTS:,} points per "
                  f"request. Use fewer points, or `synchrosim sweep` on the command line for larger grids.",
                  icon=":material/block:")
     request = (_items(base), tuple(tuple(d) for d in dims), float(values["horizon_s"]))
-    if run and not over:
+    if run and not over and not problems:
         st.session_state["sweep_request"] = (ps, pv, request)
     held = st.session_state.get("sweep_request")
-    if (held is None or held[0] is not ps) and not over:     # first visit: show the default sweep at once
+    if (held is None or held[0] is not ps) and not over and not problems:   # first visit: the default sweep at once
         held = st.session_state["sweep_request"] = (ps, pv, request)
     if held is None or held[0] is not ps:
         st.info("Choose the inputs and their ranges in the sidebar, then press **Run sweep**.")
@@ -311,16 +471,23 @@ def sweep_page() -> None:
     try:
         ds = _sweep(pv_req, base_items, dims_req, horizon)
     except SynchrosimError as e:
-        st.error(f"Cannot run this sweep: {_md(str(e))}")
+        st.error(f"Cannot run this sweep: {_msg(e)}")
         return
     title = " × ".join(specs[d[0]].label if d[0] in specs else d[0] for d in dims_req)
-    png = _sweep_png(pv_req, base_items, dims_req, horizon, variable,
-                     f"{logic.output_label(variable)} over {title}")
-    st.image(png, width="stretch")
     s = logic.sweep_summary(ds)
+    if logic.drawable_points(ds, variable) == 0:
+        st.warning(f"Nothing to draw: none of the {s['points']:,} points has a value of "
+                   f"{_md(logic.output_label(variable))} ({s['synced']:,} synced, {s['not_synced_within_horizon']:,} "
+                   f"not synced within the horizon, {s['never_synchronizes']:,} "
+                   f"never synchronize, {s['invalid']:,} invalid). Choose another output or other ranges.",
+                   icon=":material/visibility_off:")
+    else:
+        png = _sweep_png(pv_req, base_items, dims_req, horizon, variable,
+                         f"{logic.output_label(variable)} over {title}")
+        st.image(png, width="stretch")
     st.caption(f"{s['points']:,} points: {s['synced']:,} synced, {s['not_synced_within_horizon']:,} not synced "
                f"within the horizon, {s['never_synchronizes']:,} never synchronize, {s['invalid']:,} invalid"
-               + (f" — e.g. {s['invalid_examples']}" if s["invalid_examples"] else "")
+               + (f" — e.g. {_msg(s['invalid_examples'])}" if s["invalid_examples"] else "")
                + ". Points that do not synchronize have no t_sync and are left out of the plot.")
     st.download_button("Sweep CSV", logic.sweep_csv(ds), "sweep.csv", "text/csv", key="sw_csv",
                        icon=":material/download:", on_click="ignore")
@@ -336,14 +503,19 @@ def _range_inputs(dim: logic.SweepDim, prefix: str):
     unit = dim.unit
     fmt = "%d" if dim.integer else "%g"
     if dim.integer:
-        start = c1.number_input(f"Start [{unit}]", value=int(dim.start), step=1, key=f"{key}_start")
-        stop = c2.number_input(f"Stop [{unit}]", value=int(dim.stop), step=1, key=f"{key}_stop")
+        start = c1.number_input(f"Start [{unit}]", value=int(dim.start), step=1, key=f"{key}_start",
+                                persist_state=_KEEP)
+        stop = c2.number_input(f"Stop [{unit}]", value=int(dim.stop), step=1, key=f"{key}_stop",
+                               persist_state=_KEEP)
     else:
         step = _nice_step(dim.start, dim.stop)
-        start = c1.number_input(f"Start [{unit}]", value=float(dim.start), step=step, format=fmt, key=f"{key}_start")
-        stop = c2.number_input(f"Stop [{unit}]", value=float(dim.stop), step=step, format=fmt, key=f"{key}_stop")
-    count = c3.number_input("Points [-]", min_value=1, max_value=logic.MAX_SWEEP_COUNT, value=int(dim.count), step=1,
-                            key=f"{key}_count")
+        start = c1.number_input(f"Start [{unit}]", value=float(dim.start), step=step, format=fmt, key=f"{key}_start",
+                                persist_state=_KEEP)
+        stop = c2.number_input(f"Stop [{unit}]", value=float(dim.stop), step=step, format=fmt, key=f"{key}_stop",
+                               persist_state=_KEEP)
+    with c3:
+        count = _number("Points [-]", f"{key}_count", int(dim.count), step=1,
+                        rule=dict(lo=1, hi=logic.MAX_SWEEP_COUNT, integer=True, unit="-"))
     return (dim.name, float(start), float(stop), int(count))
 
 
@@ -359,24 +531,25 @@ def check_page() -> None:
     _params_upload()                      # first: an uploaded set applies to this very run
     ps = _ps()
     sc = ps.scenario
+    defaults = _check_defaults(ps)
     with st.sidebar:
         st.markdown("**Conditions**")
-        force = st.number_input("Fork force [N]", min_value=0.0, value=float(sc.fork_force), step=50.0,
-                                format="%g", key="ck_force")
-        mu = st.number_input("Cone friction coefficient [-]", min_value=0.0, value=float(ps.synchronizer.mu_cone),
-                             step=0.005, format="%g", key="ck_mu")
-        delta = st.number_input("Speed deficit for the specific power [rpm]", min_value=0.0,
-                                value=round(sc.speed_deficit / logic.RPM, 6), step=10.0, format="%g",
-                                key="ck_delta")
+        force = _number("Fork force [N]", "ck_force", defaults["ck_force"], step=50.0, fmt="%g",
+                        rule=dict(lo=0.0, unit="N"))
+        mu = _number("Cone friction coefficient [-]", "ck_mu", defaults["ck_mu"], step=0.005, fmt="%g",
+                     rule=dict(lo=0.0, lo_open=True, unit="-"))
+        delta = _number("Speed deficit for the specific power [rpm]", "ck_delta", defaults["ck_delta"], step=10.0,
+                        fmt="%g", rule=dict(lo=0.0, unit="rpm"))
         st.caption("Upshifts start at the design upshift speed, downshifts at the downshift one "
                    f"({ps.design.upshift_engine_speed / logic.RPM:g} / {ps.design.downshift_engine_speed / logic.RPM:g}"
                    " rpm), as `synchrosim check` does.")
     with caption.container():
         _page_caption(f"fork force {force:g} N, μ = {mu:g}, deficit {delta:g} rpm")
+        _rejections("ck_")
     try:
         checks = _checks(ps, force, mu, delta)
     except SynchrosimError as e:
-        st.error(f"Cannot run the design checks: {_md(str(e))}")
+        st.error(f"Cannot run the design checks: {_msg(e)}")
         return
     counts = {s: sum(c.status == s for c in checks) for s in ("PASS", "WARN", "FAIL")}
     st.markdown(f":green-badge[{counts['PASS']} PASS] :orange-badge[{counts['WARN']} WARN] "
@@ -388,7 +561,7 @@ def check_page() -> None:
         {"value": _num, "limit": _num, "margin": _num})
     with st.expander("Every check with its value, limit and margin", expanded=False):
         st.dataframe(styled, width="stretch", hide_index=True, height=420)
-    from ..analyses.limits import checks_to_json
+    from ..analyses.design_checks import checks_to_json
     import json
 
     st.download_button("Checks JSON", json.dumps(checks_to_json(checks, parameter_set=ps.name, fork_force_n=force,
@@ -410,10 +583,12 @@ def _params_upload() -> None:
     ss = st.session_state
     c1, c2 = st.columns([2, 1])
     with c1:
-        up = st.file_uploader("Parameter file (TOML)", type=["toml"], key="param_file",
-                              max_upload_size=1,
+        # No type or size bound in the browser: it would refuse a file with only a tooltip. The page says why.
+        up = st.file_uploader(f"Parameter file (TOML, at most {logic.MAX_PARAM_UPLOAD_BYTES // 1024 ** 2} MB)",
+                              key="param_file", max_upload_size=MAX_UPLOAD_MB,
                               help="A TOML file in the format of the shipped parameter sets; it may start from a "
-                                   "built-in set with base = \"antonini2016\".")
+                                   "built-in set with base = \"antonini2016\". Quantities with a unit are written "
+                                   "with it: cone_diameter = \"95 mm\".")
     with c2:
         builtin = logic.shift_param_sets()
         st.selectbox("Or a built-in set", builtin, key="param_builtin", index=None, placeholder="choose…")
@@ -423,15 +598,17 @@ def _params_upload() -> None:
     if up is not None and ss.get("param_file_id") != up.file_id:
         ss["param_file_id"] = up.file_id
         try:
-            ps = logic.load_uploaded_params(up.name, up.getvalue())
+            data = up.getvalue()
+            ps = logic.load_uploaded_params(up.name, data)
         except SynchrosimError as e:
-            ss["param_msg"] = ("error", f"'{up.name}' was not loaded: {e}")
+            text = str(e) if f"'{up.name}'" in str(e) else f"'{up.name}' was not loaded: {e}"
+            ss["param_msg"] = ("error", f"{text}. The set in use is still '{_ps().name}'.")
         else:
-            _use_params(ps, f"upload:{up.name}")
+            _use_params(ps, f"upload:{up.name}", (up.name, data.decode("utf-8")))
             ss["param_msg"] = ("success", f"'{up.name}' is valid: parameter set '{ps.name}' is in use on every page.")
     msg = ss.get("param_msg")
     if msg:
-        (st.error if msg[0] == "error" else st.success)(_md(msg[1]))
+        (st.error if msg[0] == "error" else st.success)(_msg(msg[1]))
 
 
 @dataclass(frozen=True)
@@ -470,43 +647,54 @@ def _rig_png(kind, *key):
     return logic.identification_png(out.ident)
 
 
+def _rig_file_changed() -> None:
+    """on_change of the record upload: keep the file (a visit to another page empties the uploader)."""
+    up = st.session_state.get("rig_file")
+    st.session_state["rig_upload"] = None if up is None else (up.name, up.getvalue())
+
+
 def rig_page() -> None:
     """Page 4: identify the lathe rig's spindle (Eq. 9) from an uploaded or a synthetic record."""
     ratio0, dia0 = logic.rig_geometry_defaults()
     with st.sidebar:
         st.markdown("**Record**")
         source = st.radio("Record", ["Synthetic record", "Upload a record"], key="rig_source",
-                          label_visibility="collapsed")
+                          label_visibility="collapsed", persist_state=_KEEP)
+        held = st.session_state.get("rig_upload")
         if source == "Synthetic record":
             config = st.selectbox("Rig configuration, Table 1 [-]", ["low", "high"], key="rig_config",
                                   format_func=lambda c: {"low": "low: gearbox disengaged",
-                                                         "high": "high: gearbox engaged"}[c])
-            seed = st.number_input("Random seed [-]", min_value=0, max_value=2 ** 31 - 1, value=1, step=1,
-                                   key="rig_seed")
+                                                         "high": "high: gearbox engaged"}[c], persist_state=_KEEP)
+            seed = _number("Random seed [-]", "rig_seed", 1, step=1, rule=dict(lo=0, hi=2 ** 31 - 1, integer=True,
+                                                                               unit="-"))
             key = ("synthetic", config, int(seed))
         else:
-            up = st.file_uploader("Rig record (MAT or CSV)", type=list(logic.RECORD_TYPES), key="rig_file",
-                                  max_upload_size=logic.MAX_RECORD_UPLOAD_BYTES // 1024 ** 2,
-                                  help="MAT: matrix data = [time force angle omega] with the sensor's angle and "
-                                       "speed (thesis Appendix A). CSV: columns time_s, force_n, omega_rad_s "
-                                       "(spindle) or sensor_omega_rad_s, optionally angle_rad.")
+            st.file_uploader(f"Rig record (MAT or CSV, at most {logic.MAX_RECORD_UPLOAD_BYTES // 1024 ** 2} MB)",
+                             key="rig_file", max_upload_size=MAX_UPLOAD_MB, on_change=_rig_file_changed,
+                             help="MAT: matrix data = [time force angle omega] with the sensor's angle and "
+                                  "speed (thesis Appendix A). CSV: columns time_s, force_n, omega_rad_s "
+                                  "(spindle) or sensor_omega_rad_s, optionally angle_rad.")
+            if held is not None and st.session_state.get("rig_file") is None:
+                st.caption(f"In use: **{_md(held[0])}**, uploaded before (upload another file to replace it).")
             st.markdown("**Rig geometry**")
-            ratio = st.number_input("Sensor-to-spindle diameter ratio [-]", min_value=0.0, value=ratio0,
-                                    step=0.0001, format="%.4f", key="rig_ratio",
-                                    help="Applies to the sensor's readings (MAT files, sensor_* CSV columns).")
-            dia = st.number_input("Spindle diameter [mm]", min_value=0.0, value=dia0, step=0.01, format="%.2f",
-                                  key="rig_dia", help="The string is wound on it: torque = force × diameter / 2.")
-            key = None if up is None else ("upload", up.name, up.getvalue(), float(ratio), float(dia))
+            ratio = _number("Sensor-to-spindle diameter ratio [-]", "rig_ratio", ratio0, step=0.0001, fmt="%.4f",
+                            rule=dict(lo=0.0, lo_open=True, unit="-"),
+                            help="Applies to the sensor's readings (MAT files, sensor_* CSV columns).")
+            dia = _number("Spindle diameter [mm]", "rig_dia", dia0, step=0.01, fmt="%.2f",
+                          rule=dict(lo=0.0, lo_open=True, unit="mm"),
+                          help="The string is wound on it: torque = force × diameter / 2.")
+            key = None if held is None else ("upload", held[0], held[1], float(ratio), float(dia))
     st.subheader("Rig")
     st.caption("Spindle identification of the lathe rig (thesis Section 3, Eq. 9): inertia, viscous drag and "
                "Coulomb torque with 95 % intervals.")
+    _rejections("rig_")
     if key is None:
         st.info("Upload a rig record (MAT or CSV) in the sidebar, or choose **Synthetic record**.")
         return
     out = _rig_synthetic(*key[1:]) if key[0] == "synthetic" else _rig_upload(*key[1:])
     if out.error:
         what = "loaded" if out.stage == "load" else "identified"
-        st.error(f"The record could not be {what}: {_md(out.error)}", icon=":material/error:")
+        st.error(f"The record could not be {what}: {_msg(out.error)}", icon=":material/error:")
         return
     rec, ident = out.record, out.ident
     info = logic.record_summary(rec)
@@ -524,7 +712,7 @@ def rig_page() -> None:
               help="Standard deviation of the speed-sensor noise behind the intervals.")
     m4.metric("Converged [-]", "yes" if ident.success else "no", help=ident.message or None)
     if not ident.success:
-        st.warning(f"The fit did not converge: {_md(ident.message)}")
+        st.warning(f"The fit did not converge: {_msg(ident.message)}")
     table = logic.identification_frame(ident)
     table["parameter"] = [f"{p} [{u}]" for p, u in zip(table["parameter"], table["unit"])]
     table = table.drop(columns=["unit"])
@@ -537,7 +725,8 @@ def rig_page() -> None:
     with right:
         import json
 
-        st.caption("Intervals: estimate ± t(0.975, n − p) × standard error (speed noise plus propagated force noise), as computed by "
+        st.caption("Intervals: estimate ± t(0.975, n − p) × standard error (speed noise plus propagated force "
+                   "noise), as computed by "
                    "`synchrosim.rig.identify`.")
         st.download_button("Identification JSON", json.dumps(ident.to_dict(), indent=2),
                            f"{Path(rec.name).stem}_identification.json", "application/json", key="rig_json",
@@ -552,13 +741,15 @@ def rig_page() -> None:
 
 PAGES = {"shift": shift_page, "sweep": sweep_page, "check": check_page, "rig": rig_page}
 
-# Static page style (no user input): less empty space above the content, compact check cards.
+# Static page style (no user input): less empty space above the content, compact check cards, and no
+# uploader size hint (it shows the server's bound; each label states the page's own, which it enforces).
 _CSS = """<style>
 [data-testid="stMainBlockContainer"] { padding-top: 4.2rem; padding-bottom: 2rem; }
 [data-testid="stSidebarUserContent"] { padding-top: 1.2rem; }
 [data-testid="stMetricValue"] { font-size: 1.5rem; }
 [data-testid="stMetricLabel"], [data-testid="stMetricLabel"] * { white-space: normal !important;
   overflow: visible !important; text-overflow: clip !important; }
+[data-testid="stFileUploaderDropzoneInstructions"] { display: none; }
 </style>"""
 
 # No page icons: Streamlit turns a page's icon into the favicon, fetched from a font CDN.

@@ -11,15 +11,17 @@ import argparse
 import json
 import sys
 
+from .. import scenario
+
 __all__ = ["main", "build_parser"]
 
-EXIT_USAGE = 2
+from .common import EXIT_USAGE, emit_result
+from .common import Parser as _Parser
 
 
-#: Library parameter names and the options that set them, for error messages.
-_OPTIONS = {"shift_from": "--from", "shift_to": "--to", "engine_rpm": "--engine-rpm", "delta_rpm": "--delta-rpm",
-            "fork_force_n": "--force", "mu_cone": "--mu", "cone_diameter_mm": "--cone-diameter",
-            "n_cones": "--cones", "horizon_s": "--horizon"}
+#: Library parameter names and the options that set them, for error messages (the scenario inputs'
+#: options come from :mod:`synchrosim.scenario`).
+_OPTIONS = {**{n: scenario.option_for(n) for n in scenario.NAMES}, "horizon_s": "--horizon"}
 
 
 def _with_option(message: str) -> str:
@@ -30,42 +32,40 @@ def _with_option(message: str) -> str:
     return message
 
 
-class _Parser(argparse.ArgumentParser):
-    def error(self, message):  # argparse's own usage errors: exit 2, no traceback
-        self.print_usage(sys.stderr)
-        self.exit(EXIT_USAGE, f"{self.prog}: error: {message}\n")
-
-
 def _add_scenario_options(p, force_table=True):
-    p.add_argument("--from", dest="shift_from", type=int, metavar="GEAR",
-                   help="gear engaged before the shift (default: parameter set)")
-    p.add_argument("--to", dest="shift_to", type=int, metavar="GEAR", help="target gear")
-    p.add_argument("--engine-rpm", type=float, metavar="RPM",
-                   help="engine speed at the start of the shift [rpm]")
-    p.add_argument("--delta-rpm", type=float, metavar="RPM",
-                   help="engine speed still to synchronize when the fork engages [rpm]")
-    p.add_argument("--force", type=float, metavar="N", help="constant fork force [N]")
+    """One option per scenario input (:func:`synchrosim.scenario.add_cli_options`: flag, unit, range,
+    default), stored under the input's name (``args.fork_force_n``); then ``--force-table``."""
+    scenario.add_cli_options(p)
     if force_table:
         p.add_argument("--force-table", metavar="CSV",
                        help="time-varying fork force: CSV with columns time_s, force_n (linear between rows)")
-    p.add_argument("--mu", type=float, metavar="MU", help="cone friction coefficient [-]")
-    p.add_argument("--cone-diameter", type=float, metavar="MM", help="mean cone diameter [mm]")
-    p.add_argument("--cones", type=int, metavar="N", help="number of friction cones [-]")
 
 
-def emit_result(result, args, notes=(), json_extra=None) -> None:
-    """Plot (``--plot``), then print JSON (``--json``, with the keys of ``json_extra`` added) or the
-    summary table with ``notes``."""
-    if args.plot:
-        result.plot(path=args.plot)
-    if args.json:
-        print(json.dumps({**result.to_dict(), **(json_extra or {})}, indent=2))
-        return
-    print(result.summary())
-    for note in notes:
-        print(note)
-    if args.plot:
-        print(f"plot written to {args.plot}")
+def _add_shared_table_options(p):
+    """``--force-table`` and ``--scale-by-force`` of batch and sweep: one table for every row."""
+    p.add_argument("--force-table", metavar="CSV",
+                   help="one fork-force table for every row: CSV with columns time_s [s], force_n [N] (linear "
+                        "between rows, held after the last); the rows then take no fork_force_n and need "
+                        "force_rise_ms 0")
+    p.add_argument("--scale-by-force", action="store_true",
+                   help="with --force-table: the table's second column is force_fraction [-], multiplied by each "
+                        "row's fork_force_n [N] (e.g. 0 -> 1 in 10 ms ramps every row to its own force)")
+
+
+def _shared_table(args):
+    """The force table of batch/sweep (or None), read and checked; --scale-by-force without a table is refused."""
+    from ..errors import InputError
+
+    if args.force_table is None:
+        if args.scale_by_force:
+            raise InputError("--scale-by-force scales a force table: give --force-table CSV too")
+        return None
+    from ..api import force_table_from
+
+    column = "force_fraction" if args.scale_by_force else "force_n"
+    table = _read_force_table(args.force_table, force_column=column)
+    return force_table_from({"time_s": table["time_s"], "force_n": table[column]},
+                            "fork_force_n" if args.scale_by_force else None)
 
 
 def _add_run_options(p, horizon=True):
@@ -94,26 +94,28 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--plot", metavar="FILE.png", help="write both speed traces (as thesis Fig. 5-4)")
     p.set_defaults(func=_cmd_shift)
 
-    p = sub.add_parser("batch", help="solve a CSV of constant-force shifts",
-                       description="Solve every row of CASES.csv. Required columns: shift_from, shift_to. "
-                                   "Optional: engine_rpm [rpm], delta_rpm [rpm], fork_force_n [N], mu_cone [-], "
-                                   "cone_diameter_mm [mm], n_cones [-]; a missing column takes the parameter "
-                                   "set's value. A row with bad values gets status 'invalid' and a message "
-                                   "in the 'error' column.")
+    p = sub.add_parser("batch", help="solve a CSV of shifts (a step, a ramp or a shared force table)",
+                       description=f"Solve every row of CASES.csv. Required columns: "
+                                   f"{', '.join(scenario.REQUIRED)}. Optional: "
+                                   f"{scenario.columns_text([n for n in scenario.NAMES if n not in scenario.REQUIRED])}"
+                                   f"; a missing column takes the parameter set's value (force_rise_ms: 0, a "
+                                   f"step). A row with bad values gets status 'invalid' and a message "
+                                   f"in the 'error' column.")
     p.add_argument("cases", metavar="CASES.csv")
     p.add_argument("-o", "--output", required=True, metavar="RESULTS.csv", help="output CSV (written atomically)")
+    _add_shared_table_options(p)
     _add_run_options(p)
     p.set_defaults(func=_cmd_batch)
 
     p = sub.add_parser("sweep", help="solve a grid of shifts over any inputs",
-                       description="Vary scenario inputs (engine_rpm [rpm], delta_rpm [rpm], fork_force_n [N], "
-                                   "mu_cone, cone_diameter_mm [mm], n_cones, shift_to) or synchronizer/vehicle "
+                       description=f"Vary scenario inputs ({scenario.columns_text()}) or synchronizer/vehicle "
                                    "parameters (e.g. cone_angle [deg], engine_inertia [kg*m^2], in the units of "
                                    "the parameter files) over a grid, START:STOP:COUNT or a,b,c (gears and "
                                    "n_cones: whole values). Finished chunks are kept in OUTPUT.partial/ until the "
                                    "output is written: an interrupted sweep resumes when run again with the same "
                                    "arguments, and a second sweep on the same output is refused while one runs.")
-    _add_scenario_options(p, force_table=False)   # a sweep solves constant-force shifts
+    _add_scenario_options(p, force_table=False)
+    _add_shared_table_options(p)
     p.add_argument("--vary", action="append", default=[], metavar="NAME=RANGE", required=True,
                    help="input to vary, e.g. fork_force_n=0:3000:7 (repeat for more dimensions)")
     p.add_argument("-o", "--output", required=True, metavar="FILE.nc|FILE.csv",
@@ -168,8 +170,9 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def _read_force_table(path):
-    """The CSV ``path`` (columns time_s [s], force_n [N]) as ``{"time_s": [...], "force_n": [...]}``.
+def _read_force_table(path, force_column="force_n"):
+    """The CSV ``path`` (columns time_s [s], force_n [N]) as ``{"time_s": [...], "force_n": [...]}``
+    (``force_column="force_fraction"``: a table of fractions [-] of each row's fork force).
 
     The file is read strictly (every row has the header's field count, no
     repeated columns, comma-separated, UTF-8); a cell that is not a number is
@@ -180,8 +183,16 @@ def _read_force_table(path):
     from ..errors import InputError
     from ..tables import read_csv_strict
 
-    columns = ("time_s", "force_n")
+    columns = ("time_s", force_column)
     df = read_csv_strict(path, what="force table", dtype=str, keep_default_na=False, expected=columns)
+    other = {"force_n": "force_fraction", "force_fraction": "force_n"}[force_column]
+    if force_column not in df.columns and other in df.columns:
+        raise InputError(f"force table '{path}' has the column {other}, and "
+                         + ("--scale-by-force reads force_fraction [-] (fractions of each row's fork_force_n): "
+                            "rename the column, or leave out --scale-by-force for forces in N"
+                            if force_column == "force_fraction" else
+                            "a table of fractions of each row's fork_force_n needs --scale-by-force (batch, "
+                            "sweep); a table in N has the column force_n"))
     missing = [c for c in columns if c not in df.columns]
     if missing:
         raise InputError(f"force table '{path}' lacks column(s) {', '.join(missing)}; "
@@ -196,8 +207,9 @@ def _read_force_table(path):
         bad = [i for i, v in enumerate(values) if v != v and text.iloc[i].lower() not in ("nan",)]
         if bad:
             i = bad[0]
+            unit = {"time_s": " [s]", "force_n": " [N]"}.get(c, " [-]")
             raise InputError(f"force table '{path}', line {lines[i]}: {c} = '{df[c].iloc[i]}' is not a number"
-                             f"{' [s]' if c == 'time_s' else ' [N]'}")
+                             f"{unit}")
         table[c] = values
     return table
 
@@ -206,18 +218,16 @@ def _cmd_shift(args) -> int:
     from ..api import simulate_shift
     from ..errors import InputError
 
-    if args.force is not None and args.force_table is not None:
+    if args.fork_force_n is not None and args.force_table is not None:
         raise InputError("give either --force or --force-table, not both")
     if args.plot:
         from ..io import check_plot_path
 
         check_plot_path(args.plot)
-    force = _read_force_table(args.force_table) if args.force_table else args.force
-    result = simulate_shift(args.shift_from, args.shift_to, engine_rpm=args.engine_rpm,
-                            delta_rpm=args.delta_rpm, fork_force_n=force, mu_cone=args.mu,
-                            cone_diameter_mm=args.cone_diameter, n_cones=args.cones,
-                            horizon_s=args.horizon, params=args.params, traces=bool(args.plot))
-    from ..analyses.limits import scenario_warnings
+    force = _read_force_table(args.force_table) if args.force_table else args.fork_force_n
+    given = {**scenario.cli_values(args), "fork_force_n": force}
+    result = simulate_shift(**given, horizon_s=args.horizon, params=args.params, traces=bool(args.plot))
+    from ..analyses.design_checks import scenario_warnings
     from ..params import plausibility_warnings
 
     inp = result.inputs
@@ -254,12 +264,24 @@ def _cmd_batch(args) -> int:
     lines = cases.attrs.get("lines")
     from ..solvers.closed_form import STATUS_NAMES
 
-    out = solve_batch(cases, horizon_s=args.horizon, params=args.params)
+    table = _shared_table(args)
+    out = solve_batch(cases, horizon_s=args.horizon, params=args.params, force_table=table)
     atomic_to_csv(out, args.output)
     counts = out["status"].value_counts()
     parts = [f"{int(counts.get(k, 0))} {k}" for k in
              STATUS_NAMES]
     print(f"solved {len(out)} case(s): " + ", ".join(parts) + f" -> {args.output}")
+    if table is not None:
+        print(f"  fork force of every row: {table.describe()}")
+    from ..params import load_params
+
+    syn = load_params(args.params).synchronizer     # which friction area the specific powers used
+    source = syn.friction_area_source
+    print("  friction area of the specific powers: " + (
+        f"{syn.friction_area * 1e6:g} mm^2 for every row (synchronizer.friction_area, given explicitly)"
+        if source == "explicit" else
+        f"each row's n_cones pi D_m b_w, b_w = {syn.cone_width * 1e3:.4g} mm (from the geometry)"
+        if source == "geometry" else "none (no synchronizer.friction_area or cone_width): no specific powers"))
     bad = out.index[out["status"] == "invalid"]
     for i in bad[:5]:
         where = f" (line {lines[i]})" if lines and i < len(lines) else ""
@@ -272,14 +294,11 @@ def _cmd_batch(args) -> int:
 def _cmd_sweep(args) -> int:
     import numpy as np
 
-    from ..analyses.sweep import RESULT_VARIABLES, _check_output, checkpoint_for, parse_range, sweep
+    from ..analyses.sweep import RESULT_VARIABLES, check_output, checkpoint_for, parse_range, sweep
     from ..errors import InputError, nearest_key
 
-    out = _check_output(args.output)
-    base = {k: v for k, v in {
-        "shift_from": args.shift_from, "shift_to": args.shift_to, "engine_rpm": args.engine_rpm,
-        "delta_rpm": args.delta_rpm, "fork_force_n": args.force, "mu_cone": args.mu,
-        "cone_diameter_mm": args.cone_diameter, "n_cones": args.cones}.items() if v is not None}
+    out = check_output(args.output)
+    base = scenario.cli_values(args)
     vary = {}
     for item in args.vary:
         if "=" not in item:
@@ -302,9 +321,10 @@ def _cmd_sweep(args) -> int:
         if len(vary) > 2:
             raise InputError(f"--plot draws 1-D or 2-D sweeps; this one has {len(vary)} dimensions "
                              f"({', '.join(vary)}): leave out --plot or vary at most two inputs")
+    table = _shared_table(args)
     ckpt = checkpoint_for(out)
     try:
-        ds = sweep(base, vary, params=args.params, horizon_s=args.horizon,
+        ds = sweep(base, vary, params=args.params, horizon_s=args.horizon, force_table=table,
                    progress=False if args.no_progress else None, checkpoint=ckpt, restart=args.restart,
                    output=out, notes=lambda m: print(f"synchrosim: {m}", file=sys.stderr))
     except KeyboardInterrupt:
@@ -327,14 +347,14 @@ def _cmd_sweep(args) -> int:
 
 
 def _cmd_check(args) -> int:
-    from ..analyses.limits import checks_to_json, design_checks
+    from ..analyses.design_checks import checks_to_json, design_checks
     from ..params import load_params
 
     params = load_params(args.params)
     checks = design_checks(params, fork_force_n=args.force, mu_cone=args.mu, delta_rpm=args.delta_rpm)
     force = params.scenario.fork_force if args.force is None else args.force
     mu = params.synchronizer.mu_cone if args.mu is None else args.mu
-    from ..analyses.limits import CHECK_MEANINGS, check_conditions, checks_report, unavailable_checks
+    from ..analyses.design_checks import CHECK_MEANINGS, check_conditions, checks_report, unavailable_checks
     from ..params import plausibility_warnings
 
     left_out = unavailable_checks(params)
@@ -361,7 +381,7 @@ def _cmd_reproduce(args) -> int:
     import os
     from pathlib import Path
 
-    from ..analyses.report import reproduce
+    from ..analyses.thesis_report import reproduce
     from ..errors import InputError
 
     out = Path(args.out)
@@ -385,7 +405,7 @@ def _cmd_reproduce(args) -> int:
 
 def _cmd_params(args) -> int:
     from ..params import builtin_sets
-    from ..params.report import describe
+    from ..params.describe import describe
 
     if args.list:
         print("\n".join(builtin_sets()))
@@ -394,11 +414,9 @@ def _cmd_params(args) -> int:
     from ..params import plausibility_warnings
 
     if (args.name or "antonini2016") != "antonini2016_lathe":
-        from ..params.sets import _merged_raw
-        from ..params import schema
+        from ..params.sets import parameter_set_kind
 
-        _, raw = _merged_raw(args.name or "antonini2016", {**schema.SECTIONS, **schema.LATHE_SECTIONS})
-        if not any(k in schema.LATHE_SECTIONS for k in raw):    # shift sets only
+        if parameter_set_kind(args.name) == "shift":    # shift sets only
             for w in plausibility_warnings(args.name):
                 print(f"warning: {w}")
     return 0

@@ -28,10 +28,9 @@ def describe(source=None) -> str:
 
     Shift sets and lathe-rig sets (``antonini2016_lathe``) are both listed.
     """
-    from .sets import _merged_raw
+    from .sets import parameter_set_kind
 
-    _, raw = _merged_raw(source or "antonini2016", {**schema.SECTIONS, **schema.LATHE_SECTIONS})
-    if any(k in schema.LATHE_SECTIONS for k in raw):
+    if parameter_set_kind(source) == "lathe":
         lathe = load_lathe(source)
         lines = [f"parameter set: {lathe.name} (lathe test rig)"]
         lines += [f"{k}: {lathe.source[k]}" for k in ("title", "citation") if k in lathe.source]

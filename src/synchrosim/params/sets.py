@@ -27,7 +27,8 @@ from . import schema
 from .units import from_si, to_si
 
 __all__ = ["Vehicle", "Gearbox", "Synchronizer", "Scenario", "Design", "ParameterSet", "RigConfiguration",
-           "LatheParameters", "load_params", "load_params_text", "load_lathe", "builtin_sets", "DEFAULT_SET"]
+           "LatheParameters", "load_params", "load_params_text", "load_lathe", "builtin_sets", "DEFAULT_SET",
+           "parameter_set_kind", "load_rig_configuration_toml", "check_field_range"]
 
 DEFAULT_SET = "antonini2016"
 DEFAULT_LATHE_SET = "antonini2016_lathe"
@@ -228,7 +229,9 @@ class LatheParameters:
 
 # --------------------------------------------------------------------------- parsing
 
-def _check_range(name: str, value: float, f: schema.Field, raw) -> None:
+def check_field_range(name: str, value: float, f: schema.Field, raw) -> None:
+    """Raise ParameterError unless the SI ``value`` of field ``f`` lies in its range (given in ``f.display_unit``);
+    ``raw`` is the value as the user wrote it, quoted in the message."""
     shown = from_si(value, f.si_unit, f.display_unit) if f.display_unit else value
     rng = describe_range(f.lo, f.hi, f.lo_open, f.hi_open, f.display_unit)
     bad = not math.isfinite(value)
@@ -279,7 +282,7 @@ def _validate_object(section: str, obj) -> None:
                 raise ParameterError(f"{section}.{key} = {float(value):g} is not a whole number; "
                                      f"allowed: whole numbers in {rng}")
             shown = from_si(float(value), f.si_unit, f.display_unit) if f.display_unit else float(value)
-            _check_range(f"{section}.{key}", float(value), f,
+            check_field_range(f"{section}.{key}", float(value), f,
                          f"{shown:g} {f.display_unit}".strip() if math.isfinite(shown) else float(value))
 
 
@@ -301,6 +304,10 @@ def _toml(raw) -> str:
     """A value of a file as messages show it."""
     if hasattr(raw, "isoformat"):
         return raw.isoformat()
+    if isinstance(raw, bool):        # TOML's spelling, not Python's
+        return "true" if raw else "false"
+    if isinstance(raw, list):
+        return "[" + ", ".join(_toml(x) for x in raw) + "]"
     return repr(raw)
 
 
@@ -374,9 +381,9 @@ def _parse_field(name: str, raw, f: schema.Field, *, require_units: bool = True)
         if math.isfinite(value) and value != int(value):
             rng = describe_range(f.lo, f.hi, f.lo_open, f.hi_open, f.display_unit)
             raise ParameterError(f"{name} = {_toml(raw)} is not a whole number; allowed: whole numbers in {rng}")
-        _check_range(name, value, f, raw)
+        check_field_range(name, value, f, raw)
         return int(value)
-    _check_range(name, value, f, raw)
+    check_field_range(name, value, f, raw)
     return value
 
 
@@ -581,6 +588,41 @@ def load_params_text(text, *, name: str = "<text>") -> ParameterSet:
     if text.startswith("\ufeff"):
         text = text[1:]          # a byte-order mark written by some editors
     return _load(_TextSource(str(name), text))
+
+
+def parameter_set_kind(source=None) -> str:
+    """'lathe' for a lathe test-rig set (sections rig, rig_low, ...), else 'shift'.
+
+    ``source`` is a built-in name (default ``"antonini2016"``) or a file path;
+    the file is read (and its ``base`` chain followed) but not validated.
+    """
+    _, raw = _merged_raw(source or DEFAULT_SET, {**schema.SECTIONS, **schema.LATHE_SECTIONS})
+    return "lathe" if any(k in schema.LATHE_SECTIONS for k in raw) else "shift"
+
+
+def load_rig_configuration_toml(path, text=None) -> RigConfiguration:
+    """Spindle parameters J, D, tau_C (Table 1's form) from a TOML file or its text.
+
+    The keys ``inertia`` [kg*m^2], ``viscous_drag`` [N*m*s] and
+    ``coulomb_torque`` [N*m] stand in a ``[spindle]`` table or at the top
+    level; a value may carry its unit ("0.0429 kg*m^2"), a bare number is SI.
+    ``text`` (str or UTF-8 bytes), when given, is read instead of the file;
+    ``path`` then only names it in messages.
+
+    Raises
+    ------
+    ParameterError
+        The file cannot be read, is not TOML, or a key is unknown, missing or out of range.
+    """
+    path = Path(path)
+    if isinstance(text, (bytes, bytearray, memoryview)):
+        try:
+            text = bytes(text).decode("utf-8")
+        except UnicodeDecodeError:
+            raise ParameterError(f"parameter file '{path}' is not UTF-8 text") from None
+    raw = _read_toml(path, text)
+    table = raw.get("spindle", raw)
+    return RigConfiguration(**_parse_section(f"{path.name}: spindle", table, schema.RIG_CONFIG))
 
 
 def load_lathe(source=None) -> LatheParameters:

@@ -8,7 +8,7 @@ import re
 
 from ..errors import ParameterError
 
-__all__ = ["to_si", "from_si"]
+__all__ = ["to_si", "from_si", "factor"]
 
 #: A number followed by a unit with no space between ("84.1mm").
 _NUMBER_UNIT = re.compile(r"^([+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?)([A-Za-z].*)$")
@@ -23,8 +23,12 @@ def _registry():
 
 
 @functools.lru_cache(maxsize=4096)
-def _factor(unit: str, si_unit: str) -> float:
-    """Multiplier taking a value in ``unit`` to ``si_unit``."""
+def factor(unit: str, si_unit: str) -> float:
+    """Multiplier taking a value in ``unit`` to ``si_unit`` (pint's conversion, cached).
+
+    >>> factor("mm", "m")
+    0.001
+    """
     ureg = _registry()
     return float(ureg.Quantity(1.0, unit or "dimensionless").to(si_unit or "dimensionless").magnitude)
 
@@ -59,13 +63,13 @@ def to_si(value, si_unit: str, name: str) -> float:
     import pint
 
     try:
-        factor = _factor(unit, si_unit)
+        scale = factor(unit, si_unit)
     except pint.errors.DimensionalityError:
         raise ParameterError(f"{name} = {value!r}: unit '{unit}' cannot be converted to "
                              f"'{si_unit or 'dimensionless'}'") from None
     except Exception:
         raise ParameterError(f"{name} = {value!r}: unknown unit '{unit}'") from None
-    return number * factor
+    return number * scale
 
 
 def _kind(value) -> str:
@@ -83,4 +87,4 @@ def from_si(value: float, si_unit: str, display_unit: str) -> float:
         return value
     if display_unit == "deg" and si_unit == "rad":
         return math.degrees(value)
-    return value / _factor(display_unit, si_unit)
+    return value / factor(display_unit, si_unit)

@@ -1,4 +1,4 @@
-"""Physics of the cone synchronizer and the vehicle, as pure vectorized functions.
+"""Physics of the cone synchronizer, the vehicle and the test rig's spindle (Eq. 9), as pure vectorized functions.
 
 Every function takes and returns SI quantities (numpy arrays or scalars) and
 names the thesis equation it implements. Nothing here validates or reads
@@ -35,7 +35,17 @@ from .vehicle import (
     engine_coast_down_constants,
 )
 from .fits import fit_rolling_resistance, fit_engine_drag
-from .limits import ring_stress, ring_yield_force, tire_slip_hub_torque
+from .failure_limits import ring_stress, ring_yield_force, tire_slip_hub_torque
+from .spindle import (
+    input_torque,
+    spindle_speed,
+    spindle_acceleration,
+    steady_state_speed,
+    coast_down_speed,
+    coast_down_stop_time,
+    braking_torque_per_force,
+    engagement_acceleration,
+)
 
 __all__ = [
     "synchronization_torque", "synchronization_torque_per_force", "self_locking_margin",
@@ -47,4 +57,6 @@ __all__ = [
     "engine_coast_down", "engine_coast_down_constants",
     "fit_rolling_resistance", "fit_engine_drag",
     "ring_stress", "ring_yield_force", "tire_slip_hub_torque",
+    "input_torque", "spindle_speed", "spindle_acceleration", "steady_state_speed", "coast_down_speed",
+    "coast_down_stop_time", "braking_torque_per_force", "engagement_acceleration",
 ]

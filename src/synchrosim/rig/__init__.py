@@ -14,10 +14,11 @@ Quickstart::
 
     demo = rig.synth_pull("low", seed=1)             # SYNTHETIC record with known parameters
 
-Layout: ``models`` (Eq. 9 and the lathe engagement model, exact integration),
+Layout: ``models`` (the exact integration of Eq. 9 over sampled inputs; the
+pointwise equations are :mod:`synchrosim.physics.spindle`),
 ``records`` (MAT/CSV loading, validation, writing), ``identification``,
 ``engage``, ``synthetic`` (labelled synthetic records), ``cli``
-(``synchrosim rig ...``), ``report`` (the rig section of the thesis report).
+(``synchrosim rig ...``), ``rig_report`` (the rig section of the thesis report).
 
 Importing this package is cheap: the modules load on first use.
 """
@@ -26,7 +27,7 @@ from __future__ import annotations
 
 _LAZY = {
     "RigRecord": "records", "load_record": "records", "write_record": "records",
-    "record_from_arrays": "records",
+    "record_from_arrays": "records", "load_record_bytes": "records", "load_record_text": "records",
     "identify": "identification", "identify_runs": "identification", "Identification": "identification",
     "RunsSummary": "identification", "initial_estimate": "identification",
     "validate_engagement": "engage", "EngagementValidation": "engage", "load_rig_configuration": "engage",

@@ -52,7 +52,7 @@ def plot_identification(ident, path=None):
     """
     import textwrap
 
-    from .identification import PARAMETERS
+    from ..physics.spindle import SPINDLE_PARAMETERS as PARAMETERS
 
     plt = _pyplot(path)
     fig, axes = plt.subplots(3, 1, figsize=(9.6, 6.4), sharex=True, constrained_layout=True,
@@ -91,7 +91,7 @@ def plot_identification(ident, path=None):
 
 def plot_runs(summary, path=None):
     """Each run's estimate with its 95 % interval, and the mean ± 95 % CI across runs (Table 1)."""
-    from .identification import PARAMETERS
+    from ..physics.spindle import SPINDLE_PARAMETERS as PARAMETERS
 
     plt = _pyplot(path)
     fig, axes = plt.subplots(1, 3, figsize=(9.0, 3.8), layout="constrained")

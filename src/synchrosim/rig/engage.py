@@ -35,7 +35,7 @@ from ..errors import InputError, ParameterError
 from .identification import quiet_noise_sd, white_noise_sd
 from .models import between_samples, braking_torque_per_force, simulate_engagement, simulate_spindle
 from .records import RigRecord, load_record
-from .synthetic import (TABLE1_CONFIGURATIONS, _shown, configuration_choices, lathe_synchronizer,
+from .synthetic import (TABLE1_CONFIGURATIONS, given_value, configuration_choices, lathe_synchronizer,
                         nearest_configuration, rig_configuration)
 
 __all__ = ["validate_engagement", "EngagementValidation", "load_rig_configuration", "measured_sync_time",
@@ -67,7 +67,7 @@ def load_rig_configuration(source, lathe=None):
     if isinstance(source, str) and source in TABLE1_CONFIGURATIONS:
         return rig_configuration(source, lathe)
     if not isinstance(source, (str, Path)):
-        raise InputError(f"config = {_shown(source)} is not a Table 1 configuration name or a file; choose "
+        raise InputError(f"config = {given_value(source)} is not a Table 1 configuration name or a file; choose "
                          f"{configuration_choices()}, or a .json/.toml file")
     if isinstance(source, str) and not source.strip():
         raise InputError(f"config is empty; choose {configuration_choices()}, or a .json/.toml file")
@@ -122,16 +122,12 @@ def _config_from_json(path: Path):
 
 
 def _config_from_toml(path: Path):
-    from ..params import schema
-    from ..params.sets import RigConfiguration, _parse_section, _read_toml
+    from ..params.sets import load_rig_configuration_toml
 
-    raw = _read_toml(path)
-    table = raw.get("spindle", raw)
     try:
-        values = _parse_section(f"{path.name}: spindle", table, schema.RIG_CONFIG)
+        return load_rig_configuration_toml(path)
     except ParameterError as e:
         raise InputError(str(e)) from None
-    return RigConfiguration(**values)
 
 
 # --------------------------------------------------------------------------- what the record shows

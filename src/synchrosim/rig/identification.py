@@ -55,16 +55,15 @@ from typing import Optional
 import numpy as np
 
 from ..errors import InputError
+from ..physics.spindle import SPINDLE_PARAMETERS
 from ._checks import check_scalar
-from .models import _between_samples_transpose, between_samples, evenly_sampled, simulate_spindle
+from .models import between_samples_transpose, between_samples, evenly_sampled, simulate_spindle
 from .records import RigRecord, load_record
 
 __all__ = ["identify", "identify_runs", "Identification", "RunsSummary", "initial_estimate", "PARAMETERS"]
 
-#: Parameter names, SI units and JSON key of each.
-PARAMETERS = (("inertia", "kg m^2", "inertia_kg_m2"),
-              ("viscous_drag", "N m s", "viscous_drag_n_m_s"),
-              ("coulomb_torque", "N m", "coulomb_torque_n_m"))
+#: Parameter names, SI units and JSON key of each (those of Eq. 9, :mod:`synchrosim.physics.spindle`).
+PARAMETERS = SPINDLE_PARAMETERS
 _KEYS = [p[2] for p in PARAMETERS]
 
 
@@ -197,7 +196,7 @@ class Identification:
         Samples fitted and degrees of freedom n - p.
     initial_speed : float
         Spindle speed at the first sample used by the simulation (0 when the
-        record starts at rest, else fitted). [rad/s]
+        record starts at rest, else fitted; NaN when the record was not identified). [rad/s]
     initial_speed_fitted : bool
     speed_noise : float
         Standard deviation of the speed-sensor noise behind the covariance. [rad/s]
@@ -432,7 +431,7 @@ def _covariance(jac, res, record, theta, kind, omega0, torque, corrected):
     ``kind='white'``: s^2 (J^T J)^-1. ``kind='propagated'``: the residual is
     e = v + G n, white speed noise v plus the torque noise n of the measured
     input propagated through Eq. (9) (G: the linear map of
-    :func:`~synchrosim.rig.models._noise_gains`, zero while the spindle
+    :func:`~synchrosim.rig.models.noise_gains`, zero while the spindle
     sticks), so Cov = (J^T J)^-1 (s_v^2 J^T J + s_n^2 (G^T J)^T (G^T J)) (J^T J)^-1.
     s_n comes from the torque record's quiet parts; s_v^2 from the residuals
     less the part G n explains. With the fourth-order input
@@ -450,17 +449,17 @@ def _covariance(jac, res, record, theta, kind, omega0, torque, corrected):
     if kind == "white":
         s2 = rss / (n - p)
         return s2 * bread, math.sqrt(s2) * k, 0.0
-    from .models import _gain_frobenius2, _gain_transpose, _motion_tails, _noise_gains
+    from .models import gain_frobenius2, gain_transpose, motion_tails, noise_gains
 
     J, D, C = theta[:3]
     sig_n = torque_noise(record.torque_nm)          # white-noise level of the torque input [N m]
-    _, tail = _motion_tails(record.time_s, torque, J, D, C, omega0=omega0)
-    a, c0, c1 = _noise_gains(record.time_s, tail, J, D)
-    gtj = _gain_transpose(a, c0, c1, np.ascontiguousarray(jac))
+    _, tail = motion_tails(record.time_s, torque, J, D, C, omega0=omega0)
+    a, c0, c1 = noise_gains(record.time_s, tail, J, D)
+    gtj = gain_transpose(a, c0, c1, np.ascontiguousarray(jac))
     if corrected:                                   # the input is M tau: the noise enters through G M
-        gtj = _between_samples_transpose(gtj)
+        gtj = between_samples_transpose(gtj)
     sig_k = sig_n / k                               # the torque noise's effect, in the same units
-    explained = sig_k * sig_k * _gain_frobenius2(a, c0, c1)
+    explained = sig_k * sig_k * gain_frobenius2(a, c0, c1)
     s2v = max(rss - explained, 0.1 * rss) / (n - p)
     gs = sig_k * gtj
     meat = s2v * (jac.T @ jac) + gs.T @ gs
@@ -531,7 +530,7 @@ def _failed(record: RigRecord, reason: str, *, covariance: str, interpolation: s
         inertia=nan, viscous_drag=nan, coulomb_torque=nan, inertia_se=nan, viscous_drag_se=nan,
         coulomb_torque_se=nan, inertia_ci95=nan, viscous_drag_ci95=nan, coulomb_torque_ci95=nan,
         correlation=np.full((3, 3), nan), residual_rms=nan, n_samples=n, dof=max(n - 3, 0), speed_noise=noise,
-        torque_noise=nan, covariance=covariance, interpolation=interpolation,
+        initial_speed=nan, torque_noise=nan, covariance=covariance, interpolation=interpolation,
         start=tuple(float(v) for v in start), start_source=source, success=False, message=reason, nfev=int(nfev),
         elapsed_s=elapsed, record=record, time=record.time_s, omega_measured=record.omega_rad_s,
         omega_simulated=None, torque=record.torque_nm)

@@ -40,7 +40,8 @@ from ..errors import InputError
 from ._checks import check_scalar
 from .models import input_torque, spindle_speed
 
-__all__ = ["RigRecord", "load_record", "write_record", "record_from_arrays", "MIN_SAMPLES",
+__all__ = ["RigRecord", "load_record", "load_record_bytes", "load_record_text", "write_record",
+           "record_from_arrays", "MIN_SAMPLES",
            "MAT_COLUMNS", "CSV_COLUMNS", "SYNTHETIC_LABEL", "default_rig_geometry"]
 
 #: Fewest samples a record may have.
@@ -151,8 +152,8 @@ class RigRecord:
 
     def with_geometry(self, sensor_ratio=None, spindle_diameter=None) -> "RigRecord":
         """A copy with another sensor ratio and/or spindle diameter applied to the raw readings."""
-        ratio = self.sensor_ratio if sensor_ratio is None else _check_ratio(sensor_ratio)
-        dia = self.spindle_diameter if spindle_diameter is None else _check_diameter(spindle_diameter)
+        ratio = self.sensor_ratio if sensor_ratio is None else check_sensor_ratio(sensor_ratio)
+        dia = self.spindle_diameter if spindle_diameter is None else check_spindle_diameter(spindle_diameter)
         scale = ratio / self.sensor_ratio
         return replace(self, omega_rad_s=self.omega_rad_s * scale,
                        angle_rad=None if self.angle_rad is None else self.angle_rad * scale,
@@ -167,7 +168,7 @@ SENSOR_RATIO_RANGE = (1e-3, 1e3)
 SPINDLE_DIAMETER_RANGE_M = (1e-4, 10.0)
 
 
-def _check_ratio(value, name="sensor_ratio") -> float:
+def check_sensor_ratio(value, name="sensor_ratio") -> float:
     v = check_scalar(name, value, lo=0.0, lo_open=True)
     lo, hi = SENSOR_RATIO_RANGE
     if not lo <= v <= hi:
@@ -176,7 +177,7 @@ def _check_ratio(value, name="sensor_ratio") -> float:
     return v
 
 
-def _check_diameter(value, name="spindle_diameter") -> float:
+def check_spindle_diameter(value, name="spindle_diameter") -> float:
     v = check_scalar(name, value, lo=0.0, lo_open=True, unit="m")
     lo, hi = SPINDLE_DIAMETER_RANGE_M
     if not lo <= v <= hi:
@@ -245,7 +246,7 @@ def record_from_arrays(time_s, force_n, omega_rad_s, angle_rad=None, *, spindle_
     """
     if spindle_diameter is None:
         spindle_diameter = default_rig_geometry()[1]
-    dia = _check_diameter(spindle_diameter)
+    dia = check_spindle_diameter(spindle_diameter)
     cols = {}
     for name, value in (("time_s", time_s), ("force_n", force_n), ("omega_rad_s", omega_rad_s),
                         ("angle_rad", angle_rad)):
@@ -309,9 +310,9 @@ def load_record(path, sensor_ratio=None, spindle_diameter=None, *, variable="dat
     """
     path = Path(path)
     if sensor_ratio is not None:
-        _check_ratio(sensor_ratio)
+        check_sensor_ratio(sensor_ratio)
     if spindle_diameter is not None:
-        _check_diameter(spindle_diameter)
+        check_spindle_diameter(spindle_diameter)
     if not path.exists():
         raise InputError(f"record '{path}' does not exist")
     if path.is_dir():
@@ -323,6 +324,50 @@ def load_record(path, sensor_ratio=None, spindle_diameter=None, *, variable="dat
         return _load_csv(path, sensor_ratio, spindle_diameter)
     raise InputError(f"record '{path}': unknown file type '{path.suffix}'; use .mat (thesis layout "
                      f"[time force angle omega]) or .csv (columns {', '.join(CSV_COLUMNS)})")
+
+
+def load_record_bytes(data, name, sensor_ratio=None, spindle_diameter=None, *, variable="data") -> RigRecord:
+    """Load a rig record from the bytes of a MAT or CSV file (an upload), with no file on disk.
+
+    ``name`` is the file's name: its suffix (``.mat`` or ``.csv``) says the
+    format, and it names the record in messages and as its ``source``. The
+    other arguments and the checks are those of :func:`load_record`.
+
+    Raises
+    ------
+    InputError
+        As :func:`load_record`, and for data that is not bytes or an empty file.
+    """
+    if isinstance(data, (bytearray, memoryview)):
+        data = bytes(data)
+    if not isinstance(data, bytes):
+        raise InputError(f"record '{name}': expected the file's bytes, got {type(data).__name__}")
+    path = Path(str(name))
+    if sensor_ratio is not None:
+        check_sensor_ratio(sensor_ratio)
+    if spindle_diameter is not None:
+        check_spindle_diameter(spindle_diameter)
+    if not data:
+        raise InputError(f"record '{name}' is empty")
+    suffix = path.suffix.lower()
+    if suffix == ".mat":
+        return _load_mat(path, sensor_ratio, spindle_diameter, variable, data=data)
+    if suffix == ".csv":
+        return _load_csv(path, sensor_ratio, spindle_diameter, data=data)
+    raise InputError(f"record '{name}': unknown file type '{path.suffix}'; use .mat (thesis layout "
+                     f"[time force angle omega]) or .csv (columns {', '.join(CSV_COLUMNS)})")
+
+
+def load_record_text(text, name="record.csv", sensor_ratio=None, spindle_diameter=None) -> RigRecord:
+    """Load a rig record from the text of a CSV file (columns as :func:`load_record` reads them).
+
+    ``name`` names the record in messages and as its ``source``.
+    """
+    if not isinstance(text, str):
+        raise InputError(f"record '{name}': expected the CSV text, got {type(text).__name__}")
+    if Path(str(name)).suffix.lower() != ".csv":
+        raise InputError(f"record '{name}': text is read as CSV; give a name ending in .csv")
+    return load_record_bytes(text.encode("utf-8"), name, sensor_ratio, spindle_diameter)
 
 
 def _defaults(sensor_ratio, spindle_diameter):
@@ -341,11 +386,17 @@ def _positive(x) -> bool:
 MAX_MAT_ELEMENTS = 40_000_000
 
 
-def _load_mat(path: Path, sensor_ratio, spindle_diameter, variable) -> RigRecord:
+def _load_mat(path: Path, sensor_ratio, spindle_diameter, variable, data=None) -> RigRecord:
+    """``data``: the file's bytes (read instead of ``path``, which then only names it)."""
+    import io
+
     import scipy.io
 
+    def src():
+        return str(path) if data is None else io.BytesIO(data)
+
     try:
-        sizes = {name: int(np.prod(shape)) for name, shape, _ in scipy.io.whosmat(str(path))}
+        sizes = {name: int(np.prod(shape)) for name, shape, _ in scipy.io.whosmat(src())}
     except NotImplementedError:
         sizes = {}
     except Exception:
@@ -356,7 +407,7 @@ def _load_mat(path: Path, sensor_ratio, spindle_diameter, variable) -> RigRecord
         raise InputError(f"record '{path}': variable '{too_big[0]}' has {sizes[too_big[0]]:,} elements; "
                          f"at most {MAX_MAT_ELEMENTS:,} are read")
     try:
-        mat = scipy.io.loadmat(str(path), squeeze_me=False)
+        mat = scipy.io.loadmat(src(), squeeze_me=False)
     except NotImplementedError:
         raise InputError(f"record '{path}' is a MATLAB v7.3 (HDF5) file, which scipy cannot read: "
                          f"save it with save(..., '-v7')") from None
@@ -401,9 +452,9 @@ def _load_mat(path: Path, sensor_ratio, spindle_diameter, variable) -> RigRecord
     meta = _clean_metadata(meta)
     # a file written by synchrosim names the factors it was written with
     if sensor_ratio is None and _positive(meta.get("sensor_ratio")):
-        sensor_ratio = _check_ratio(meta["sensor_ratio"], f"record '{path}': metadata sensor_ratio")
+        sensor_ratio = check_sensor_ratio(meta["sensor_ratio"], f"record '{path}': metadata sensor_ratio")
     if spindle_diameter is None and _positive(meta.get("spindle_diameter_m")):
-        spindle_diameter = _check_diameter(meta["spindle_diameter_m"], f"record '{path}': metadata spindle_diameter_m")
+        spindle_diameter = check_spindle_diameter(meta["spindle_diameter_m"], f"record '{path}': metadata spindle_diameter_m")
     ratio, dia = _defaults(sensor_ratio, spindle_diameter)
     t = data[:, 0]
     return RigRecord(time_s=t - t[0], force_n=data[:, 1], omega_rad_s=spindle_speed(data[:, 3], ratio),
@@ -413,9 +464,12 @@ def _load_mat(path: Path, sensor_ratio, spindle_diameter, variable) -> RigRecord
                      spindle_diameter=dia, metadata=meta)
 
 
-def _csv_metadata(path: Path) -> dict:
+def _csv_metadata(path: Path, data=None) -> dict:
+    import io
+
     meta = {}
-    with open(path, encoding="utf-8", errors="replace") as fh:
+    with (open(path, encoding="utf-8", errors="replace") if data is None else
+          io.StringIO(data.decode("utf-8", "replace"))) as fh:
         for line in fh:
             if not line.startswith("#"):
                 break
@@ -438,14 +492,22 @@ def _clean_metadata(meta) -> dict:
     return meta
 
 
-def _load_csv(path: Path, sensor_ratio, spindle_diameter) -> RigRecord:
+def _load_csv(path: Path, sensor_ratio, spindle_diameter, data=None) -> RigRecord:
+    """``data``: the file's bytes (read instead of ``path``, which then only names it)."""
+    import io
+
     import pandas as pd
 
     from ..tables import read_csv_strict
 
+    source = path
+    if data is not None:
+        source = io.BytesIO(data)
+        source.name = str(path)
+
     # refuses rows whose field count differs from the header's, repeated columns, ';' or tab separators,
     # text that is not UTF-8 (naming the file, the line and what is wrong)
-    df = read_csv_strict(path, what="record", comments=True, skipinitialspace=True, expected=CSV_COLUMNS)
+    df = read_csv_strict(source, what="record", comments=True, skipinitialspace=True, expected=CSV_COLUMNS)
     lines = df.attrs.get("lines")
     sensor = "omega_rad_s" not in df.columns and "sensor_omega_rad_s" in df.columns
     speed_col = "sensor_omega_rad_s" if sensor else "omega_rad_s"
@@ -472,9 +534,9 @@ def _load_csv(path: Path, sensor_ratio, spindle_diameter) -> RigRecord:
         cols[c] = values.to_numpy(dtype=float)
     _validate_columns(f"record '{path}'", cols, lines=lines,
                       limits={"force_n": (MAX_ABS_FORCE_N, "N"), speed_col: (MAX_ABS_SPEED_RAD_S, "rad/s")})
-    meta = _csv_metadata(path)
+    meta = _csv_metadata(path, data)
     if spindle_diameter is None and _positive(meta.get("spindle_diameter_m")):
-        spindle_diameter = _check_diameter(meta["spindle_diameter_m"], f"record '{path}': metadata spindle_diameter_m")
+        spindle_diameter = check_spindle_diameter(meta["spindle_diameter_m"], f"record '{path}': metadata spindle_diameter_m")
     if sensor:
         ratio = _defaults(sensor_ratio, 1.0)[0]
     else:

@@ -3,13 +3,18 @@
 No measured data ships with the thesis, so every item here runs the thesis's
 workflow on synthetic records with Table 1's and Table 2's parameters as the
 truth, and says so in its title, its text and its figure.
+
+Each item is computed (:func:`identification_data`, :func:`engagement_data`),
+drawn (:func:`draw_rig_fig3_2`, :func:`draw_rig_table1`,
+:func:`draw_rig_engagement`) and written (:func:`rig_items`) in separate steps.
 """
 
 from __future__ import annotations
 
-from ..io import atomic_savefig, atomic_to_csv
+from ..report_items import Item, html_table, save_figure, write_csv
 
-__all__ = ["rig_items", "rig_step", "fork_share_sentence", "TABLE1_THESIS", "ENGAGEMENT_CASES"]
+__all__ = ["rig_items", "rig_step", "fork_share_sentence", "TABLE1_THESIS", "ENGAGEMENT_CASES",
+           "identification_data", "draw_rig_fig3_2", "draw_rig_table1", "engagement_data", "draw_rig_engagement"]
 
 #: Table 1 as printed: (J, D, tau_C) means and 95 % half-widths.
 TABLE1_THESIS = {
@@ -21,44 +26,87 @@ ENGAGEMENT_CASES = (("4_1", "low", 1), ("4_2", "low", 2), ("4_3", "high", 1), ("
 _LABEL = {"low": "gearbox disengaged (low inertia and drag)", "high": "gearbox engaged (high inertia and drag)"}
 
 
-def _save(fig, out, name):
-    import matplotlib.pyplot as plt
-
-    atomic_savefig(fig, out / "figures" / f"{name}.png", dpi=130)
-    atomic_savefig(fig, out / "figures" / f"{name}.svg")
-    plt.close(fig)
-    return f"figures/{name}.png"
+_save, _csv, _table = save_figure, write_csv, html_table
 
 
-def _csv(frame, out, name):
-    atomic_to_csv(frame, out / "data" / f"{name}.csv")
-    return f"data/{name}.csv"
+def _agg():
+    import matplotlib
+
+    matplotlib.use("Agg")
 
 
-def _table(headers, rows):
-    import html
+def identification_data(*, runs_per_config=8, seed=2016) -> dict:
+    """Table 1 (and Fig. 3-2 from its first run) on SYNTHETIC string pulls: ``runs_per_config`` per configuration.
 
-    head = "".join(f"<th>{html.escape(str(h))}</th>" for h in headers)
-    body = "".join("<tr>" + "".join(f"<td>{html.escape(str(c))}</td>" for c in r) + "</tr>" for r in rows)
-    return f"<table><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>"
+    Returns ``fits``: configuration ('low', 'high') -> the
+    :class:`~synchrosim.rig.identification.RunsSummary` of its runs (each run
+    seeded from ``seed``), and ``runs_per_config``.
+    """
+    from .identification import identify_runs
+    from .synthetic import synth_pull
+
+    fits = {}
+    for k, cfg in enumerate(("low", "high")):
+        records = [synth_pull(cfg, seed=seed + 100 * k + i) for i in range(runs_per_config)]
+        fits[cfg] = identify_runs(records)
+    return {"fits": fits, "runs_per_config": runs_per_config}
+
+
+def draw_rig_fig3_2(data):
+    """Fig. 3-2 from :func:`identification_data`: the first gearbox-disengaged run and its fit."""
+    _agg()
+    fig = data["fits"]["low"].runs[0].plot()
+    fig.axes[0].set_title("SYNTHETIC record (gearbox disengaged): spindle identification, as thesis Fig. 3-2",
+                          fontsize=10)
+    return fig
+
+
+def draw_rig_table1(data):
+    """The Table 1 figure from :func:`identification_data`: the gearbox-engaged runs with their intervals."""
+    _agg()
+    return data["fits"]["high"].plot()
+
+
+def engagement_data(*, seed=2016) -> list:
+    """Figs. 4-1 to 4-4 on SYNTHETIC engagement records (:data:`ENGAGEMENT_CASES`), seeded from ``seed + 10``.
+
+    Returns one dict per figure: ``figure`` ('4_1', ...), ``configuration``,
+    ``synchronizer``, ``record``, ``validation`` (the
+    :class:`~synchrosim.rig.engage.EngagementValidation`) and ``t_sync_true_s``
+    (from the force onset) [s].
+    """
+    from .engage import validate_engagement
+    from .synthetic import synth_engagement
+
+    runs = []
+    for k, (figno, cfg, sync) in enumerate(ENGAGEMENT_CASES):
+        rec = synth_engagement(cfg, sync, seed=seed + 10 + k)
+        v = validate_engagement(rec, sync, cfg)
+        if not v.synced:
+            raise RuntimeError(f"synthetic engagement rig_fig{figno} did not synchronize within its record")
+        runs.append({"figure": figno, "configuration": cfg, "synchronizer": sync, "record": rec, "validation": v,
+                     "t_sync_true_s": rec.metadata["truth"]["t_sync_s"] - v.force_onset})
+    return runs
+
+
+def draw_rig_engagement(case):
+    """One of Figs. 4-1 to 4-4 from an element of :func:`engagement_data`."""
+    _agg()
+    fig = case["validation"].plot()
+    fig.axes[0].set_title(f"SYNTHETIC record, as thesis Fig. {case['figure'].replace('_', '-')}:\n"
+                          f"synchronizer #{case['synchronizer']}, {_LABEL[case['configuration']]}", fontsize=10)
+    return fig
 
 
 def rig_items(out_dir, summary=None, *, runs_per_config=8, seed=2016) -> list:
-    """Report items (``synchrosim.analyses.report.Item``) of the rig workflow, written into ``out_dir``.
+    """Report items (:class:`synchrosim.report_items.Item`) of the rig workflow, written into ``out_dir``.
 
     Fills ``summary['rig']`` (when given) with the headline numbers. Every
     record is SYNTHETIC (:mod:`synchrosim.rig.synthetic`), seeded from ``seed``.
     """
-    import matplotlib
-
-    matplotlib.use("Agg")
+    _agg()
     import pandas as pd
     from pathlib import Path
-
-    from ..analyses.report import Item
-    from .engage import validate_engagement
-    from .identification import identify_runs
-    from .synthetic import synth_engagement, synth_pull
 
     out = Path(out_dir)
     rig = {"synthetic": True, "note": "every rig result is computed on SYNTHETIC records: no measured data "
@@ -66,17 +114,12 @@ def rig_items(out_dir, summary=None, *, runs_per_config=8, seed=2016) -> list:
     items = []
 
     # ---- Table 1 (and Fig. 3-2 from its first run)
-    fits = {}
+    ident = identification_data(runs_per_config=runs_per_config, seed=seed)
+    fits = ident["fits"]
     rows, data_rows = [], []
-    for k, cfg in enumerate(("low", "high")):
-        records = [synth_pull(cfg, seed=seed + 100 * k + i) for i in range(runs_per_config)]
-        fits[cfg] = identify_runs(records)
     s_low = fits["low"]
     first = s_low.runs[0]
-    fig = first.plot()
-    fig.axes[0].set_title("SYNTHETIC record (gearbox disengaged): spindle identification, as thesis Fig. 3-2",
-                          fontsize=10)
-    figure = _save(fig, out, "rig_fig3_2")
+    figure = _save(draw_rig_fig3_2(ident), out, "rig_fig3_2")
     truth = first.record.metadata["truth"]
     data = _csv(pd.DataFrame({"time_s": first.time, "torque_n_m": first.torque,
                               "omega_measured_rad_s": first.omega_measured,
@@ -120,8 +163,7 @@ def rig_items(out_dir, summary=None, *, runs_per_config=8, seed=2016) -> list:
                                 "coulomb_torque_n_m": s.coulomb_torque, "inertia_ci95_kg_m2": s.inertia_ci95,
                                 "viscous_drag_ci95_n_m_s": s.viscous_drag_ci95,
                                 "coulomb_torque_ci95_n_m": s.coulomb_torque_ci95}
-    fig = fits["high"].plot()
-    figure = _save(fig, out, "rig_table1")
+    figure = _save(draw_rig_table1(ident), out, "rig_table1")
     data = _csv(pd.DataFrame(data_rows), out, "rig_table1")
     items.append(Item(
         "rig_table1", f"Table 1 (SYNTHETIC records): {runs_per_config} identification runs per configuration",
@@ -136,23 +178,15 @@ def rig_items(out_dir, summary=None, *, runs_per_config=8, seed=2016) -> list:
                            "tau_C synthetic"], rows), data=[data]))
 
     # ---- Figs. 4-1 to 4-4: all four first, so that each item's text can compare them
-    runs = []
-    for k, (figno, cfg, sync) in enumerate(ENGAGEMENT_CASES):
-        rec = synth_engagement(cfg, sync, seed=seed + 10 + k)
-        v = validate_engagement(rec, sync, cfg)
-        if not v.synced:
-            raise RuntimeError(f"synthetic engagement rig_fig{figno} did not synchronize within its record")
-        runs.append((figno, cfg, sync, rec, v))
-    share = fork_share_sentence({(cfg, sync): v.fork_torque_effect_pct for _, cfg, sync, _, v in runs})
+    runs = engagement_data(seed=seed)
+    share = fork_share_sentence({(c["configuration"], c["synchronizer"]): c["validation"].fork_torque_effect_pct
+                                 for c in runs})
     rig["fork_torque_share"] = share
-    for figno, cfg, sync, rec, v in runs:
-        truth = rec.metadata["truth"]
-        t_true = truth["t_sync_s"] - v.force_onset
+    for case in runs:
+        figno, cfg, sync, v = case["figure"], case["configuration"], case["synchronizer"], case["validation"]
+        t_true = case["t_sync_true_s"]
         key = f"rig_fig{figno}"
-        fig = v.plot()
-        fig.axes[0].set_title(f"SYNTHETIC record, as thesis Fig. {figno.replace('_', '-')}:\n"
-                              f"synchronizer #{sync}, {_LABEL[cfg]}", fontsize=10)
-        figure = _save(fig, out, key)
+        figure = _save(draw_rig_engagement(case), out, key)
         data = _csv(pd.DataFrame({"time_s": v.time, "fork_force_n": v.force, "omega_measured_rad_s": v.omega_measured,
                                   "omega_simulated_rad_s": v.omega_simulated,
                                   "omega_without_fork_rad_s": v.omega_without_fork,
@@ -216,6 +250,6 @@ def fork_share_sentence(effects) -> str:
 
 
 def rig_step(ps, out, summary):
-    """Report step with the signature of :func:`synchrosim.analyses.report.reproduce`'s steps."""
+    """Report step with the signature of :func:`synchrosim.analyses.thesis_report.reproduce`'s steps."""
     return rig_items(out, summary)
 

@@ -68,7 +68,7 @@ def nearest_configuration(name: str) -> str:
     return f"; did you mean '{close[0]}'?" if close else ""
 
 
-def _shown(value) -> str:
+def given_value(value) -> str:
     """A value as the user gave it, without Python's type names."""
     import os
 
@@ -95,7 +95,7 @@ def rig_configuration(config, lathe=None):
     key = config.strip().lower() if isinstance(config, str) else None
     if key not in TABLE1_CONFIGURATIONS:
         near = nearest_configuration(config) if isinstance(config, str) else ""
-        raise InputError(f"config = {_shown(config)} is not a Table 1 configuration; choose "
+        raise InputError(f"config = {given_value(config)} is not a Table 1 configuration; choose "
                          f"{configuration_choices()}{near}")
     lathe = lathe or load_lathe()
     return lathe.configurations[key]
@@ -114,7 +114,7 @@ def lathe_synchronizer(synchronizer, lathe=None):
     except (TypeError, ValueError):
         key = None
     if key not in lathe.synchronizers or str(synchronizer).strip() not in ("1", "2"):
-        raise InputError(f"synchronizer = {_shown(synchronizer)} is not a Table 2 synchronizer; choose one of: "
+        raise InputError(f"synchronizer = {given_value(synchronizer)} is not a Table 2 synchronizer; choose one of: "
                          f"{', '.join(map(str, lathe.synchronizers))}")
     return lathe.synchronizers[key]
 

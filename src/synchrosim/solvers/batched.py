@@ -588,14 +588,14 @@ def _solve_piecewise(tt, ff, scale, g0, wh0, a_g, b_g, j_g, sp, j_h, k2, k1, k0,
     gap_c = g0 + (y0 - y1)
     wh_c = wh0 + y1
     if past:
-        st, rs, _ts, _te, _pg, _ph, _dg, _dh = _cf._solve_one(gap_c, wh_c, a_g, b_g, j_g, ts_c, j_h, k2, k1, k0,
+        st, rs, _ts, _te, _pg, _ph, _dg, _dh = _cf.solve_one(gap_c, wh_c, a_g, b_g, j_g, ts_c, j_h, k2, k1, k0,
                                                               tf_c, _INF)
         if st == SYNCED:
             return NOT_WITHIN_HORIZON, 1, math.nan, horizon, h_out[0], h_out[1], h_out[2], h_out[3], \
                 -1.0, 0.0, 0.0, n_rec, 0.0, 0.0, 0.0, 0.0, 0.0
         return NEVER, rs, math.nan, horizon, h_out[0], h_out[1], h_out[2], h_out[3], -1.0, 0.0, 0.0, n_rec, \
             0.0, 0.0, 0.0, 0.0, 0.0
-    st, rs, ts_rel, te_rel, psig, psih, dg, dh = _cf._solve_one(gap_c, wh_c, a_g, b_g, j_g, ts_c, j_h, k2, k1,
+    st, rs, ts_rel, te_rel, psig, psih, dg, dh = _cf.solve_one(gap_c, wh_c, a_g, b_g, j_g, ts_c, j_h, k2, k1,
                                                                 k0, tf_c, horizon - t0)
     # angle integrals of the constant-force tail, as the closed form forms them
     th_gap = gap_c * te_rel + psig - psih
@@ -673,7 +673,7 @@ def _ramp_row(i, gap0, wh0, a_g, b_g, j_g, sp, ts, j_h, k2, k1, k0, fp, tf, forc
     if rise[i] == 0.0:
         # a step: the closed form's own row, so the result is identical to it (``outs``: the rows
         # of ``out``, made once per call: a view per row would cost reference counting per row)
-        _cf._solve_row(i, gap0, wh0, a_g, b_g, j_g, ts, j_h, k2, k1, k0, tf, horizon, status, reason,
+        _cf.solve_row(i, gap0, wh0, a_g, b_g, j_g, ts, j_h, k2, k1, k0, tf, horizon, status, reason,
                        outs[0], outs[1], outs[2], outs[3], outs[4], outs[5], outs[6], outs[7], outs[8], outs[9])
         return
     if not (rise[i] > 0.0 and rise[i] < _INF):
@@ -942,7 +942,7 @@ def _traces_kernel(tt, ff, scale, g0, wh0, a_g, b_g, j_g, sp, j_h, k2, k1, k0, f
     tf_c = fp * (ff[m - 1] * scale)
     wg_c = wg0 + y0c
     wh_c = wh0 + y1c
-    _ag, _bg, _cg, qg, pg, s2g, _ah, _bh, _ch, qh, ph, s2h = _cf._sides(wg_c, wh_c, a_g, b_g, j_g, ts_c, j_h,
+    _ag, _bg, _cg, qg, pg, s2g, _ah, _bh, _ch, qh, ph, s2h = _cf.sides(wg_c, wh_c, a_g, b_g, j_g, ts_c, j_h,
                                                                       k2, k1, k0, tf_c)
     r = 0
     for k in range(npt):
@@ -956,8 +956,8 @@ def _traces_kernel(tt, ff, scale, g0, wh0, a_g, b_g, j_g, sp, j_h, k2, k1, k0, f
             jj = np.searchsorted(tt, t) - 1
             out_f[k] = (ff[jj] + (ff[jj + 1] - ff[jj]) * (t - tt[jj]) / (tt[jj + 1] - tt[jj])) * scale
         if t0 >= 0.0 and t >= t0:
-            out_g[k] = wg_c + _cf._delta_speed(qg, pg, s2g, t - t0)
-            out_h[k] = wh_c + _cf._delta_speed(qh, ph, s2h, t - t0)
+            out_g[k] = wg_c + _cf.delta_speed(qg, pg, s2g, t - t0)
+            out_h[k] = wh_c + _cf.delta_speed(qh, ph, s2h, t - t0)
             continue
         while r + 1 < n_rec and rec[r + 1, 0] <= t:
             r += 1

@@ -36,23 +36,12 @@ import math
 import numpy as np
 from numba import njit, prange
 
-__all__ = ["solve_constant_force", "speed_traces", "STATUS_NAMES", "REASON_TEXT"]
+# status and reason codes written by the kernel, their names and sentences (STATUS_NAMES extends
+# result.STATUSES with invalid): defined once in synchrosim.status
+from ..status import INVALID, NEVER, NOT_WITHIN_HORIZON, REASON_TEXT, STATUS_NAMES, SYNCED
 
-#: Status codes written by the kernel.
-SYNCED, NOT_WITHIN_HORIZON, NEVER, INVALID = 0, 1, 2, 3
-STATUS_NAMES = ("synced", "not_synced_within_horizon", "never_synchronizes", "invalid")  # result.STATUSES + invalid
-
-#: Reason codes: why the run ended.
-REASON_TEXT = (
-    "the speeds met",
-    "the speeds meet only after the horizon",
-    "the engine (gear side) stops before the speeds meet",
-    "the vehicle (hub side) stops before the speeds meet",
-    "the speed difference grows: the synchronizer cannot close it",
-    "the speeds settle at different values and never meet",
-    "invalid input",
-    "the speeds had not met at the horizon (the force varies beyond it: the later outcome is not decided)",
-)
+__all__ = ["solve_constant_force", "speed_traces", "STATUS_NAMES", "REASON_TEXT", "solve_one", "solve_row", "sides",
+           "delta_speed"]
 
 _INF = math.inf
 
@@ -517,6 +506,19 @@ def _solve_row(i, gap0, wh0, a_g, b_g, j_g, ts, j_h, k2, k1, k0, tf, horizon,
     # J_g w_g w_g' = (-Ts - tau_Dg) w_g  and  J_h w_h w_h' = (Ts - tau_f - tau_Dh) w_h
     e_drag_engine[i] = -dekg - ts[i] * theta_g + 0.0
     e_drag_car[i] = (ts[i] - tf[i]) * theta_h - dekh + 0.0
+
+
+# Public names of the compiled building blocks, for other compiled solvers (solvers/batched.py) that
+# hand the constant-force part of a run to the exact closed form. They are the numba functions
+# themselves, callable from numba code.
+#: Both sides as w' = -(alpha w^2 + beta w + gamma): (ag, bg, cg, qg, pg, s2g, ah, bh, ch, qh, ph, s2h).
+sides = _sides
+#: Speed change q0, p, sigma^2, t -> w(t) - w0 of one side at constant force. [rad/s]
+delta_speed = _delta_speed
+#: One constant-force shift: (status, reason, t_sync, t_end, Psi_g, Psi_h, dw_g, dw_h).
+solve_one = _solve_one
+#: Row i of the array kernel, written into its output arrays.
+solve_row = _solve_row
 
 
 @njit(cache=True, parallel=True)
