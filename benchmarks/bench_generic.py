@@ -94,6 +94,7 @@ def main(argv=None):
     res.update({
         "ramp_specialized_per_s": n / tb, "ramp_generic_per_s": n / tg, "ramp_ratio_specialized_over_generic": tg / tb,
         "ramp_status_agreement": float(np.mean(run.status_code == ref["status"])),
+        "ramp_status_disagreements": int(np.sum(run.status_code != ref["status"])),
         "ramp_t_sync_max_rel_diff": float(np.max(np.abs(run.t_sync[synced] - ref["t_sync"][synced])
                                                  / ref["t_sync"][synced])),
         "generic_steps_median": float(np.median(run.n_steps)),
@@ -109,6 +110,7 @@ def main(argv=None):
     res.update({
         "constant_closed_form_per_s": n / tc, "constant_generic_per_s": n / tgc,
         "constant_status_agreement": float(np.mean(crun.status_code == cref["status"])),
+        "constant_status_disagreements": int(np.sum(crun.status_code != cref["status"])),
         "constant_t_sync_max_rel_diff": float(np.max(np.abs(crun.t_sync[cs] - cref["t_sync"][cs])
                                                      / cref["t_sync"][cs])),
     })
@@ -137,10 +139,10 @@ def main(argv=None):
     print(f"  ramp: specialized {res['ramp_specialized_per_s']:,.0f}/s, generic {res['ramp_generic_per_s']:,.0f}/s "
           f"-> ratio {res['ramp_ratio_specialized_over_generic']:.1f}x "
           f"(generic median {res['generic_steps_median']:.0f} steps per scenario)")
-    print(f"    agreement: statuses {100 * res['ramp_status_agreement']:.2f}%, t_sync within "
+    print(f"    agreement: {res['ramp_status_disagreements']} of {n} statuses differ, t_sync within "
           f"{res['ramp_t_sync_max_rel_diff']:.1e}")
     print(f"  constant force: closed form {res['constant_closed_form_per_s']:,.0f}/s, generic "
-          f"{res['constant_generic_per_s']:,.0f}/s; statuses {100 * res['constant_status_agreement']:.2f}%, "
+          f"{res['constant_generic_per_s']:,.0f}/s; {res['constant_status_disagreements']} statuses differ, "
           f"t_sync within {res['constant_t_sync_max_rel_diff']:.1e}")
     print(f"  one scenario, 400 trace points: specialized {res['traces_specialized_ms']:.3f} ms, generic "
           f"{res['traces_generic_ms']:.3f} ms (median of {reps})")

@@ -160,6 +160,29 @@ def nudge_force(pg, steps):
     return slider
 
 
+def nudge_rise(pg, target_ms):
+    """Move the Fork force rise time slider to ``target_ms`` with the keyboard, one 0.5 ms step per completed run
+    (each run's result, the library's t_sync at that rise, is waited for before the next press).
+    Returns the slider's <input>."""
+    import synchrosim
+    from playwright.sync_api import expect
+
+    slider = pg.locator('[data-testid="stSlider"]').filter(has_text="Fork force rise time [ms]").locator(
+        'input[type="range"]')
+    rise = float(slider.input_value())
+    slider.focus()
+    while rise < target_ms:
+        rise += 0.5
+        pg.keyboard.press("ArrowRight")
+        expect(slider).to_have_value(f"{rise:g}")
+        r = synchrosim.simulate_shift(1, 2, engine_rpm=9000, delta_rpm=500, fork_force_n=1500, force_rise_ms=rise,
+                                      traces=False)
+        pg.locator('[data-testid="stMetricValue"]').filter(has_text=f"{r.t_sync * 1e3:.3f}").wait_for()
+        settle(pg)
+        slider.focus()
+    return slider
+
+
 def metric(pg, label_start):
     box = pg.locator('[data-testid="stMetric"]').filter(has_text=label_start)
     return box.locator('[data-testid="stMetricValue"]').inner_text().strip()
@@ -244,6 +267,32 @@ def test_upload_a_synthetic_rig_record(page, tmp_path):
     assert pg.locator('[data-testid="stMain"] [data-testid="stImage"] img').count() == 1
     assert pg.get_by_role("button", name="Identification JSON").is_visible()
     screenshot(pg, "rig_upload")
+    watch.assert_clean()
+
+
+def test_force_rise_time_changes_t_sync_to_the_library_value(page):
+    """A 10 ms rise of the fork force shows simulate_shift(..., force_rise_ms=10)'s t_sync (the batched event
+    solver), not the step's 33.649 ms, and the page says how the force rose; the plot draws it in newtons."""
+    import synchrosim
+
+    pg, watch = page
+    assert metric(pg, "Sync time") == "33.649"
+    pg.get_by_text("Fork force: step to 1500 N, held").wait_for()
+    slider = nudge_rise(pg, 10.0)
+    assert float(slider.input_value()) == 10.0
+    step = synchrosim.simulate_shift(1, 2, engine_rpm=9000, delta_rpm=500, fork_force_n=1500, traces=False)
+    ramp = synchrosim.simulate_shift(1, 2, engine_rpm=9000, delta_rpm=500, fork_force_n=1500, force_rise_ms=10,
+                                     traces=False)
+    assert ramp.solver == "batched"
+    text = f"{ramp.t_sync * 1e3:.3f}"
+    assert text != f"{step.t_sync * 1e3:.3f}"
+    settle(pg)
+    assert metric(pg, "Sync time") == text
+    assert metric(pg, "Specific power") == f"{ramp.energies.specific_power:.3f}"
+    pg.get_by_text("Fork force: ramp from 0 to 1500 N in 10 ms, then held").wait_for()
+    assert pg.get_by_text("1500 N reached in 10 ms").first.is_visible()
+    assert pg.locator('[data-testid="stMain"] [data-testid="stImage"] img').count() == 1
+    screenshot(pg, "shift_force_rise")
     watch.assert_clean()
 
 

@@ -374,3 +374,59 @@ def test_a_bad_scenario_file_says_why(name, data, message):
     assert not at.exception
     assert any(message in e for e in texts(at, "error")), texts(at, "error")
     assert metric(at, "Sync time") == "33.649"                   # the page is unchanged
+
+
+# --------------------------------------------------------------------------- fork force rise time
+
+def test_the_rise_time_slider_reaches_the_batched_solver_and_is_described():
+    """A 10 ms rise shows simulate_shift(..., force_rise_ms=10)'s t_sync (not the step's), and the page and its
+    Scenario JSON say how the force rose; the plot's force trace is the library's ramp, F t / t_rise."""
+    at = app()
+    step = synchrosim.simulate_shift(1, 2, engine_rpm=9000, delta_rpm=500, fork_force_n=1500, traces=False)
+    assert metric(at, "Sync time") == ms(step) == "33.649"
+    assert "Fork force: step to 1500 N, held" in " ".join(texts(at, "caption"))
+    at.slider(key="in_force_rise_ms").set_value(10.0).run()
+    assert not at.exception
+    ramp = synchrosim.simulate_shift(1, 2, engine_rpm=9000, delta_rpm=500, fork_force_n=1500, force_rise_ms=10)
+    assert ramp.solver == "batched"
+    assert metric(at, "Sync time") == ms(ramp) != ms(step)
+    assert ramp.t_sync > step.t_sync              # less impulse in the first 10 ms: a later sync
+    shown = " ".join(texts(at, "caption"))
+    assert "Fork force: ramp from 0 to 1500 N in 10 ms, then held" in shown
+    assert "reached in 10 ms" in shown            # the page caption names the rise too
+    doc = json.loads(_download(at))
+    assert doc["inputs"]["force_rise_ms"] == 10.0
+    assert doc["result"]["force_profile"] == {"kind": "ramp", "fork_force_n": 1500.0, "force_rise_ms": 10.0,
+                                              "description": "ramp from 0 to 1500 N in 10 ms, then held"}
+    assert doc["result"]["t_sync_s"] == pytest.approx(ramp.t_sync, rel=1e-12)
+    t_ms, force = logic.shift_force_trace(ramp)
+    import numpy as np
+
+    assert np.interp(5.0, t_ms, force) == pytest.approx(750.0, rel=1e-6)    # F t / t_rise at half the rise
+    assert max(force) == 1500.0 and force[-1] == 1500.0
+    assert logic.shift_force_trace(synchrosim.simulate_shift(1, 2))[1][:2] == [0.0, 1500.0]   # a step: a jump
+    assert logic.shift_figure_png(ramp)[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_a_sweep_over_the_rise_time_runs_like_the_library():
+    at = app("sweep")
+    at.checkbox(key="sw_two").uncheck().run()
+    at.selectbox(key="sw_dim1").set_value("force_rise_ms").run()
+    assert at.number_input(key="sw1_force_rise_ms_start").label == "Start [ms]"
+    at.number_input(key="sw1_force_rise_ms_count").set_value(5).run()
+    at.button(key="sw_run").click().run()
+    assert not at.exception and not at.error
+    assert any(c.value.startswith("5 points: 5 synced") for c in at.caption), [c.value for c in at.caption]
+    assert len(at.get("image")) == 1
+    frame = at.dataframe[0].value
+    rises = [0.0, 10.0, 20.0, 30.0, 40.0]
+    ds = synchrosim.sweep({"shift_from": 1, "shift_to": 2, "engine_rpm": 9000, "delta_rpm": 500,
+                           "fork_force_n": 1500, "mu_cone": 0.1, "cone_diameter_mm": 84.1, "n_cones": 3},
+                          {"force_rise_ms": rises})
+    t = frame["t_sync_s"].to_numpy()
+    assert t == pytest.approx(synchrosim.sweep_to_frame(ds)["t_sync_s"].to_numpy(), rel=1e-12)
+    for rise, t_sync in zip(rises, t):                   # each point as one shift of the Shift page
+        r = synchrosim.simulate_shift(1, 2, engine_rpm=9000, delta_rpm=500, fork_force_n=1500, force_rise_ms=rise,
+                                      traces=False)
+        assert t_sync == pytest.approx(r.t_sync, rel=1e-9)
+    assert all(b > a for a, b in zip(t, t[1:]))           # a slower rise, a later sync

@@ -619,10 +619,15 @@ def test_without_flock_a_stale_pid_does_not_block_and_a_live_one_does(tmp_path, 
 def test_a_sweep_too_large_for_memory_is_refused_before_it_starts(tmp_path, capsys, monkeypatch):
     counter = Counting()
     monkeypatch.setattr(sweep_module, "solve_arrays", counter)
-    # 100000 x 100000 = 1e10 points at 106 bytes each (12 float64 results, status, done map, NetCDF write)
+    # 100000 x 100000 = 1e10 points, each its float64 results, status and done map (8 B per result
+    # variable + 2) and 8 B for the NetCDF write (122 B with 14 results)
+    per_point = 8 * len(sweep_module.RESULT_VARIABLES) + 2 + 8
     rc, _, err = call(capsys, "sweep", "--vary", "fork_force_n=0:1:100000", "--vary", "delta_rpm=0:1:100000",
                       "-o", tmp_path / "s.nc")
-    assert_user_error(rc, err, "10,000,000,000 points", "987.5 GiB", "available")
+    # plus the solver's work space of one chunk: 262,144 points of 1 KiB
+    need = 1e10 * per_point + 262_144 * 1024
+    assert_user_error(rc, err, "10,000,000,000 points", f"{need / 2**30:,.1f} GiB",
+                      f"({per_point} bytes per point)", "available")
     assert counter.calls == 0 and os.listdir(tmp_path) == []
     # two parameter dimensions: refused before any parameter set is made
     with pytest.raises(InputError, match="GiB"):

@@ -492,3 +492,12 @@ def test_invalid_solver_inputs_give_clear_errors(model, ball):
         generic.solve("ball", P)
     with pytest.raises(InputError, match="mu_cone = 0 is outside the allowed range > 0"):
         model.from_coefficients(shift_coefficients(load_params(), 1, 2, 900.0, 50.0, 0.0, 0.0841, 3), 0.0, 0.1)
+
+
+def test_a_row_whose_right_hand_side_is_nan_ends_invalid_at_once(ball):
+    """A NaN parameter the model does not check: every step size gives NaN, so the row is invalid with
+    the reason non_finite after 61 rejected steps, not after the whole step budget."""
+    P = ball.parameter_array(h0=[1.0, 1.0], g=[9.81, math.nan], e=0.5)
+    run = generic.solve(ball, P, None, 1.0)
+    assert list(run.status) == ["not_synced_within_horizon", "invalid"]
+    assert run.reason[1] == st.REASON_TEXT[st.NON_FINITE] and run.n_steps[1] == 61

@@ -461,3 +461,42 @@ def test_case_study_specific_powers_thesis_reading_beside_ours(summary, html):
     assert "specific power of this shift, simulated at the minimum force (synchrosim)" in html
     assert "are Table 4 extended linearly to 3.3 kN and 2.8 kN (1.54 and 1.31" in html
     assert "They differ because a 100 rpm deficit leaves less cone heat" in html
+
+
+# --------------------------------------------------------------------------- beyond the thesis: force rise
+
+def test_force_rise_item_starts_at_fig5_4_and_delays_by_the_closed_form_share(out, summary, html):
+    """A step (0 ms) is Fig. 5-4's t_sync = 0.0336495 s (SEED_NOTES); when sync follows the ramp's end,
+    a linear ramp loses half its impulse, so the delay per ms of rise is 0.5 x the fork force's share of
+    the closing rate at t = 0 (torque balance of Eqs. 1-2), within the drift of the drag torques."""
+    fr = summary["force_rise"]
+    assert fr["t_sync_step_1500n_s"] == pytest.approx(0.0336495, abs=5e-8)
+    assert fr["t_sync_20ms_1500n_s"] > fr["t_sync_step_1500n_s"]
+    share = fr["force_share_of_closing_rate_1500n"]
+    assert 0.0 < share < 1.0
+    assert fr["delay_per_rise"] == pytest.approx(0.5 * share, rel=0.03)
+    assert (out / "figures" / "force_rise.png").exists() and (out / "data" / "force_rise.csv").exists()
+    assert "Beyond the thesis: a fork force that rises" in html
+    assert "force_rise" in figures
+
+
+def test_reproduce_runs_extra_steps(tmp_path):
+    """A report item added by a user runs after the built-in ones and lands in index.html."""
+    from synchrosim.report_items import Item
+
+    seen = {}
+
+    def my_step(ps, out_dir, summ):
+        seen["params"] = ps.name
+        summ["my_item"] = {"ok": True}
+        return Item("my_item", "My item", "what", "thesis", "ours")
+
+    with pytest.MonkeyPatch.context() as mp:   # only the extra step matters here: skip the built-in ones
+        for name in ("_fig5_3", "_fig5_4", "_fig5_5_to_10", "_force_rise", "_fig6_2", "_fig6_3", "_fig6_6",
+                     "_table3", "_table4", "_case_study"):
+            mp.setattr(report_module, name, lambda ps, o, s: [])
+        import synchrosim.rig.rig_report as rr
+        mp.setattr(rr, "rig_step", lambda ps, o, s: [])
+        summ = reproduce(tmp_path, extra_steps=[my_step])
+    assert summ["my_item"] == {"ok": True} and seen["params"] == "antonini2016"
+    assert "My item" in (tmp_path / "index.html").read_text(encoding="utf-8")

@@ -42,7 +42,7 @@ REQUIRED_COLUMNS = scenario.REQUIRED
 #: Result columns a batch adds after the input columns.
 OUTPUT_COLUMNS = ("status", "reason", "t_sync_s", "omega_gear_end_rad_s", "omega_hub_end_rad_s",
                   "energy_dissipated_j", "cone_friction_energy_j", "fork_loss_energy_j",
-                  "specific_power_w_mm2", "cone_specific_power_w_mm2", "engine_drag_energy_j",
+                  "specific_power_w_mm2", "cone_specific_power_w_mm2", "friction_area_mm2", "engine_drag_energy_j",
                   "car_drag_energy_j", "t_end_s", "engine_rpm_end", "engine_rpm_min", "error")
 
 def _fmt(x) -> str:
@@ -604,6 +604,9 @@ def solve_arrays(cols: dict, *, horizon_s: float, params: ParameterSet, messages
         "fork_loss_energy_j": raw["fork_loss_energy"],
         "specific_power_w_mm2": sp,
         "cone_specific_power_w_mm2": cone_sp,
+        # the area of the specific powers: from each row's geometry, or the set's explicit friction_area
+        "friction_area_mm2": (np.broadcast_to(np.asarray(area, dtype=float) * 1e6, (n,)).copy()
+                              if area is not None else np.full(n, np.nan)),
         "engine_drag_energy_j": raw["engine_drag_energy"],
         "car_drag_energy_j": raw["car_drag_energy"],
         "t_end_s": raw["t_end"],

@@ -26,7 +26,7 @@ __all__ = ["SYNCED", "NOT_WITHIN_HORIZON", "NEVER", "INVALID", "STATUS_NAMES", "
            "Reason", "REASONS", "REASON_NAMES", "REASON_TEXT", "REASON_CODES", "status_code", "reason_code",
            "SPEEDS_MET", "MEETS_AFTER_HORIZON", "ENGINE_STALLS", "VEHICLE_STOPS", "GAP_GROWS", "SETTLE_APART",
            "INVALID_INPUT", "UNDECIDED_AFTER_HORIZON", "HORIZON_REACHED", "STEP_BUDGET", "EVENT_BUDGET",
-           "TERMINAL_EVENT"]
+           "TERMINAL_EVENT", "NON_FINITE"]
 
 #: Status codes.
 SYNCED, NOT_WITHIN_HORIZON, NEVER, INVALID = 0, 1, 2, 3
@@ -73,10 +73,11 @@ REASONS = (
     Reason(9, "step_budget", "the integration needed more steps than its budget (max_steps)", INVALID),
     Reason(10, "event_budget", "more events than the event budget (max_events): the model may chatter", INVALID),
     Reason(11, "terminal_event", "a terminal event of the model ended the run", NEVER),
+    Reason(12, "non_finite", "the model's right-hand side gave NaN at every step size tried", INVALID),
 )
 
 (SPEEDS_MET, MEETS_AFTER_HORIZON, ENGINE_STALLS, VEHICLE_STOPS, GAP_GROWS, SETTLE_APART, INVALID_INPUT,
- UNDECIDED_AFTER_HORIZON, HORIZON_REACHED, STEP_BUDGET, EVENT_BUDGET, TERMINAL_EVENT) = range(len(REASONS))
+ UNDECIDED_AFTER_HORIZON, HORIZON_REACHED, STEP_BUDGET, EVENT_BUDGET, TERMINAL_EVENT, NON_FINITE) = range(len(REASONS))
 
 #: Reason names and sentences, indexed by code.
 REASON_NAMES = tuple(r.name for r in REASONS)

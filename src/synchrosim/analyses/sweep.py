@@ -53,6 +53,7 @@ RESULT_VARIABLES = {
     "energy_dissipated_j": "J", "cone_friction_energy_j": "J", "fork_loss_energy_j": "J",
     "specific_power_w_mm2": "W/mm^2", "cone_specific_power_w_mm2": "W/mm^2",
     "engine_drag_energy_j": "J", "car_drag_energy_j": "J", "t_end_s": "s", "engine_rpm_end": "rpm",
+    "engine_rpm_min": "rpm", "friction_area_mm2": "mm^2",
 }
 
 _PARAM_SECTIONS = ("synchronizer", "vehicle")

@@ -45,7 +45,7 @@ __all__ = ["reproduce", "Item", "draw_sweep_curves",
            "fig5_6_data", "draw_fig5_6", "fig5_7_data", "draw_fig5_7", "fig5_8_data", "draw_fig5_8",
            "fig5_9_data", "draw_fig5_9", "fig5_10_data", "draw_fig5_10", "fig6_2_data", "draw_fig6_2",
            "fig6_3_data", "draw_fig6_3", "fig6_6_data", "draw_fig6_6", "table3_data", "table4_data",
-           "case_study_data"]
+           "case_study_data", "force_rise_data", "draw_force_rise"]
 
 THESIS = "Antonini 2016"
 
@@ -749,6 +749,69 @@ def _fig5_5_to_10(ps, out, summary):
 FIG6_2_TITLE = "Fig. 6-2: ring stress and yield"
 
 
+#: Rise times [ms] and fork forces [N] of the force-rise item (beyond the thesis).
+RISES_MS = np.linspace(0.0, 40.0, 41)
+RISE_FORCES_N = np.array([1500.0, 2500.0, 3500.0])
+
+
+def force_rise_data(params=None) -> dict:
+    """Beyond the thesis: the Fig. 5-4 upshift with a fork force that rises linearly in ``force_rise_ms``.
+
+    The thesis applies the fork force as a step. A real actuator needs time to
+    build it; ``force_rise_ms`` ramps it from 0 to the fork force, then holds it.
+    Returns ``sweep`` (Dataset, dims fork_force_n [N] x force_rise_ms [ms]) and
+    ``delay_per_rise`` (the extra t_sync per ms of rise at 1500 N, over rises
+    that end before sync) [-]. When sync comes after the ramp ends, a linear
+    ramp loses half its impulse, so the delay is close to half the rise time.
+    """
+    ps = load_params(params)
+    base = {"shift_from": 1, "shift_to": 2, "engine_rpm": 9000.0, "delta_rpm": 500.0}
+    ds = sweep(base, {"fork_force_n": RISE_FORCES_N, "force_rise_ms": RISES_MS}, params=ps)
+    t = ds["t_sync_s"].sel(fork_force_n=1500.0).values
+    rises = RISES_MS * 1e-3
+    ended = np.isfinite(t) & (rises < t)
+    slope = float(np.polyfit(rises[ended], t[ended], 1)[0]) if ended.sum() >= 2 else math.nan
+    # the fork force's share of the gap's closing rate at t = 0 (g'(0) = A + B F, Eqs. 1-2)
+    from ..model import shift_coefficients
+    from .threshold import initial_gap_rate_terms
+
+    syn = ps.synchronizer
+    c = shift_coefficients(ps, 1, 2, 9000.0 * RPM, 500.0 * RPM, syn.mu_cone, syn.cone_diameter, syn.n_cones)
+    a, b = (float(np.ravel(x)[0]) for x in initial_gap_rate_terms(c))
+    share = b * 1500.0 / (a + b * 1500.0)
+    return {"sweep": ds, "delay_per_rise": slope, "force_share_1500n": share}
+
+
+def draw_force_rise(data):
+    """The figure of :func:`force_rise_data`: t_sync against the rise time, one curve per force."""
+    return draw_sweep_curves(data["sweep"], "force_rise_ms", "fork_force_n",
+                             "Beyond the thesis: upshift 1\u21922, 9000 rpm, 500 rpm, force rising in t_rise",
+                             "{:g}", " N", legend_title="fork force")
+
+
+def _force_rise(ps, out, summary):
+    d = force_rise_data(ps)
+    ds = d["sweep"]
+    t0 = ds["t_sync_s"].sel(fork_force_n=1500.0, force_rise_ms=0.0).item()
+    t20 = ds["t_sync_s"].sel(fork_force_n=1500.0, force_rise_ms=20.0).item()
+    summary["force_rise"] = {"t_sync_step_1500n_s": _finite_or_none(t0), "t_sync_20ms_1500n_s": _finite_or_none(t20),
+                             "delay_per_rise": _finite_or_none(d["delay_per_rise"]),
+                             "force_share_of_closing_rate_1500n": d["force_share_1500n"]}
+    return _grid_item(
+        "force_rise", "Beyond the thesis: a fork force that rises",
+        "Synchronization time of the Fig. 5-4 upshift when the fork force ramps linearly from 0 to its value in "
+        "force_rise_ms, then holds (the batched event solver; 0 ms is the thesis's step).",
+        "The thesis applies the fork force as a step (Appendix C).",
+        f"0 ms (a step): {_ms(t0, '{:.3f} ms')}, as Fig. 5-4; a 20 ms rise at 1500 N: {_ms(t20, '{:.3f} ms')}. "
+        f"Each ms of rise delays synchronization by {d['delay_per_rise']:.3f} ms.",
+        f"When synchronization comes after the ramp ends, the ramp delivers half the fork impulse of a step over "
+        f"its rise time. In an upshift the engine's drag also closes the gap, so the delay is half the rise time "
+        f"times the fork force's share of the closing rate: that share is {d['force_share_1500n']:.1%} at 1500 N "
+        f"(torque balance at t = 0), giving {0.5 * d['force_share_1500n']:.3f} ms per ms against the "
+        f"{d['delay_per_rise']:.3f} simulated (the drag torques change as the speeds fall).",
+        ds, draw_force_rise(d), out)
+
+
 def fig6_2_data(params=None) -> dict:
     """Fig. 6-2: the maximum blocker-ring stress (FEA, linear) against fork force, and the force at yield.
 
@@ -1261,11 +1324,14 @@ def _html(items, summary, ps, elapsed):
     return "\n".join(parts)
 
 
-def reproduce(out_dir, params=None, progress=None) -> dict:
+def reproduce(out_dir, params=None, progress=None, extra_steps=()) -> dict:
     """Regenerate the thesis's Section 5 and 6 results into ``out_dir``; return the summary.
 
     Writes ``index.html``, ``summary.json``, ``figures/*.png|svg`` and
     ``data/*.csv``. ``progress`` is a callable taking a message, or None.
+    ``extra_steps`` are more report items, each a writer
+    ``step(params, out_dir, summary) -> Item`` (or a list of Items) that runs
+    after the built-in ones (docs/architecture.md shows one).
     """
     t0 = time.perf_counter()
     out = Path(out_dir)
@@ -1276,7 +1342,8 @@ def reproduce(out_dir, params=None, progress=None) -> dict:
     items = []
     from ..rig.rig_report import rig_step  # Sections 3-4 on synthetic rig records
 
-    steps = [_fig5_3, _fig5_4, _fig5_5_to_10, _fig6_2, _fig6_3, _fig6_6, _table3, _table4, _case_study, rig_step]
+    steps = [_fig5_3, _fig5_4, _fig5_5_to_10, _force_rise, _fig6_2, _fig6_3, _fig6_6, _table3, _table4,
+             _case_study, rig_step, *extra_steps]
     for k, step in enumerate(steps, 1):
         say(f"[{k}/{len(steps)}] {step.__name__.strip('_')}")
         res = step(ps, out, summary)

@@ -29,7 +29,8 @@ from ..params.units import factor as _factor, from_si
 
 __all__ = [
     "InputSpec", "SCENARIO_INPUTS", "SYNCHRONIZER_INPUTS", "ALL_INPUTS", "input_defaults", "input_specs",
-    "params_for", "ShiftOutcome", "run_shift", "shift_checks", "shift_figure_png", "scenario_json",
+    "params_for", "ShiftOutcome", "run_shift", "shift_checks", "shift_figure_png", "shift_force_trace",
+    "force_profile_text", "scenario_json",
     "scenario_csv", "traces_csv", "CHECK_LABELS", "checks_frame", "checks_matrix", "run_checks",
     "SweepDim", "sweepable", "sweep_label", "output_label", "SWEEP_OUTPUTS", "MAX_SWEEP_POINTS",
     "MAX_SWEEP_COUNT", "sweep_points", "run_sweep", "sweep_base", "sweep_figure_png", "sweep_csv", "sweep_summary",
@@ -310,15 +311,66 @@ def shift_checks(params: ParameterSet, values: dict) -> list:
 
 
 def shift_figure_png(result, dpi: int = 110) -> bytes:
-    """Both speed traces (as thesis Fig. 5-4), drawn by ``ShiftResult.plot``, as PNG bytes."""
+    """Both speed traces (as thesis Fig. 5-4), drawn by ``ShiftResult.plot``, and the fork force on a
+    right-hand axis [N] (a step, or its rise to the held force), as PNG bytes."""
     from matplotlib.figure import Figure
 
-    fig = Figure(figsize=(8.4, 3.5))
-    fig.subplots_adjust(left=0.075, right=0.985, top=0.91, bottom=0.135)  # fixed: constrained layout costs ~40 %
+    force = result.fork_force is not None and result.time is not None
+    fig = Figure(figsize=(8.4, 3.9 if force else 3.5))
+    # fixed: constrained layout costs ~40 %; with the force, the legend goes below the axes
+    fig.subplots_adjust(left=0.075, right=0.925 if force else 0.985, top=0.92 if force else 0.91,
+                        bottom=0.235 if force else 0.135)
     ax = fig.add_subplot()
     result.plot(ax=ax)
+    if force:
+        _force_axis(ax, result)
     _pretty_figure(fig)
     return _png(fig, dpi)
+
+
+def shift_force_trace(result):
+    """The fork force the figure draws: time [ms] and force [N], with the step at t = 0 drawn as a jump.
+
+    >>> import numpy as np, types
+    >>> r = types.SimpleNamespace(time=np.array([0.0, 0.01]), fork_force=np.array([1500.0, 1500.0]))
+    >>> shift_force_trace(r)
+    ([0.0, 0.0, 10.0], [0.0, 1500.0, 1500.0])
+    """
+    t_ms = [float(t) * 1e3 for t in result.time]
+    f = [float(x) for x in result.fork_force]
+    if f and f[0] != 0.0:          # a step: the force jumps from 0 at t = 0
+        t_ms, f = [t_ms[0]] + t_ms, [0.0] + f
+    return t_ms, f
+
+
+def _force_axis(ax, result) -> None:
+    """The fork force on a twin axis; one legend for the speeds and the force, below the axes (it covers
+    no trace)."""
+    t_ms, f = shift_force_trace(result)
+    right = ax.twinx()
+    line, = right.plot(t_ms, f, "-", color="tab:green", lw=1.4, alpha=0.85, label="Fork force (right axis)")
+    top = max(f) if f and max(f) > 0 else 1.0
+    right.set_ylim(0.0, 1.12 * top)
+    right.set_ylabel("Fork force [N]", color="tab:green")
+    right.tick_params(axis="y", colors="tab:green")
+    handles, labels = ax.get_legend_handles_labels()
+    if ax.get_legend() is not None:
+        ax.get_legend().remove()
+    ax.figure.legend(handles + [line], labels + [line.get_label()], loc="lower center", ncol=3, fontsize=9,
+                     frameon=False, bbox_to_anchor=(0.5, 0.0))
+
+
+def force_profile_text(result) -> str:
+    """The fork force's profile in words (``ShiftResult.force_profile``), units the explorer's way.
+
+    >>> import types
+    >>> force_profile_text(types.SimpleNamespace(force_profile={"kind": "ramp", "description":
+    ...     "ramp from 0 to 1500 N in 10 ms, then held"}))
+    'Fork force: ramp from 0 to 1500 N in 10 ms, then held'
+    """
+    profile = getattr(result, "force_profile", None) or {}
+    text = profile.get("description")
+    return f"Fork force: {pretty_units(text)}" if text else ""
 
 
 def _png(fig, dpi) -> bytes:

@@ -357,6 +357,10 @@ def shift_page() -> None:
     r = out.result
     color, text = _SHIFT_STATUS[r.status]
     st.markdown(f":{color}-badge[{text}] &nbsp; {_msg(r.reason)}")
+    profile = logic.force_profile_text(r)
+    if profile:
+        st.caption(_md(profile) + " (green line in the plot, right axis [N])", help="The fork force's profile as "
+                   "the library solved it (`ShiftResult.force_profile`); it is in the Scenario JSON too.")
     e = r.energies
     cols = st.columns(6)
     metrics = [

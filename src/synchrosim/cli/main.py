@@ -121,7 +121,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("-o", "--output", required=True, metavar="FILE.nc|FILE.csv",
                    help="results: NetCDF (.nc) or tidy CSV (.csv), written atomically (a file name, not a folder)")
     p.add_argument("--plot", metavar="FILE.png", help="plot t_sync over the sweep (1-D or 2-D sweeps only)")
-    p.add_argument("--plot-variable", default="t_sync_s", metavar="NAME",
+    p.add_argument("--plot-variable", default=None, metavar="NAME",
                    help="output to plot (default t_sync_s)")
     _add_run_options(p)
     p.add_argument("--no-progress", action="store_true", help="hide the progress bar")
@@ -310,6 +310,10 @@ def _cmd_sweep(args) -> int:
         if name in base:
             raise InputError(f"{name} is both varied (--vary) and fixed by its own option; give one of them")
         vary[name] = parse_range(text, f"--vary {name}")
+    if args.plot_variable is not None and not args.plot:
+        raise InputError(f"--plot-variable {args.plot_variable} chooses what --plot draws; give --plot FILE too")
+    if args.plot_variable is None:
+        args.plot_variable = "t_sync_s"
     if args.plot:  # everything the plot needs is checked before the work
         from ..io import check_plot_path
 
@@ -322,6 +326,8 @@ def _cmd_sweep(args) -> int:
             raise InputError(f"--plot draws 1-D or 2-D sweeps; this one has {len(vary)} dimensions "
                              f"({', '.join(vary)}): leave out --plot or vary at most two inputs")
     table = _shared_table(args)
+    # a table in N is checked at the force it ends on and holds (the one that engages the sleeve), as shift does
+    checked = base if table is None or table.scaled else {**base, "fork_force_n": float(table.force[-1])}
     ckpt = checkpoint_for(out)
     try:
         ds = sweep(base, vary, params=args.params, horizon_s=args.horizon, force_table=table,
@@ -338,12 +344,50 @@ def _cmd_sweep(args) -> int:
           + ", ".join(f"{int(c)} {n}" for c, n in zip(counts, STATUS_NAMES)) + f" -> {out}")
     if ds.attrs.get("n_invalid"):
         print(f"  invalid points, e.g.: {ds.attrs['invalid_examples']}", file=sys.stderr)
+    for line in _sweep_design_warnings(checked, vary, args.params):
+        print(f"warning: {line}", file=sys.stderr)
     if args.plot:
         from ..analyses.plots import plot_sweep
 
         plot_sweep(ds, args.plot_variable, path=args.plot)
         print(f"plot written to {args.plot}")
     return 0
+
+
+def _sweep_design_warnings(base: dict, vary: dict, params) -> list:
+    """Design checks that fail somewhere on a sweep's grid, one line per check.
+
+    The checks are monotone in each scenario input over the ranges a sweep
+    spans (self-locking in mu, ring yield and tire slip in force, ...), so they
+    are evaluated at the corners of the varied scenario inputs (at most 2^4 of
+    them; a parameter axis such as cone_angle is held at its base value).
+    """
+    from ..analyses.design_checks import scenario_warnings
+    from ..errors import SynchrosimError
+
+    # every scenario input but the rise time, which no design check depends on
+    names = tuple(n for n in scenario.NAMES if n != "force_rise_ms")
+    fixed = {k: v for k, v in base.items() if k in names}
+    axes = {k: (min(v), max(v)) for k, v in vary.items() if k in names and len(v)}
+    axes = dict(list(axes.items())[:4])
+    corners = [{}]
+    for k, (lo, hi) in axes.items():
+        corners = [{**c, k: x} for c in corners for x in ((lo,) if lo == hi else (lo, hi))]
+    failing = {}
+    for c in corners:
+        try:
+            lines = scenario_warnings(params, **{**fixed, **c})
+        except SynchrosimError:
+            continue   # such a point is reported as invalid by the sweep itself
+        for line in lines:
+            check = line.split(" ", 1)[0]
+            where = ", ".join(f"{k} = {v:g}" for k, v in c.items())
+            failing.setdefault(check, (line, where))
+    out = []
+    for check, (line, where) in failing.items():
+        line = line.replace("FAILS for these inputs", "FAILS on this sweep's grid", 1)
+        out.append(line + (f" (at {where}, a corner of the grid)" if where else ""))
+    return out
 
 
 def _cmd_check(args) -> int:

@@ -285,6 +285,8 @@ class Model:
         if missing:
             raise InputError(f"model {self.name!r}: parameter(s) {', '.join(missing)} missing "
                              f"(units: {', '.join(self.units()[q] for q in missing)})")
+        if not names:
+            return np.empty((1, 0))
         try:
             cols = np.broadcast_arrays(*[np.asarray(columns[q], dtype=np.float64).ravel() for q in names])
         except ValueError:

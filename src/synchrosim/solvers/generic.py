@@ -34,8 +34,10 @@ outlook decides from the state there. Without an outlook the reason is
 
 Compile time: the kernel closes over the model's functions, so numba cannot
 cache it on disk; the first :func:`solve` of a model in a process compiles it
-(serial and parallel kernels separately, each a few seconds; measured in
-benchmarks/bench_generic.py). Inputs and outputs are SI.
+(the serial kernel 15-30 s on the 2-core machine under load, the parallel one
+about 6 s more; benchmarks/bench_generic.py measures it). A reset must move the
+state off its guard's surface, or the event fires again at once (the event
+budget then ends the run as ``invalid``). Inputs and outputs are SI.
 """
 
 from __future__ import annotations
@@ -47,8 +49,9 @@ import numpy as np
 from numba import njit, prange
 
 from ..errors import InputError
-from ..status import (EVENT_BUDGET, HORIZON_REACHED, INVALID, INVALID_INPUT, MEETS_AFTER_HORIZON, NOT_WITHIN_HORIZON,
-                      REASON_TEXT, STATUS_NAMES, STEP_BUDGET, SYNCED)
+from ..status import (EVENT_BUDGET, HORIZON_REACHED, INVALID, INVALID_INPUT, MEETS_AFTER_HORIZON, NON_FINITE,
+                      NOT_WITHIN_HORIZON, REASON_TEXT, STATUS_NAMES, STEP_BUDGET, SYNCED)
+from ..models.base import Model
 from . import dop853 as _tab
 
 __all__ = ["compile_model", "solve", "ModelRun", "LoggedEvent", "DEFAULT_RTOL", "DEFAULT_ATOL", "MAX_STEPS",
@@ -263,8 +266,10 @@ def _build_kernels(model):
         return guard_d(k, tq, ytmp, p, force_at(tq, fa, ta, sl))
 
     @njit(error_model="numpy")
-    def find_event(mode, t, h, y, yn, K, F, ytmp, p, fa, ta, sl, lo_k, hi_k):
-        """First event in [t, t + h]: (global event number, theta) or (-1, 2); computes F if needed."""
+    def find_event(mode, t, h, y, yn, K, F, ytmp, p, fa, ta, sl, lo_k, hi_k, fresh):
+        """First event in [t, t + h]: (global event number, theta, dense output computed) or (-1, 2, False).
+        ``fresh``: the first step after a reset, when a guard already past its surface and moving on
+        (rounding of the reset state) fires at once."""
         e0 = ev_start[mode]
         e1 = ev_start[mode + 1]
         if e1 == e0:
@@ -278,6 +283,13 @@ def _build_kernels(model):
             d = ev_dir[e]
             ga = guard_d(e, t, y, p, fa0)
             gb = guard_d(e, t + h, yn, p, fb0)
+            if (ga == 0.0 or fresh) and ((d <= 0.0 and gb < 0.0 and ga <= 0.0 and gb < ga)
+                                         or (d >= 0.0 and gb > 0.0 and ga >= 0.0 and gb > ga)):
+                # on the guard's surface at the step's start and through it at its end: fires at t
+                lo_k[e - e0] = 0.0
+                hi_k[e - e0] = 0.0
+                cand = True
+                continue
             if crossed(ga, gb, d):
                 lo_k[e - e0] = 0.0
                 hi_k[e - e0] = 1.0
@@ -309,6 +321,11 @@ def _build_kernels(model):
             if lo < 0.0:
                 continue
             hi = hi_k[e - e0]
+            if hi <= 0.0:
+                if 0.0 < best_x:
+                    best_x = 0.0
+                    best = e
+                continue
             d = ev_dir[e]
             # the sign the guard has before the crossing, on the dense output (bracket [lo, hi])
             ga = dense_guard(e, lo, t, h, y, F, ytmp, p, fa, ta, sl) if lo > 0.0 else guard_d(
@@ -573,9 +590,11 @@ def _build_kernels(model):
                 log_event(i, 0, e, 0.0, y, y, log_k, log_t, log_yb, log_ya)
                 break
         past = False
+        fresh = False
         t_last = tt[m - 1]
         h = -1.0
         steps = 0
+        nan_steps = 0
         nev = 0
         while st < 0:
             if not past and t >= horizon:
@@ -618,10 +637,17 @@ def _build_kernels(model):
                     rs = STEP_BUDGET
                     break
                 if not (err <= 1.0):
+                    if err != err:
+                        nan_steps += 1
+                        if nan_steps > 60:          # h shrunk by 0.2^60: the NaN is not the step's doing
+                            st = INVALID
+                            rs = NON_FINITE
+                            break
                     fac = 0.2 if not (err < math.inf) else max(0.2, 0.9 * err ** EXPO)
                     h = hh * fac
                     continue
-                e, x, have_f = find_event(mode, t, hh, y, yn, K, F, ytmp, p, fa, ta, sl, lo_k, hi_k)
+                nan_steps = 0
+                e, x, have_f = find_event(mode, t, hh, y, yn, K, F, ytmp, p, fa, ta, sl, lo_k, hi_k, fresh)
                 if e >= 0:
                     te = polish(mode, e, t, hh, x, y, K[0], K2, ys, ytmp, F, p, fa, ta, sl)
                     f_e = force_at(te, fa, ta, sl)
@@ -640,6 +666,7 @@ def _build_kernels(model):
                         for j in range(ns):
                             y[j] = ya[j]
                         reset_now = True
+                        fresh = True
                         break
                     if do_traces:
                         qi = emit(i, t, te, True, t, hh, y, F, ytmp, p, fa, ta, sl, trace_t, traces, qi, ys)
@@ -669,7 +696,9 @@ def _build_kernels(model):
                     for j in range(ns):
                         y[j] = ya[j]
                     reset_now = True
+                    fresh = True
                     break
+                fresh = False
                 if do_traces and not past:
                     nt = trace_t.shape[0]
                     t_hi = t_stop if last else t + hh
@@ -732,11 +761,11 @@ class CompiledModel:
     """A model with its compiled kernels (serial and parallel; each compiles at its first use)."""
 
     def __init__(self, model):
-        self.model = model
+        self.name = model.name        # not the model itself: the cache is keyed weakly by it
         self.serial, self.parallel = _build_kernels(model)
 
     def __repr__(self):
-        return f"CompiledModel({self.model.name!r})"
+        return f"CompiledModel({self.name!r})"
 
 
 _COMPILED = weakref.WeakKeyDictionary()
@@ -744,8 +773,6 @@ _COMPILED = weakref.WeakKeyDictionary()
 
 def compile_model(model) -> CompiledModel:
     """The compiled solver of ``model`` (built once per model object and kept while the model lives)."""
-    from ..models.base import Model
-
     if not isinstance(model, Model):
         raise InputError(f"model = {model!r} is not a synchrosim.models.Model")
     cm = _COMPILED.get(model)
@@ -951,8 +978,6 @@ def solve(model, params_array, force_table=None, horizon=1.0, rtol=DEFAULT_RTOL,
     -------
     ModelRun
     """
-    from ..models.base import Model
-
     if not isinstance(model, Model):
         raise InputError(f"model = {model!r} is not a synchrosim.models.Model")
     npar = len(model.parameters)
