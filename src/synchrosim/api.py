@@ -612,12 +612,15 @@ def solve_arrays(cols: dict, *, horizon_s: float, params: ParameterSet, messages
         "t_end_s": raw["t_end"],
         "engine_rpm_end": raw["omega_gear_end"] * c.ratio_to / RPM,
         # a step: min(start, end) (the gear speed is monotone); a ramp or a table: exact, piece by piece
-        "engine_rpm_min": raw["omega_gear_min"] * c.ratio_to / RPM + 0.0,
+        "engine_rpm_min": raw["omega_gear_min"] * c.ratio_to / RPM,
         "error": messages,
     }
     for k, v in res.items():           # -0.0 -> 0.0: no negative zeros in a sweep or batch result
         if isinstance(v, np.ndarray) and v.dtype.kind == "f":
-            res[k] = v + 0.0
+            if v.flags.writeable and v.flags.owndata:
+                np.add(v, 0.0, out=v)  # in place: every result array is this call's own
+            else:
+                res[k] = v + 0.0
     return res
 
 
@@ -767,10 +770,7 @@ def solve_batch(cases, *, horizon_s=10.0, params=None, force_table=None, force_t
 
     out["status"] = pd.Categorical.from_codes(results.pop("status"), categories=list(STATUS_NAMES))
     out["reason"] = pd.Categorical.from_codes(results.pop("reason"), categories=list(REASON_TEXT))
-    for k, v in results.items():
-        if isinstance(v, np.ndarray) and v.dtype.kind == "f":
-            v += 0.0          # -0.0 -> 0.0: no negative zeros in a report
-    out.update(results)
+    out.update(results)             # solve_arrays has cleared negative zeros
     # keep the messages as Python objects: converting a million empty strings to a string array costs more
     # than the solve of a tenth of them
     out["error"] = pd.Series(messages, dtype=object, copy=False)
