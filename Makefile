@@ -28,6 +28,8 @@ bench: $(STAMP)
 	$(PY) benchmarks/accuracy_report.py
 	$(PY) benchmarks/bench_batch.py
 	$(PY) benchmarks/bench_profiles.py
+	$(PY) benchmarks/bench_event.py
+	$(PY) benchmarks/bench_generic.py
 	$(PY) benchmarks/bench_sweep.py
 	$(PY) benchmarks/bench_rig.py
 	$(PY) benchmarks/bench_app.py

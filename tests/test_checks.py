@@ -387,3 +387,42 @@ def test_specific_power_passes_a_shift_with_no_speed_deficit():
         assert c.status == "PASS", c.detail
         assert c.value == 0.0
         assert "does not synchronize" not in c.detail
+
+
+def test_design_checks_solve_without_pandas_as_solve_batch_does(tmp_path):
+    """Issue 10: the design checks solve their shifts through solve_arrays on plain arrays (no DataFrame,
+    no pandas), with the very numbers solve_batch gives for the same rows at the design conditions."""
+    import numpy as np
+
+    from synchrosim.api import solve_batch
+
+    code = textwrap.dedent("""
+        import sys
+        from synchrosim.analyses.design_checks import design_checks, scenario_warnings
+        design_checks(shifts=[(1, 2), (3, 2)])
+        scenario_warnings(mu_cone=2.0)
+        print("PANDAS=" + str("pandas" in sys.modules))
+    """)
+    r = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True, timeout=60)
+    assert r.returncode == 0, r.stderr
+    assert "PANDAS=False" in r.stdout, r.stdout
+
+    p = load_params()
+    shifts = gearbox_shifts(p)
+    checks = design_checks(p)
+    des = p.design
+    starts = [des.upshift_engine_speed if b > a else des.downshift_engine_speed for a, b in shifts]
+    df = solve_batch({"shift_from": np.array([a for a, _ in shifts]), "shift_to": np.array([b for _, b in shifts]),
+                      "engine_rpm": np.array(starts) / RPM, "delta_rpm": p.scenario.speed_deficit / RPM,
+                      "fork_force_n": p.scenario.fork_force, "mu_cone": p.synchronizer.mu_cone}, params=p)
+    sp = {c.shift: c for c in checks if c.name == "specific_power"}
+    idle = {c.shift: c for c in checks if c.name == "engine_idle"}
+    assert len(sp) == len(shifts) and idle
+    for k, (a, b) in enumerate(shifts):
+        c = sp[f"{a}->{b}"]
+        assert c.extra["t_sync_s"] == float(df["t_sync_s"][k])
+        if c.value != 0.0:     # 0: no deficit, nothing dissipated (set so by the check itself)
+            assert c.value == float(df["specific_power_w_mm2"][k])
+        if f"{a}->{b}" in idle:
+            assert idle[f"{a}->{b}"].value == float(df["engine_rpm_min"][k])
+            assert idle[f"{a}->{b}"].extra["shift_status"] == str(df["status"][k])

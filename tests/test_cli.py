@@ -98,6 +98,61 @@ def test_help_does_not_import_heavy_modules(tmp_path):
     assert "HEAVY=\n" in r.stdout, r.stdout
 
 
+def test_shift_does_not_import_heavy_modules(tmp_path):
+    """Issue 10: one shift, its design-check warnings and plausibility notes, and the first simulate_shift
+    of a process load neither pandas, pint's registry, matplotlib, scipy nor numba's kernels."""
+    code = textwrap.dedent("""
+        import sys
+        import synchrosim
+        import synchrosim.cli.main as m
+        assert m.main(["shift", "--force", "1500"]) == 0
+        assert m.main(["shift", "--force", "1500", "--mu", "2", "--json"]) == 0     # self-locking fails
+        assert m.main(["shift", "--from", "3", "--to", "2", "--force", "300"]) == 0  # a downshift's checks
+        r = synchrosim.simulate_shift(1, 2, engine_rpm=9000, delta_rpm=500, fork_force_n=1500)
+        heavy = [k for k in ("pandas", "pint", "matplotlib", "scipy", "numba") if k in sys.modules]
+        print("HEAVY=" + ",".join(heavy))
+    """)
+    r = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True, timeout=60)
+    assert r.returncode == 0, r.stderr
+    assert "HEAVY=\n" in r.stdout, r.stdout[-500:]
+    assert '"self_locking FAILS for these inputs' in r.stdout                          # in the JSON
+    assert "warning: design check engine_idle FAILS for these inputs" in r.stdout
+
+
+def test_interpreted_closed_form_matches_the_compiled_kernel():
+    """The few-row path (the closed form's own source, interpreted) gives the compiled kernel's results
+    to the last bit, for every status, on random scenarios (issue 10: same results without numba)."""
+    import numpy as np
+
+    from synchrosim.model import RPM, shift_coefficients
+    from synchrosim.params import load_params
+    from synchrosim.solvers import closed_form, interpreted
+
+    p = load_params()
+    rng = np.random.default_rng(10)
+    n, ng = 400, p.gearbox.n_gears
+    a = rng.integers(1, ng + 1, n)
+    b = np.where(rng.random(n) < 0.5, a + 1, a - 1)
+    b = np.where(b < 1, 2, np.where(b > ng, ng - 1, b))
+    w = rng.uniform(1000, 12000, n) * RPM
+    d = rng.choice([0.0, 1.0, 50.0, 500.0, 5000.0], n) * RPM * rng.uniform(0, 1, n)
+    mu, dia = rng.uniform(0.02, 0.3, n), rng.uniform(0.04, 0.12, n)
+    cones = rng.integers(1, 4, n).astype(float)
+    force = rng.choice([0.0, 1.0, 100.0, 1500.0, 50000.0], n) * rng.uniform(0.5, 1, n)
+    horizon = rng.choice([10.0, 0.01, 1e-4], n)
+    c = shift_coefficients(p, a, b, w, d, mu, dia, cones)
+    ref = closed_form.solve_constant_force(c.gap0, c.omega_hub0, *c.kernel_args(force), horizon)
+    assert set(ref["status"].tolist()) == {0, 1, 2}          # synced, not within the horizon, never
+    for i in range(n):
+        ci = shift_coefficients(p, a[i:i + 1], b[i:i + 1], w[i:i + 1], d[i:i + 1], mu[i:i + 1], dia[i:i + 1],
+                                cones[i:i + 1])
+        one = interpreted.solve_constant_force(ci.gap0, ci.omega_hub0, *ci.kernel_args(force[i:i + 1]),
+                                               horizon[i:i + 1])
+        for k, v in one.items():
+            assert v.tobytes() == ref[k][i:i + 1].tobytes(), (i, k, v, ref[k][i])
+    assert "numba" not in vars(interpreted.closed_form())       # the interpreted module never saw numba
+
+
 def test_version_and_subcommand_help(capsys):
     rc, out, _ = call(capsys, "--version")
     assert rc == 0 and out.startswith("synchrosim ")

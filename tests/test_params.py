@@ -507,3 +507,53 @@ def test_simulate_shift_with_bad_file(tmp_path):
     assert_mentions(str(e.value), "cone_angle", "95 deg", "(0, 90) deg")
     with pytest.raises(ValueError):  # ParameterError is a ValueError
         synchrosim.solve_batch({"shift_from": [1], "shift_to": [2]}, params=p)
+
+
+# --------------------------------------------------------------------------- units without pint's registry
+
+def test_known_unit_factors_equal_pints():
+    """Every conversion taken without pint (params.units.KNOWN_FACTORS) is pint's own, to the last bit,
+    and covers each unit the built-in parameter files use and each display unit of the schema."""
+    import pint
+
+    from synchrosim.params import schema
+    from synchrosim.params.units import KNOWN_FACTORS
+
+    ureg = pint.UnitRegistry()
+    for (unit, si_unit), value in KNOWN_FACTORS.items():
+        expected = float(ureg.Quantity(1.0, unit or "dimensionless").to(si_unit or "dimensionless").magnitude)
+        assert value == expected, (unit, si_unit, value, expected)
+    fields = [f for name in dir(schema) if name.isupper() and isinstance(getattr(schema, name), dict)
+              for f in getattr(schema, name).values() if isinstance(f, schema.Field)]
+    assert fields
+    for f in fields:
+        if f.display_unit:
+            assert (f.display_unit, f.si_unit) in KNOWN_FACTORS, f
+
+
+def test_loading_parameter_sets_needs_no_pint(tmp_path):
+    """Issue 10: the built-in sets (and their plausibility notes) load without importing pint; a unit
+    outside the known ones still converts through pint, and a wrong one is still named."""
+    import subprocess
+    import sys
+    import textwrap
+
+    code = textwrap.dedent("""
+        import sys
+        from synchrosim.params import builtin_sets, load_lathe, load_params, plausibility_warnings
+        plausibility_warnings(load_params("antonini2016"))
+        load_lathe()
+        print("PINT=" + str("pint" in sys.modules))
+    """)
+    r = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True, timeout=60)
+    assert r.returncode == 0, r.stderr
+    assert "PINT=False" in r.stdout, r.stdout
+
+    from synchrosim.params.units import to_si
+
+    assert to_si("2 in", "m", "x") == pytest.approx(0.0508, rel=1e-15)   # 1 in = 0.0254 m exactly (NIST)
+    assert to_si("84.1 mm", "m", "x") == 84.1 * 0.001
+    with pytest.raises(ParameterError, match="unit 'kg' cannot be converted to 'm'"):
+        to_si("3 kg", "m", "synchronizer.cone_diameter")
+    with pytest.raises(ParameterError, match="unknown unit 'furlongz'"):
+        to_si("3 furlongz", "m", "synchronizer.cone_diameter")

@@ -281,7 +281,7 @@ def simulate_shift(shift_from=None, shift_to=None, *, engine_rpm=None, delta_rpm
     elif kind == "closed_form":
         c, raw = _solve_columns(si, horizon_s, params, np.zeros(1, dtype=bool))
         one = {k: (v[0].item() if isinstance(v, np.ndarray) else v) for k, v in raw.items()}
-        from .solvers.closed_form import REASON_TEXT, STATUS_NAMES, speed_traces
+        from .status import REASON_TEXT, STATUS_NAMES
 
         status = STATUS_NAMES[one["status"]]
         reason = REASON_TEXT[one["reason"]]
@@ -289,6 +289,15 @@ def simulate_shift(shift_from=None, shift_to=None, *, engine_rpm=None, delta_rpm
         time = wg = wh = ff = None
         if traces:
             time = np.linspace(0.0, one["t_end"], n_points) if one["t_end"] > 0 else np.zeros(1)
+            import sys
+
+            # the compiled kernel once numba is loaded anyway; before that, the same source interpreted
+            # (a few ms for the traces, against about 0.4 s to load numba)
+            if "numba" in sys.modules:
+                from .solvers.closed_form import speed_traces
+            else:
+                from .solvers.interpreted import speed_traces
+
             f = values["fork_force_n"]
             wg, wh = speed_traces(time, c.omega_gear0[0], c.omega_hub0[0],
                                   *[float(np.ravel(x)[0]) for x in c.kernel_args(f)])
@@ -367,12 +376,15 @@ def _table_column(label, seq) -> np.ndarray:
 
 def _force_table(value):
     """(times [s], forces [N]) of a tabulated force given in one of the unambiguous forms (see FORCE_TABLE_FORMS)."""
-    import pandas as pd
+    import sys
 
+    # a DataFrame or Series exists only once pandas is loaded: a plain number never waits for pandas
+    pd = sys.modules.get("pandas")
+    frames, series = ((pd.DataFrame,), (pd.Series,)) if pd is not None else ((), ())
     if isinstance(value, np.ndarray) and value.ndim == 0:
         return None                      # a number
     forms = f"accepted forms of fork_force_n: a number [N]; {FORCE_TABLE_FORMS}"
-    if isinstance(value, (Mapping, pd.DataFrame)):
+    if isinstance(value, (Mapping, *frames)):
         keys = [str(k) for k in value.keys()]
         unknown = [k for k in keys if k not in ("time_s", "force_n")]
         if unknown:
@@ -387,7 +399,7 @@ def _force_table(value):
                              f"time_s [s] and force_n [N]")
         return _table_column("time_s", value["time_s"]), _table_column("force_n", value["force_n"])
     if isinstance(value, (tuple, list)) and len(value) == 2 and all(
-            isinstance(v, (tuple, list, np.ndarray, pd.Series)) and np.ndim(v) == 1 for v in value):
+            isinstance(v, (tuple, list, np.ndarray, *series)) and np.ndim(v) == 1 for v in value):
         n_t, n_f = len(value[0]), len(value[1])
         if n_t != n_f:
             raise InputError(f"fork force table: {n_t} times but {n_f} forces; they must match")
@@ -554,6 +566,11 @@ def _numeric(name, arr, messages, n_gears):
     return out
 
 
+#: From this many rows on, :func:`solve_arrays` derives its result columns in one compiled pass
+#: (:func:`synchrosim.solvers.closed_form.finish_columns`); below, with numpy (no numba to load).
+_FUSED_ROWS = 2048
+
+
 def solve_arrays(cols: dict, *, horizon_s: float, params: ParameterSet, messages=None, force_table=None) -> dict:
     """Solve numeric scenario columns; return result arrays keyed like :data:`OUTPUT_COLUMNS`.
 
@@ -571,28 +588,51 @@ def solve_arrays(cols: dict, *, horizon_s: float, params: ParameterSet, messages
     whose ``force_rise_ms`` is not 0, or whose scaled table exceeds
     :data:`MAX_FORK_FORCE_N`, is invalid. Rows with ``force_rise_ms`` > 0 run
     the batched event solver, the others the closed form.
+
+    A batch of more than :data:`CHUNK_ROWS` rows is solved in chunks of that
+    many rows into preallocated result arrays, so that its temporaries stay
+    the size of a chunk; every row is solved on its own, so the results are
+    those of one call.
     """
     n = len(cols["shift_from"]) if "shift_from" in cols else len(next(iter(cols.values())))
+    if n > CHUNK_ROWS and all(isinstance(v, np.ndarray) and v.shape == (n,) for v in cols.values()):
+        return _solve_chunks(cols, n, horizon_s=horizon_s, params=params, messages=messages,
+                             force_table=force_table)
     missing = [k for k in INPUT_COLUMNS if k not in cols]
     if missing:
         d = scenario.defaults(params)
         cols = {**cols, **{k: np.full(n, float(d[k])) for k in missing}}
     if messages is None:
-        messages = np.full(n, "", dtype=object)
+        messages = scenario.empty_messages(n)
     invalid, _ = scenario.validate(cols, params, messages)
     if force_table is not None:
         invalid = _check_rows_with_table(cols, force_table, messages, invalid)
     si = scenario.to_si(cols)                  # the one conversion to SI
     c, raw = _solve_columns(si, horizon_s, params, invalid, table=force_table)
     t_sync = raw["t_sync"]
-    e_dis = energy_dissipated(raw["engine_kinetic_change"], raw["engine_drag_energy"],
-                              raw["car_kinetic_change"], raw["car_drag_energy"])
     # per row: A = n_cones pi D_m b_w from the row's geometry, or the set's explicit friction_area
     area = params.synchronizer.area(si["n_cones"], si["cone_diameter"])
-    with np.errstate(divide="ignore", invalid="ignore"):
-        denom = np.where(t_sync > 0, t_sync, np.nan) * (np.asarray(area) * 1e6 if area is not None else np.nan)
-        sp = e_dis / denom
-        cone_sp = raw["cone_friction_energy"] / denom
+    fused = None
+    if n >= _FUSED_ROWS:
+        # a large batch: the derived columns and the clearing of negative zeros in one compiled pass
+        from .solvers.closed_form import finish_columns
+
+        fused = finish_columns(raw, c.ratio_to, area)
+    if fused is not None:
+        e_dis, sp, cone_sp = fused["energy_dissipated"], fused["specific_power"], fused["cone_specific_power"]
+        area_mm2, rpm_end, rpm_min = fused["friction_area_mm2"], fused["engine_rpm_end"], fused["engine_rpm_min"]
+    else:
+        e_dis = energy_dissipated(raw["engine_kinetic_change"], raw["engine_drag_energy"],
+                                  raw["car_kinetic_change"], raw["car_drag_energy"])
+        with np.errstate(divide="ignore", invalid="ignore"):
+            denom = np.where(t_sync > 0, t_sync, np.nan) * (np.asarray(area) * 1e6 if area is not None else np.nan)
+            sp = e_dis / denom
+            cone_sp = raw["cone_friction_energy"] / denom
+        area_mm2 = (np.broadcast_to(np.asarray(area, dtype=float) * 1e6, (n,)).copy()
+                    if area is not None else np.full(n, np.nan))
+        rpm_end = raw["omega_gear_end"] * c.ratio_to / RPM
+        # a step: min(start, end) (the gear speed is monotone); a ramp or a table: exact, piece by piece
+        rpm_min = raw["omega_gear_min"] * c.ratio_to / RPM
     res = {
         "status": raw["status"],
         "reason": raw["reason"],
@@ -605,22 +645,43 @@ def solve_arrays(cols: dict, *, horizon_s: float, params: ParameterSet, messages
         "specific_power_w_mm2": sp,
         "cone_specific_power_w_mm2": cone_sp,
         # the area of the specific powers: from each row's geometry, or the set's explicit friction_area
-        "friction_area_mm2": (np.broadcast_to(np.asarray(area, dtype=float) * 1e6, (n,)).copy()
-                              if area is not None else np.full(n, np.nan)),
+        "friction_area_mm2": area_mm2,
         "engine_drag_energy_j": raw["engine_drag_energy"],
         "car_drag_energy_j": raw["car_drag_energy"],
         "t_end_s": raw["t_end"],
-        "engine_rpm_end": raw["omega_gear_end"] * c.ratio_to / RPM,
-        # a step: min(start, end) (the gear speed is monotone); a ramp or a table: exact, piece by piece
-        "engine_rpm_min": raw["omega_gear_min"] * c.ratio_to / RPM,
+        "engine_rpm_end": rpm_end,
+        "engine_rpm_min": rpm_min,
         "error": messages,
     }
     for k, v in res.items():           # -0.0 -> 0.0: no negative zeros in a sweep or batch result
+        if fused is not None:
+            break                      # cleared by the compiled pass
         if isinstance(v, np.ndarray) and v.dtype.kind == "f":
             if v.flags.writeable and v.flags.owndata:
                 np.add(v, 0.0, out=v)  # in place: every result array is this call's own
             else:
                 res[k] = v + 0.0
+    return res
+
+
+#: Rows per chunk of a large :func:`solve_arrays` call.
+CHUNK_ROWS = 1 << 18
+
+
+def _solve_chunks(cols, n, *, messages, **options):
+    """:func:`solve_arrays` of ``n`` > :data:`CHUNK_ROWS` rows, chunk by chunk into preallocated arrays."""
+    if messages is None:
+        messages = scenario.empty_messages(n)
+    res = None
+    for lo in range(0, n, CHUNK_ROWS):
+        part = slice(lo, min(n, lo + CHUNK_ROWS))
+        # views of the columns and of the messages (filled in place)
+        r = solve_arrays({k: v[part] for k, v in cols.items()}, messages=messages[part], **options)
+        if res is None:
+            res = {k: (messages if k == "error" else np.empty(n, dtype=v.dtype)) for k, v in r.items()}
+        for k, v in r.items():
+            if k != "error":
+                res[k][part] = v
     return res
 
 
@@ -746,7 +807,7 @@ def solve_batch(cases, *, horizon_s=10.0, params=None, force_table=None, force_t
     elif force_table_scale is not None:
         raise InputError(f"force_table_scale = {_show(force_table_scale)} scales a force table, and no "
                          f"force_table is given")
-    messages = np.full(n, "", dtype=object)
+    messages = scenario.empty_messages(n)
     d = scenario.defaults(params)
     cols = {}
     for name in INPUT_COLUMNS:

@@ -8,10 +8,12 @@ from typing import Optional
 
 import numpy as np
 
+from .status import INVALID, STATUS_NAMES
+
 __all__ = ["ShiftEnergies", "ShiftResult", "STATUSES"]
 
-#: What a shift can end as (the batch solver adds "invalid" for rows it could not run).
-STATUSES = ("synced", "not_synced_within_horizon", "never_synchronizes")
+#: What a shift can end as (the batch solver adds "invalid" for rows it could not run): from synchrosim.status.
+STATUSES = tuple(name for code, name in enumerate(STATUS_NAMES) if code != INVALID)
 
 
 @dataclass(frozen=True)

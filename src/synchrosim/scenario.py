@@ -35,7 +35,8 @@ from typing import Optional, Union
 from .errors import InputError, describe_range
 
 __all__ = ["Input", "INPUTS", "NAMES", "REQUIRED", "MAX_FORK_FORCE_N", "MAX_FORCE_RISE_MS", "GEARBOX_GEARS",
-           "get", "defaults", "defaults_si", "to_si", "from_si", "validate", "check_values", "range_text",
+           "get", "defaults", "defaults_si", "to_si", "from_si", "validate", "empty_messages", "check_values",
+           "range_text",
            "add_cli_options", "cli_values", "option_for", "columns_text", "SweepAxis", "sweep_axis",
            "sweep_aliases", "plot_label", "legend_symbol", "widget_spec"]
 
@@ -268,7 +269,25 @@ def _fmt(x) -> str:
     return repr(x) if not math.isfinite(x) else f"{x:g}"
 
 
-def validate(columns, params, messages=None):
+def empty_messages(n):
+    """An object array of ``n`` empty messages (``""``), the ``messages`` of :func:`validate`.
+
+    Filled in place after ``np.empty``: a tenth of the time of ``np.full(n, "", dtype=object)``,
+    with the same contents.
+    """
+    import numpy as np
+
+    messages = np.empty(n, dtype=object)
+    messages.fill("")
+    return messages
+
+
+#: From this many rows on, :func:`validate` first marks the rows that may fail in one compiled pass
+#: (:func:`synchrosim.solvers.screen.suspects`) and runs its checks on those rows only.
+SCREEN_ROWS = 2048
+
+
+def validate(columns, params, messages=None, *, screen=True):
     """Check every row of the scenario ``columns`` (by name, display units, float arrays of one length).
 
     An input left out takes the parameter set's value. Returns ``(invalid,
@@ -281,6 +300,9 @@ def validate(columns, params, messages=None):
     Beyond each input's own range: the two gears must differ, and a
     downshift's deficit must be below its target engine speed (else the gear
     would have to start at or below zero speed).
+
+    ``screen`` (for :data:`SCREEN_ROWS` rows or more) looks for the failing
+    rows with a compiled pass first; the messages are the same either way.
     """
     import numpy as np
 
@@ -288,8 +310,9 @@ def validate(columns, params, messages=None):
     if unknown:
         _unknown(unknown[0])
     n = len(next(iter(columns.values()))) if columns else 1
-    if messages is None:
-        messages = np.full(n, "", dtype=object)
+    fresh = messages is None
+    if fresh:
+        messages = empty_messages(n)
     d = None
     cols = {}
     for i in INPUTS:
@@ -299,7 +322,19 @@ def validate(columns, params, messages=None):
             d = d if d is not None else defaults(params)
             cols[i.name] = np.full(n, float(d[i.name]))
     n_gears = _n_gears(params)
-    bad_any = messages != ""
+    bad_any = np.zeros(n, dtype=bool) if fresh else messages != ""
+    if screen and n >= SCREEN_ROWS:
+        # each row is checked on its own: check only the rows that may fail, and write their messages back
+        from .solvers.screen import suspects
+
+        rows = np.flatnonzero(bad_any | suspects([cols[i.name] for i in INPUTS], INPUTS, n_gears,
+                                                 params.gearbox.ratios))
+        invalid = np.zeros(n, dtype=bool)
+        if rows.size:
+            sub = messages[rows]
+            invalid[rows] = validate({k: v[rows] for k, v in cols.items()}, params, sub, screen=False)[0]
+            messages[rows] = sub
+        return invalid, messages
     for i in INPUTS:
         v = cols[i.name]
         lo, hi = i.lo, i.upper(n_gears)

@@ -44,7 +44,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from .. import physics
+from .. import physics, scenario
 from ..errors import InputError, check_scalar
 from ..model import RPM, sync_torque_per_force
 from ..params import ParameterSet, load_params
@@ -55,6 +55,13 @@ __all__ = ["Check", "design_checks", "gearbox_shifts", "checks_table", "checks_t
 
 #: A check warns when the value is within this fraction of its limit.
 WARN_FRACTION = 0.10
+
+
+def _condition(name, value) -> float:
+    """A check condition (fork_force_n [N], mu_cone [-], delta_rpm [rpm]) validated against its range in
+    the scenario schema (:data:`synchrosim.scenario.INPUTS`), the range every other input path uses."""
+    i = scenario.get(name)
+    return check_scalar(name, value, lo=i.lo, hi=i.upper(), lo_open=i.lo_open, hi_open=i.hi_open, unit=i.unit)
 
 #: What each check's value and limit are, when it holds, and whether it depends on the shift
 #: (``scope`` "synchronizer": the same for every shift, from the geometry, friction and force only).
@@ -229,15 +236,11 @@ def design_checks(params=None, *, fork_force_n=None, mu_cone=None, delta_rpm=Non
     >>> [c.status for c in checks if c.name == "self_locking"][:1]
     ['FAIL']
     """
-    from ..api import solve_batch
-
     params = load_params(params)
     syn, veh, des = params.synchronizer, params.vehicle, params.design
-    force = params.scenario.fork_force if fork_force_n is None else check_scalar(
-        "fork_force_n", fork_force_n, lo=0.0, unit="N")
-    mu = syn.mu_cone if mu_cone is None else check_scalar("mu_cone", mu_cone, lo=0.0, lo_open=True)
-    delta = params.scenario.speed_deficit / RPM if delta_rpm is None else check_scalar(
-        "delta_rpm", delta_rpm, lo=0.0, unit="rpm")
+    force = params.scenario.fork_force if fork_force_n is None else _condition("fork_force_n", fork_force_n)
+    mu = syn.mu_cone if mu_cone is None else _condition("mu_cone", mu_cone)
+    delta = params.scenario.speed_deficit / RPM if delta_rpm is None else _condition("delta_rpm", delta_rpm)
     n = params.gearbox.n_gears
     shifts = gearbox_shifts(params) if shifts is None else _validate_shifts(shifts, n)
     skip = unavailable_checks(params)
@@ -251,16 +254,13 @@ def design_checks(params=None, *, fork_force_n=None, mu_cone=None, delta_rpm=Non
 
     # the specific power of every shift at the design conditions, in one batch
     starts = [des.upshift_engine_speed if b > a else des.downshift_engine_speed for a, b in shifts]
-    batch = solve_batch({"shift_from": np.array([a for a, _ in shifts]),
-                         "shift_to": np.array([b for _, b in shifts]),
-                         "engine_rpm": np.array(starts) / RPM, "delta_rpm": delta,
-                         "fork_force_n": force, "mu_cone": mu}, params=params)
+    batch = _solve_shifts(params, shifts, starts, delta, force, mu)
     area = syn.area()
     area_mm2 = area * 1e6 if area is not None else math.nan
-    bad = batch.index[batch["status"] == "invalid"]
+    bad = [k for k, row in enumerate(batch) if row["status"] == "invalid"]
     if len(bad):
         k = bad[0]
-        raise InputError(f"shift {shifts[k][0]}->{shifts[k][1]} at the design conditions: {batch.at[k, 'error']}")
+        raise InputError(f"shift {shifts[k][0]}->{shifts[k][1]} at the design conditions: {batch[k]['error']}")
 
     checks = []
     for k, (a, b) in enumerate(shifts):
@@ -278,7 +278,7 @@ def design_checks(params=None, *, fork_force_n=None, mu_cone=None, delta_rpm=Non
                              f"Eq. 7: tau_I > tau_D,g at the target engine speed {target / RPM:.0f} rpm "
                              f"needs at least {f_min:.0f} N", extra={"target_engine_rpm": target / RPM}))
         if b < a:
-            checks.append(_engine_idle_check(params, label, a, b, w_start, delta, force, mu, batch.iloc[k]))
+            checks.append(_engine_idle_check(params, label, a, b, w_start, delta, force, mu, batch[k]))
         if "tire_slip" not in skip:
             hub_limit = float(physics.tire_slip_hub_torque(veh.tire_slip_wheel_torque, veh.final_drive_ratio))
             f_slip = hub_limit / per_n
@@ -295,7 +295,7 @@ def design_checks(params=None, *, fork_force_n=None, mu_cone=None, delta_rpm=Non
                                  extra={"yield_force_n": f_yield}))
         if "specific_power" in skip:
             continue
-        row = batch.iloc[k]
+        row = batch[k]
         sp = float(row["specific_power_w_mm2"])
         cone_e = float(row["cone_friction_energy_j"]) / area_mm2 if row["status"] == "synced" else math.nan
         lit_lo, lit_hi = des.specific_power_literature_low, des.specific_power_literature_high
@@ -323,6 +323,27 @@ def design_checks(params=None, *, fork_force_n=None, mu_cone=None, delta_rpm=Non
                              "cone_specific_power_w_mm2": float(row["cone_specific_power_w_mm2"]),
                              "friction_area_mm2": area_mm2, "friction_area_source": syn.friction_area_source}))
     return checks
+
+
+def _solve_shifts(params, shifts, starts, delta, force, mu) -> list:
+    """Each shift at the design conditions, solved as :func:`synchrosim.api.solve_batch` solves it
+    (horizon 10 s): one dict per shift of its result columns, ``status`` by name.
+
+    Through :func:`synchrosim.api.solve_arrays` on plain arrays, without building a DataFrame: the
+    checks of one shift (``synchrosim shift``) need no pandas, and a few rows no compiled kernel.
+    """
+    from ..api import solve_arrays
+    from ..status import STATUS_NAMES
+
+    n = len(shifts)
+    cols = {"shift_from": np.array([float(a) for a, _ in shifts]), "shift_to": np.array([float(b) for _, b in shifts]),
+            "engine_rpm": np.array(starts, dtype=float) / RPM, "delta_rpm": np.full(n, float(delta)),
+            "fork_force_n": np.full(n, float(force)), "mu_cone": np.full(n, float(mu))}
+    res = solve_arrays(cols, horizon_s=10.0, params=params)
+    rows = [{k: v[i] for k, v in res.items()} for i in range(n)]
+    for row in rows:
+        row["status"] = STATUS_NAMES[row["status"]]
+    return rows
 
 
 def _engine_idle_check(params, label, a, b, w_start, delta, force, mu, row):
@@ -382,9 +403,9 @@ def check_conditions(params=None, *, fork_force_n=None, mu_cone=None, delta_rpm=
     """
     params = load_params(params)
     syn, des, sc, veh = params.synchronizer, params.design, params.scenario, params.vehicle
-    force = sc.fork_force if fork_force_n is None else check_scalar("fork_force_n", fork_force_n, lo=0.0, unit="N")
-    mu = syn.mu_cone if mu_cone is None else check_scalar("mu_cone", mu_cone, lo=0.0, lo_open=True)
-    delta = sc.speed_deficit / RPM if delta_rpm is None else check_scalar("delta_rpm", delta_rpm, lo=0.0, unit="rpm")
+    force = sc.fork_force if fork_force_n is None else _condition("fork_force_n", fork_force_n)
+    mu = syn.mu_cone if mu_cone is None else _condition("mu_cone", mu_cone)
+    delta = sc.speed_deficit / RPM if delta_rpm is None else _condition("delta_rpm", delta_rpm)
     area = syn.area()
     idle = getattr(veh, "engine_idle_speed", None)
     return {

@@ -135,9 +135,9 @@ def build_parser() -> argparse.ArgumentParser:
                                    "(Eq. 7), tire slip, ring yield and specific power. Exit code 0 even when a "
                                    "check fails, unless --strict.")
     _add_run_options(p, horizon=False)
-    p.add_argument("--force", type=float, metavar="N", help="fork force [N] (default: parameter set)")
-    p.add_argument("--mu", type=float, metavar="MU", help="cone friction coefficient [-]")
-    p.add_argument("--delta-rpm", type=float, metavar="RPM", help="speed deficit for the specific power [rpm]")
+    # the conditions of every shift, as the scenario schema declares them (flag, unit, range, default)
+    scenario.add_cli_options(p, ("fork_force_n", "mu_cone", "delta_rpm"),
+                             extra_help={"delta_rpm": " (the deficit of the specific-power check)"})
     p.add_argument("--json", action="store_true", help="print {\"checks\": [...]} as JSON")
     p.add_argument("--strict", action="store_true", help="exit with code 1 if any check fails")
     p.set_defaults(func=_cmd_check)
@@ -395,14 +395,15 @@ def _cmd_check(args) -> int:
     from ..params import load_params
 
     params = load_params(args.params)
-    checks = design_checks(params, fork_force_n=args.force, mu_cone=args.mu, delta_rpm=args.delta_rpm)
-    force = params.scenario.fork_force if args.force is None else args.force
-    mu = params.synchronizer.mu_cone if args.mu is None else args.mu
+    checks = design_checks(params, fork_force_n=args.fork_force_n, mu_cone=args.mu_cone, delta_rpm=args.delta_rpm)
+    force = params.scenario.fork_force if args.fork_force_n is None else args.fork_force_n
+    mu = params.synchronizer.mu_cone if args.mu_cone is None else args.mu_cone
     from ..analyses.design_checks import CHECK_MEANINGS, check_conditions, checks_report, unavailable_checks
     from ..params import plausibility_warnings
 
     left_out = unavailable_checks(params)
-    conditions = check_conditions(params, fork_force_n=args.force, mu_cone=args.mu, delta_rpm=args.delta_rpm)
+    conditions = check_conditions(params, fork_force_n=args.fork_force_n, mu_cone=args.mu_cone,
+                                  delta_rpm=args.delta_rpm)
     odd = plausibility_warnings(params)
     if args.json:
         names = list(dict.fromkeys(c.name for c in checks))

@@ -29,8 +29,39 @@ def factor(unit: str, si_unit: str) -> float:
     >>> factor("mm", "m")
     0.001
     """
+    known = KNOWN_FACTORS.get((unit, si_unit))
+    if known is not None:
+        return known
     ureg = _registry()
     return float(ureg.Quantity(1.0, unit or "dimensionless").to(si_unit or "dimensionless").magnitude)
+
+
+#: Conversions of the units the parameter files and the schema's display units use, (unit, SI unit) ->
+#: multiplier, each equal to pint's own (tests/test_params.py checks every one against pint): loading a
+#: parameter set needs no unit registry (pint's takes about 0.3 s to build). Any other unit goes to pint.
+KNOWN_FACTORS = {
+    ("", ""): 1.0,
+    ("MPa", "Pa"): 1000000.0,
+    ("MPa/N", "Pa/N"): 1000000.0,
+    ("N", "N"): 1.0,
+    ("N*m", "N*m"): 1.0,
+    ("N*m*s", "N*m*s"): 1.0,
+    ("N*m*s^2", "N*m*s^2"): 1.0,
+    ("W/mm^2", "W/mm^2"): 1.0,
+    ("deg", "rad"): 0.017453292519943295,
+    ("kg", "kg"): 1.0,
+    ("kg*m^2", "kg*m^2"): 1.0,
+    ("kg*m^2/s", "N*m*s"): 1.0,
+    ("kg/Mg", ""): 0.001,
+    ("kg/Mg*s/m", "s/m"): 0.001,
+    ("kg/m^3", "kg/m^3"): 1.0,
+    ("m", "m"): 1.0,
+    ("m/s^2", "m/s^2"): 1.0,
+    ("m^2", "m^2"): 1.0,
+    ("mm", "m"): 0.001,
+    ("mm^2", "m^2"): 1e-06,
+    ("rpm", "rad/s"): 0.10471975511965977,
+}
 
 
 def to_si(value, si_unit: str, name: str) -> float:
@@ -60,6 +91,8 @@ def to_si(value, si_unit: str, name: str) -> float:
     if len(parts) == 1:
         return number
     unit = parts[1].strip()
+    if (unit, si_unit) in KNOWN_FACTORS:
+        return number * KNOWN_FACTORS[unit, si_unit]
     import pint
 
     try:

@@ -41,7 +41,7 @@ from numba import njit, prange
 from ..status import INVALID, NEVER, NOT_WITHIN_HORIZON, REASON_TEXT, STATUS_NAMES, SYNCED
 
 __all__ = ["solve_constant_force", "speed_traces", "STATUS_NAMES", "REASON_TEXT", "solve_one", "solve_row", "sides",
-           "delta_speed"]
+           "delta_speed", "finish_columns", "FINISHED"]
 
 _INF = math.inf
 
@@ -575,6 +575,75 @@ def solve_constant_force(gap0, wh0, a_g, b_g, j_g, ts, j_h, k2, k1, k0, tf, hori
     result = {"status": status, "reason": reason}
     result.update(zip(keys, outs))
     return result
+
+
+_RPM = math.pi / 30.0     # rad/s per rpm (model.RPM)
+
+
+@njit(cache=True, parallel=True, error_model="numpy")
+def _finish_arrays(t_sync, t_end, omega_g, omega_h, e_cone, e_fork, e_drag_engine, e_drag_car, dek_engine,
+                   dek_car, omega_g_min, ratio_to, area_m2, e_dis, sp, cone_sp, area_mm2, rpm_end, rpm_min):
+    scalar_area = area_m2.shape[0] == 1
+    for i in prange(t_sync.shape[0]):
+        ts = t_sync[i]
+        # Eq. (20), as result.energy_dissipated
+        ed = (-dek_engine[i] - e_drag_engine[i]) - (dek_car[i] + e_drag_car[i])
+        a = area_m2[0] if scalar_area else area_m2[i]
+        a_mm2 = a * 1e6
+        den = (ts if ts > 0 else math.nan) * a_mm2
+        e_dis[i] = ed + 0.0
+        sp[i] = ed / den + 0.0
+        cone_sp[i] = e_cone[i] / den + 0.0
+        area_mm2[i] = a_mm2 + 0.0
+        r = ratio_to[i]
+        rpm_end[i] = omega_g[i] * r / _RPM + 0.0
+        rpm_min[i] = omega_g_min[i] * r / _RPM + 0.0
+        # -0.0 -> 0.0 in the solver's own columns, in place
+        t_sync[i] = ts + 0.0
+        t_end[i] = t_end[i] + 0.0
+        omega_g[i] = omega_g[i] + 0.0
+        omega_h[i] = omega_h[i] + 0.0
+        e_cone[i] = e_cone[i] + 0.0
+        e_fork[i] = e_fork[i] + 0.0
+        e_drag_engine[i] = e_drag_engine[i] + 0.0
+        e_drag_car[i] = e_drag_car[i] + 0.0
+
+
+#: Result columns of :func:`finish_columns` besides the solver's own.
+FINISHED = ("energy_dissipated", "specific_power", "cone_specific_power", "friction_area_mm2", "engine_rpm_end",
+            "engine_rpm_min")
+
+
+def finish_columns(raw, ratio_to, area_m2):
+    """The derived result columns of a batch in one compiled pass, or None if ``raw`` does not allow it.
+
+    ``raw`` holds the solver's columns (the keys of :func:`solve_constant_force`
+    and ``omega_gear_min``); ``ratio_to`` is each row's target-gear ratio [-]
+    and ``area_m2`` the friction area [m^2] (a number, an array, or None when
+    the parameter set has none). Returns the columns of :data:`FINISHED`:
+    Eq. (20)'s energy [J], the specific powers E / (A t_sync) and
+    E_cone / (A t_sync) [W/mm^2] (NaN unless t_sync > 0), the area [mm^2],
+    the end and lowest engine speeds [rpm]; and clears negative zeros of the
+    solver's float columns in place. The arithmetic is that of the numpy
+    expressions it replaces (api.solve_arrays), operation by operation.
+    """
+    names = ("t_sync", "t_end", "omega_gear_end", "omega_hub_end", "cone_friction_energy", "fork_loss_energy",
+             "engine_drag_energy", "car_drag_energy", "engine_kinetic_change", "car_kinetic_change",
+             "omega_gear_min")
+    cols = [raw.get(k) for k in names]
+    n = np.shape(cols[0])[0] if np.ndim(cols[0]) == 1 else -1
+    for v in cols[:8]:
+        if not (isinstance(v, np.ndarray) and v.dtype == np.float64 and v.ndim == 1 and v.shape[0] == n
+                and v.flags.c_contiguous and v.flags.writeable and v.flags.owndata):
+            return None
+    extra = [np.ascontiguousarray(v, dtype=np.float64) for v in cols[8:]]
+    ratio = np.ascontiguousarray(np.broadcast_to(np.asarray(ratio_to, dtype=np.float64), (n,)))
+    area = np.full(1, math.nan) if area_m2 is None else np.ascontiguousarray(area_m2, dtype=np.float64).ravel()
+    if any(v.shape != (n,) for v in extra) or area.shape[0] not in (1, n):
+        return None
+    outs = [np.empty(n) for _ in FINISHED]
+    _finish_arrays(*cols[:8], *extra, ratio, area, *outs)
+    return dict(zip(FINISHED, outs))
 
 
 @njit(cache=True)

@@ -18,6 +18,9 @@ import math
 
 import numpy as np
 
+from ..status import (ENGINE_STALLS, MEETS_AFTER_HORIZON, NEVER, NOT_WITHIN_HORIZON, SPEEDS_MET, STATUS_NAMES,
+                      SYNCED, UNDECIDED_AFTER_HORIZON, VEHICLE_STOPS)
+
 __all__ = ["solve_time_varying"]
 
 #: Up to this many table points the integration restarts at each of them.
@@ -89,7 +92,7 @@ def solve_time_varying(force, breakpoints, *, omega_gear0, omega_hub0, gear_iner
     scale = max(abs(wg0), abs(wh0), 1.0)
     atol_vec = np.array([atol * scale, atol * scale, atol, atol, atol, atol])
     if g0 == 0.0:
-        return _pack("synced", 0, 0.0, 0.0, w_init, y0, [], jg, jh, n_points)
+        return _pack(STATUS_NAMES[SYNCED], SPEEDS_MET, 0.0, 0.0, w_init, y0, [], jg, jh, n_points)
     events = _events(g0)
 
     def integrate(t_start, t_stop, y, sols):
@@ -117,15 +120,16 @@ def solve_time_varying(force, breakpoints, *, omega_gear0, omega_hub0, gear_iner
     te, k, y = integrate(0.0, float(horizon), y0, sols)
     if te is not None:
         if k == 0:
-            return _pack("synced", 0, te, te, w_init, y, sols, jg, jh, n_points)
-        return _pack("never_synchronizes", 2 if k == 1 else 3, math.nan, te, w_init, y, sols, jg, jh, n_points)
-    status, reason = "not_synced_within_horizon", 7
+            return _pack(STATUS_NAMES[SYNCED], SPEEDS_MET, te, te, w_init, y, sols, jg, jh, n_points)
+        return _pack(STATUS_NAMES[NEVER], ENGINE_STALLS if k == 1 else VEHICLE_STOPS, math.nan, te, w_init, y, sols,
+                     jg, jh, n_points)
+    status, reason = STATUS_NAMES[NOT_WITHIN_HORIZON], UNDECIDED_AFTER_HORIZON
     if constant_after is not None:
         t_c = max(float(horizon), float(constant_after))
         te2, k2_, y2 = integrate(float(horizon), t_c, y, []) if t_c > horizon else (None, None, y)
         if te2 is not None:
-            status, reason = ("not_synced_within_horizon", 1) if k2_ == 0 else ("never_synchronizes",
-                                                                                 2 if k2_ == 1 else 3)
+            status, reason = ((STATUS_NAMES[NOT_WITHIN_HORIZON], MEETS_AFTER_HORIZON) if k2_ == 0 else
+                              (STATUS_NAMES[NEVER], ENGINE_STALLS if k2_ == 1 else VEHICLE_STOPS))
         else:
             from .closed_form import solve_constant_force
 
@@ -134,8 +138,9 @@ def solve_time_varying(force, breakpoints, *, omega_gear0, omega_hub0, gear_iner
             raw = solve_constant_force(g0 + y2[0] - y2[1], wh_c, ag, bg, jg, sp * f_c, jh, k2, k1, k0,
                                        fp * f_c, np.inf)
             code = int(raw["status"][0])
-            status = "not_synced_within_horizon" if code in (0, 1) else "never_synchronizes"
-            reason = 1 if code in (0, 1) else int(raw["reason"][0])
+            later = code in (SYNCED, NOT_WITHIN_HORIZON)     # the closed form's status from there on
+            status = STATUS_NAMES[NOT_WITHIN_HORIZON] if later else STATUS_NAMES[NEVER]
+            reason = MEETS_AFTER_HORIZON if later else int(raw["reason"][0])
     return _pack(status, reason, math.nan, float(horizon), w_init, y, sols, jg, jh, n_points)
 
 
@@ -154,7 +159,7 @@ def _pack(status, reason, t_sync, t_end, w_init, y1, sols, jg, jh, n_points):
         times, wg, wh = np.array([0.0]), np.array([wg0]), np.array([wh0])
     dwg, dwh = float(y1[0]), float(y1[1])
     wg_min = _gear_speed_min(sols, t_end, wg0, wg0 + dwg)
-    if status == "synced" and len(times) > 1:
+    if status == STATUS_NAMES[SYNCED] and len(times) > 1:
         wh[-1] = wg[-1]
     return {
         "status": status, "reason": reason, "t_sync": t_sync, "t_end": t_end,

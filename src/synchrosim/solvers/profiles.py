@@ -37,6 +37,8 @@ from typing import Optional
 
 import numpy as np
 
+from . import interpreted
+
 __all__ = ["ForceTable", "SCALE_BY", "solve_rows", "gear_speed_min", "describe_profile", "profile_of"]
 
 #: The accepted values of a force table's per-row scale: None (the table is in newtons) or
@@ -157,9 +159,6 @@ def solve_rows(c, fork_force, horizon, *, rise_time=None, table: Optional[ForceT
         ``omega_gear_min`` [rad/s] (the lowest gear speed from 0 to t_end)
         and ``solver`` (``"closed_form"`` or ``"batched"``).
     """
-    from . import batched
-    from .closed_form import solve_constant_force
-
     force = np.asarray(fork_force, dtype=float)
     tol = {}
     if rtol is not None:
@@ -168,12 +167,20 @@ def solve_rows(c, fork_force, horizon, *, rise_time=None, table: Optional[ForceT
         tol["atol"] = atol
     ramp = rise_time is not None and np.any(np.asarray(rise_time) != 0.0)
     if table is None and not ramp:
-        # the thesis's step: the closed form, exactly as a constant force has always been solved
+        # the thesis's step: the closed form, exactly as a constant force has always been solved; a few
+        # rows (one shift, its design checks) by the same source interpreted, which needs no numba
+        rows = np.broadcast_shapes(np.shape(c.gap0), np.shape(force), np.shape(horizon))
+        if math.prod(rows) <= interpreted.MAX_ROWS:
+            solve_constant_force = interpreted.solve_constant_force
+        else:
+            from .closed_form import solve_constant_force
         raw = solve_constant_force(c.gap0, c.omega_hub0, *c.kernel_args(force), horizon, invalid=invalid)
         # constant force: the gear speed is monotone (1-D autonomous ODE), so its minimum is at an end
         raw["omega_gear_min"] = np.minimum(c.omega_gear0, raw["omega_gear_end"])
         raw["solver"] = "closed_form"
         return raw
+    from . import batched
+
     if table is not None:
         scale = force if table.scaled else 1.0
         raw = batched.solve_table_batch(*batched.coefficient_arrays(c), table.time_s, table.force, horizon,

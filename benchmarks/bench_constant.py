@@ -1,0 +1,242 @@
+"""Constant-force batches: ``solve_batch`` against a simple t_sync-only peer kernel, memory, accuracy.
+
+Run from the repository root::
+
+    .venv/bin/python benchmarks/bench_constant.py [--sizes 1e6,1e7] [--repeats 3] [--accuracy-n 200]
+                                                   [--json out.json]
+
+What is measured (every number in the same run)
+-----------------------------------------------
+1. ``synchrosim.solve_batch`` on N random constant-force scenarios given as
+   arrays (the scenarios of ``bench_batch.py``: all 42 gear pairs of the
+   7-speed box, up and down, forces 200-5000 N, mu 0.05-0.2, cone diameters
+   40-120 mm, 1-4 cones, deficits 5-800 rpm, engine 1500-9000 rpm; seeded),
+   for each N in ``--sizes``. Each size runs in a fresh subprocess, so that
+   its peak memory is its own: after the imports and a warm-up call on
+   10,000 rows (numba cache load), the scenarios are built, then
+   ``--repeats`` timed calls (the previous result is freed first). Printed:
+   best and median scenarios/s, and the peak resident memory of the calls
+   (``getrusage`` max RSS less the RSS before the scenarios were built)
+   against the inputs plus one call's outputs (the DataFrame's own bytes).
+2. The peer: a simple numba kernel written here (not from the library) that
+   computes t_sync only, from the same arrays, with a fixed eight Newton
+   steps on the closed-form gap (gear side linear, hub side Riccati, thesis
+   Appendix C constants), no statuses, no energies, no validation; parallel
+   over the 2 cores. Timed in the same subprocess on the same scenarios.
+   Printed: its rate and the ratio solve_batch / peer.
+3. Accuracy of ``solve_batch`` against the independent reference
+   (``tests/reference_model.py``: DOP853 at rtol 1e-13 with polished events)
+   on the first ``--accuracy-n`` of the same scenarios at a 10 s horizon:
+   the largest relative t_sync error over the synced rows and the status
+   agreement (synced / not within the horizon / never).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import platform
+import resource
+import statistics
+import subprocess
+import sys
+import time
+
+import numpy as np
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.dirname(HERE)
+sys.path.insert(0, HERE)
+
+from bench_batch import make_scenarios  # noqa: E402  (the same scenarios as the batch benchmark)
+
+# thesis Table 3 / Appendix C, typed in again for the peer (as in bench_batch.py)
+RATIOS = np.array([3.077, 2.185, 1.626, 1.286, 1.028, 0.839, 0.69])
+RPM = math.pi / 30.0
+SIN_CONE = math.sin(math.radians(6.55))
+MU_FORK, R_SLEEVE = 0.12, 0.056085
+J_ENGINE, C1_ENGINE, C0_ENGINE = 0.1052, 0.1526, 35.0141
+J_HUB, K2_HUB, K1_HUB, K0_HUB = 7.2028, 0.000137, 0.01045, 9.5982
+SEED = 7
+WARMUP_N = 10_000
+
+
+# --------------------------------------------------------------------------- the peer kernel
+
+def _peer_kernel():
+    from numba import njit, prange
+
+    ratios = RATIOS.copy()
+
+    @njit(parallel=True, cache=False)
+    def peer(shift_from, shift_to, engine_rpm, delta_rpm, force, mu, diam_mm, n_cones, out):
+        for i in prange(shift_from.shape[0]):
+            r_from = ratios[shift_from[i] - 1]
+            r = ratios[shift_to[i] - 1]
+            d = 1.0 if shift_to[i] > shift_from[i] else -1.0
+            wh0 = engine_rpm[i] * RPM / r_from
+            g0 = d * delta_rpm[i] * RPM / r
+            wg0 = wh0 + g0
+            ts = d * n_cones[i] * mu[i] * 0.5e-3 * diam_mm[i] * force[i] / SIN_CONE
+            tf = MU_FORK * force[i] * R_SLEEVE
+            jg = J_ENGINE * r * r
+            bg = C1_ENGINE * r / jg
+            cg = (ts + C0_ENGINE * r) / jg
+            ah = K2_HUB / J_HUB
+            bh = K1_HUB / J_HUB
+            ch = (K0_HUB + tf - ts) / J_HUB
+            qg = bg * wg0 + cg
+            qh = (ah * wh0 + bh) * wh0 + ch
+            ph = ah * wh0 + 0.5 * bh
+            s2 = 0.25 * bh * bh - ah * ch
+            sg = math.sqrt(abs(s2))
+            t = g0 / (qg - qh)
+            for _ in range(8):
+                dwg = qg * math.expm1(-bg * t) / bg
+                if s2 > 0.0:
+                    phi = math.tanh(sg * t) / sg
+                else:
+                    phi = math.tan(sg * t) / sg
+                dwh = -qh * phi / (1.0 + ph * phi)
+                wg = wg0 + dwg
+                wh = wh0 + dwh
+                gap = g0 + dwg - dwh
+                rate = -(bg * wg + cg) + ((ah * wh + bh) * wh + ch)
+                t = t - gap / rate
+            out[i] = t
+
+    return peer
+
+
+def _peer_args(cases):
+    return (cases["shift_from"], cases["shift_to"], cases["engine_rpm"], cases["delta_rpm"],
+            cases["fork_force_n"], cases["mu_cone"], cases["cone_diameter_mm"], cases["n_cones"])
+
+
+def _rss_now() -> int:
+    """Resident memory of this process now [bytes]."""
+    with open("/proc/self/statm") as f:
+        return int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE")
+
+
+def _max_rss() -> int:
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+
+
+# --------------------------------------------------------------------------- one size, in its own process
+
+def worker(n: int, repeats: int) -> dict:
+    sys.path.insert(0, os.path.join(ROOT, "src"))
+    import synchrosim
+
+    small = make_scenarios(WARMUP_N, SEED + 1)
+    t0 = time.perf_counter()
+    synchrosim.solve_batch(small)
+    first_call = time.perf_counter() - t0
+    peer = _peer_kernel()
+    out = np.empty(WARMUP_N)
+    peer(*_peer_args(small), out)                # compile
+    del small, out
+    rss_base = _rss_now()
+    cases = make_scenarios(n, SEED)
+    inputs_bytes = sum(v.nbytes for v in cases.values())
+    times = []
+    df = None
+    out_bytes = 0
+    for _ in range(repeats):
+        df = None                                # free the previous result before the next call
+        t0 = time.perf_counter()
+        df = synchrosim.solve_batch(cases)
+        times.append(time.perf_counter() - t0)
+        if not out_bytes:
+            out_bytes = int(df.memory_usage(index=False, deep=False).sum())
+    peak_batch = _max_rss() - rss_base
+    status = df["status"].value_counts().to_dict()
+    df = None
+    t_peer = np.empty(n)
+    ptimes = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        peer(*_peer_args(cases), t_peer)
+        ptimes.append(time.perf_counter() - t0)
+    return {"n": n, "first_call_s": first_call, "times_s": times, "peer_times_s": ptimes,
+            "best_rate": n / min(times), "median_rate": n / statistics.median(times),
+            "peer_best_rate": n / min(ptimes), "peer_median_rate": n / statistics.median(ptimes),
+            "inputs_bytes": inputs_bytes, "outputs_bytes": out_bytes, "peak_rss_bytes": peak_batch,
+            "status_counts": {str(k): int(v) for k, v in status.items()}}
+
+
+# --------------------------------------------------------------------------- accuracy against the reference
+
+def accuracy(m: int, n_first: int) -> dict:
+    sys.path.insert(0, os.path.join(ROOT, "src"))
+    sys.path.insert(0, os.path.join(ROOT, "tests"))
+    import synchrosim
+    from reference_model import compare_with_library
+
+    full = make_scenarios(n_first, SEED)     # the first m of the benchmark's first size's scenarios
+    c = {k: v[:m] for k, v in full.items()}
+    cases = [{k: (int(v[i]) if v.dtype.kind == "i" else float(v[i])) for k, v in c.items()} for i in range(m)]
+    t0 = time.perf_counter()
+    cmp = compare_with_library(cases, synchrosim.solve_batch, horizons=(10.0,), check_end_state=False)
+    errs = cmp.tsync_err[10.0]
+    return {"n": m, "synced_compared": int(errs.size), "max_rel_tsync_err": cmp.max_tsync_err(),
+            "median_rel_tsync_err": cmp.median_tsync_err(),
+            "status_mismatches": len(cmp.status_mismatch[10.0]),
+            "class_mismatches": len(cmp.class_mismatch[10.0]),
+            "ambiguous": len(cmp.ambiguous[10.0]), "undetermined": len(cmp.undetermined),
+            "seconds": time.perf_counter() - t0}
+
+
+def _gib(b):
+    return b / 2 ** 30
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--sizes", default="1e6,1e7", help="comma-separated batch sizes")
+    ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--accuracy-n", type=int, default=200, help="scenarios checked against the reference (0: none)")
+    ap.add_argument("--json", default=None)
+    ap.add_argument("--worker", type=int, default=None, help=argparse.SUPPRESS)
+    a = ap.parse_args(argv)
+    if a.worker is not None:
+        print(json.dumps(worker(a.worker, a.repeats)))
+        return 0
+    report = {"machine": {"python": platform.python_version(), "cpus": os.cpu_count(),
+                          "load_avg": os.getloadavg()}, "sizes": [], "accuracy": None}
+    for s in a.sizes.split(","):
+        n = int(float(s))
+        p = subprocess.run([sys.executable, os.path.abspath(__file__), "--worker", str(n), "--repeats",
+                            str(a.repeats)], capture_output=True, text=True, cwd=ROOT)
+        if p.returncode != 0:
+            sys.stderr.write(p.stderr)
+            return p.returncode
+        r = json.loads(p.stdout.strip().splitlines()[-1])
+        report["sizes"].append(r)
+        io = r["inputs_bytes"] + r["outputs_bytes"]
+        print(f"n = {n:>10,d}: solve_batch {r['best_rate'] / 1e6:6.2f} M/s best, {r['median_rate'] / 1e6:6.2f} M/s "
+              f"median; peer (t_sync only, 8 Newton steps) {r['peer_best_rate'] / 1e6:6.2f} M/s best; "
+              f"ratio {r['best_rate'] / r['peer_best_rate']:.2f}")
+        print(f"{'':15s}peak memory {_gib(r['peak_rss_bytes']):.2f} GiB = "
+              f"{r['peak_rss_bytes'] / io:.2f} x (inputs {_gib(r['inputs_bytes']):.2f} + outputs "
+              f"{_gib(r['outputs_bytes']):.2f} GiB); first call (10k rows, warm cache) {r['first_call_s']:.2f} s; "
+              f"statuses {r['status_counts']}")
+    if a.accuracy_n > 0:
+        acc = accuracy(a.accuracy_n, int(float(a.sizes.split(",")[0])))
+        report["accuracy"] = acc
+        print(f"accuracy vs tests/reference_model.py on {acc['n']} scenarios (10 s horizon): "
+              f"max rel t_sync error {acc['max_rel_tsync_err']:.2e} (median {acc['median_rel_tsync_err']:.1e}, "
+              f"{acc['synced_compared']} synced), status mismatches {acc['status_mismatches']}, "
+              f"ambiguous {acc['ambiguous']}, undetermined {acc['undetermined']} ({acc['seconds']:.1f} s)")
+    report["machine"]["load_avg_end"] = os.getloadavg()
+    if a.json:
+        with open(a.json, "w") as f:
+            json.dump(report, f, indent=2)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,67 @@
+"""The closed-form solver run by the Python interpreter, for a handful of rows, without numba.
+
+A single shift costs tens of microseconds of interpreted arithmetic, while
+loading numba and its cached kernels costs about 0.4 s. This module executes
+the source of :mod:`synchrosim.solvers.closed_form` itself (the one
+definition of the algorithm) with ``njit`` replaced by the identity and
+``prange`` by ``range``, so that ``synchrosim shift``, the first
+:func:`synchrosim.simulate_shift` and the design checks of one shift answer at
+once. The compiled module is untouched and serves every batch of more than
+:data:`MAX_ROWS` rows.
+
+Both run the same IEEE double operations and the same libm functions, so
+they agree to the last bit on the scenarios tested (tests/test_cli.py); the
+compiled kernel stays the reference.
+"""
+
+from __future__ import annotations
+
+import builtins
+import functools
+import importlib.util
+import types
+
+__all__ = ["MAX_ROWS", "closed_form", "solve_constant_force", "speed_traces"]
+
+#: Batches of at most this many rows are solved here; larger ones by the compiled kernels.
+MAX_ROWS = 16
+
+
+def _njit(*args, **options):
+    """``numba.njit`` as the identity: ``@njit`` and ``@njit(cache=True, ...)`` leave the function as it is."""
+    if len(args) == 1 and callable(args[0]) and not options:
+        return args[0]
+    return lambda f: f
+
+
+_NUMBA_STUB = types.SimpleNamespace(njit=_njit, prange=range)
+
+
+@functools.lru_cache(maxsize=1)
+def closed_form() -> types.ModuleType:
+    """A module object holding :mod:`synchrosim.solvers.closed_form` as plain Python functions."""
+    name = "synchrosim.solvers.closed_form"
+    spec = importlib.util.find_spec(name)
+    code = spec.loader.get_code(name)      # closed_form.py's own bytecode (its .pyc when there is one)
+    real_import = builtins.__import__
+
+    def _import(what, globals=None, locals=None, fromlist=(), level=0):
+        if what == "numba" and level == 0:
+            return _NUMBA_STUB
+        return real_import(what, globals, locals, fromlist, level)
+
+    module = types.ModuleType(name + " (interpreted)")
+    module.__dict__.update({"__package__": "synchrosim.solvers", "__file__": spec.origin,
+                            "__builtins__": {**vars(builtins), "__import__": _import}})
+    exec(code, module.__dict__)
+    return module
+
+
+def solve_constant_force(*args, **kwargs):
+    """:func:`synchrosim.solvers.closed_form.solve_constant_force`, interpreted (for at most MAX_ROWS rows)."""
+    return closed_form().solve_constant_force(*args, **kwargs)
+
+
+def speed_traces(*args, **kwargs):
+    """:func:`synchrosim.solvers.closed_form.speed_traces`, interpreted."""
+    return closed_form().speed_traces(*args, **kwargs)
