@@ -17,7 +17,13 @@ What is measured (every number in the same run)
    ``--repeats`` timed calls (the previous result is freed first). Printed:
    best and median scenarios/s, and the peak resident memory of the calls
    (``getrusage`` max RSS less the RSS before the scenarios were built)
-   against the inputs plus one call's outputs (the DataFrame's own bytes).
+   against the inputs plus one call's outputs (the DataFrame's own bytes);
+   and, from one more call under ``tracemalloc``, the inputs plus the peak
+   of what the call allocates (numpy reports its buffers to tracemalloc), a
+   figure the allocator's caching does not blur. The CPU time per scenario
+   (both cores' sum) is printed too: on a busy machine it moves less than
+   the wall-clock rate. ``--src`` measures another copy of the package
+   (e.g. ``git archive`` of an earlier commit) for before/after numbers.
 2. The peer: a simple numba kernel written here (not from the library) that
    computes t_sync only, from the same arrays, with a fixed eight Newton
    steps on the closed-form gap (gear side linear, hub side Riccati, thesis
@@ -127,8 +133,8 @@ def _max_rss() -> int:
 
 # --------------------------------------------------------------------------- one size, in its own process
 
-def worker(n: int, repeats: int) -> dict:
-    sys.path.insert(0, os.path.join(ROOT, "src"))
+def worker(n: int, repeats: int, src: str) -> dict:
+    sys.path.insert(0, src)
     import synchrosim
 
     small = make_scenarios(WARMUP_N, SEED + 1)
@@ -142,36 +148,50 @@ def worker(n: int, repeats: int) -> dict:
     rss_base = _rss_now()
     cases = make_scenarios(n, SEED)
     inputs_bytes = sum(v.nbytes for v in cases.values())
-    times = []
+    times, cpu = [], []
     df = None
     out_bytes = 0
     for _ in range(repeats):
         df = None                                # free the previous result before the next call
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         df = synchrosim.solve_batch(cases)
         times.append(time.perf_counter() - t0)
+        cpu.append(time.process_time() - c0)
         if not out_bytes:
             out_bytes = int(df.memory_usage(index=False, deep=False).sum())
     peak_batch = _max_rss() - rss_base
     status = df["status"].value_counts().to_dict()
     df = None
+    # one more call under tracemalloc: the peak of the memory numpy and Python allocate during the call
+    # (numpy reports its buffers to tracemalloc), exact and unaffected by what the allocator keeps
+    import tracemalloc
+
+    tracemalloc.start()
+    df = synchrosim.solve_batch(cases)
+    traced_peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    df = None
     t_peer = np.empty(n)
-    ptimes = []
+    ptimes, pcpu = [], []
     for _ in range(repeats):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         peer(*_peer_args(cases), t_peer)
         ptimes.append(time.perf_counter() - t0)
-    return {"n": n, "first_call_s": first_call, "times_s": times, "peer_times_s": ptimes,
+        pcpu.append(time.process_time() - c0)
+    return {"n": n, "package": os.path.dirname(synchrosim.__file__), "first_call_s": first_call, "times_s": times,
+            "peer_times_s": ptimes, "cpu_ns_per_scenario": 1e9 * min(cpu) / n,
+            "peer_cpu_ns_per_scenario": 1e9 * min(pcpu) / n,
             "best_rate": n / min(times), "median_rate": n / statistics.median(times),
             "peer_best_rate": n / min(ptimes), "peer_median_rate": n / statistics.median(ptimes),
             "inputs_bytes": inputs_bytes, "outputs_bytes": out_bytes, "peak_rss_bytes": peak_batch,
+            "traced_peak_bytes": traced_peak,
             "status_counts": {str(k): int(v) for k, v in status.items()}}
 
 
 # --------------------------------------------------------------------------- accuracy against the reference
 
-def accuracy(m: int, n_first: int) -> dict:
-    sys.path.insert(0, os.path.join(ROOT, "src"))
+def accuracy(m: int, n_first: int, src: str) -> dict:
+    sys.path.insert(0, src)
     sys.path.insert(0, os.path.join(ROOT, "tests"))
     import synchrosim
     from reference_model import compare_with_library
@@ -200,17 +220,20 @@ def main(argv=None):
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--accuracy-n", type=int, default=200, help="scenarios checked against the reference (0: none)")
     ap.add_argument("--json", default=None)
+    ap.add_argument("--src", default=os.path.join(ROOT, "src"),
+                    help="directory holding the synchrosim package to measure (default: this repository's src), "
+                         "e.g. an export of an earlier commit for a before/after comparison")
     ap.add_argument("--worker", type=int, default=None, help=argparse.SUPPRESS)
     a = ap.parse_args(argv)
     if a.worker is not None:
-        print(json.dumps(worker(a.worker, a.repeats)))
+        print(json.dumps(worker(a.worker, a.repeats, a.src)))
         return 0
     report = {"machine": {"python": platform.python_version(), "cpus": os.cpu_count(),
                           "load_avg": os.getloadavg()}, "sizes": [], "accuracy": None}
     for s in a.sizes.split(","):
         n = int(float(s))
         p = subprocess.run([sys.executable, os.path.abspath(__file__), "--worker", str(n), "--repeats",
-                            str(a.repeats)], capture_output=True, text=True, cwd=ROOT)
+                            str(a.repeats), "--src", os.path.abspath(a.src)], capture_output=True, text=True, cwd=ROOT)
         if p.returncode != 0:
             sys.stderr.write(p.stderr)
             return p.returncode
@@ -220,12 +243,17 @@ def main(argv=None):
         print(f"n = {n:>10,d}: solve_batch {r['best_rate'] / 1e6:6.2f} M/s best, {r['median_rate'] / 1e6:6.2f} M/s "
               f"median; peer (t_sync only, 8 Newton steps) {r['peer_best_rate'] / 1e6:6.2f} M/s best; "
               f"ratio {r['best_rate'] / r['peer_best_rate']:.2f}")
-        print(f"{'':15s}peak memory {_gib(r['peak_rss_bytes']):.2f} GiB = "
-              f"{r['peak_rss_bytes'] / io:.2f} x (inputs {_gib(r['inputs_bytes']):.2f} + outputs "
+        print(f"{'':15s}CPU time per scenario (both cores' sum, less sensitive to a busy machine): solve_batch "
+              f"{r['cpu_ns_per_scenario']:.0f} ns, peer {r['peer_cpu_ns_per_scenario']:.0f} ns")
+        inputs_plus_peak = r["inputs_bytes"] + r["traced_peak_bytes"]
+        print(f"{'':15s}peak memory: max RSS {_gib(r['peak_rss_bytes']):.2f} GiB = "
+              f"{r['peak_rss_bytes'] / io:.2f} x, inputs + traced peak of the call (tracemalloc) "
+              f"{_gib(inputs_plus_peak):.2f} GiB = {inputs_plus_peak / io:.2f} x "
+              f"(inputs {_gib(r['inputs_bytes']):.2f} + outputs "
               f"{_gib(r['outputs_bytes']):.2f} GiB); first call (10k rows, warm cache) {r['first_call_s']:.2f} s; "
               f"statuses {r['status_counts']}")
     if a.accuracy_n > 0:
-        acc = accuracy(a.accuracy_n, int(float(a.sizes.split(",")[0])))
+        acc = accuracy(a.accuracy_n, int(float(a.sizes.split(",")[0])), os.path.abspath(a.src))
         report["accuracy"] = acc
         print(f"accuracy vs tests/reference_model.py on {acc['n']} scenarios (10 s horizon): "
               f"max rel t_sync error {acc['max_rel_tsync_err']:.2e} (median {acc['median_rel_tsync_err']:.1e}, "

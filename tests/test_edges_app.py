@@ -175,7 +175,8 @@ def test_a_rejected_number_says_it_was_not_applied():
     at.number_input(key="ck_force").set_value(-5.0).run()
     assert not at.exception
     err = " ".join(texts(at, "error"))
-    assert "Fork force [N] = -5 was not applied" in err and ">= 0 N" in err and "back at 1500" in err
+    # the range is the scenario schema's: [0, 100000] N (the fork-force bound of issue 8)
+    assert "Fork force [N] = -5 was not applied" in err and "[0, 100000] N" in err and "back at 1500" in err
     assert at.number_input(key="ck_force").value == 1500.0
     assert "not applied" in " ".join(texts(at, "warning"))     # in the main area too
     checks = synchrosim.design_checks()                          # still the set's 1500 N

@@ -176,3 +176,29 @@ def test_check_command_options_come_from_the_scenario_schema(capsys):
     got = json.loads(capsys.readouterr().out)
     want = json.loads(json.dumps(checks_to_json(design_checks(fork_force_n=3000.0, mu_cone=0.09, delta_rpm=400.0))))
     assert got["checks"] == want["checks"]
+
+
+def test_shift_result_has_traces_by_name_and_an_event_log():
+    """The API's result speaks the model's vocabulary: traces by name (units in the names) and the
+    event log of TwoInertiaConePhase (sync at Fig. 5-4's 0.0336495 s, SEED_NOTES; a stall when a
+    downshift at no force lets the engine run down, Eq. 16)."""
+    import numpy as np
+
+    import synchrosim
+
+    r = synchrosim.simulate_shift(1, 2, engine_rpm=9000, delta_rpm=500, fork_force_n=1500)
+    tr = r.traces
+    assert set(tr) == {"time_s", "omega_gear_rad_s", "omega_hub_rad_s", "gap_rad_s", "fork_force_n"}
+    assert np.array_equal(tr["gap_rad_s"], r.omega_gear - r.omega_hub)
+    assert abs(tr["gap_rad_s"][-1]) < 1e-9 * abs(tr["gap_rad_s"][0])
+    (ev,) = r.events
+    assert ev["event"] == "sync" and ev["t_s"] == r.t_sync and abs(r.t_sync - 0.0336495) < 5e-8
+    assert ev["state_before"] == ev["state_after"] and ev["terminal"]
+    assert r.reason_name == "speeds_met"
+    stall = synchrosim.simulate_shift(2, 1, engine_rpm=2000, delta_rpm=100, fork_force_n=0, horizon_s=60)
+    assert stall.status == "never_synchronizes"
+    assert [e["event"] for e in stall.events] == [{"engine_stalls": "gear_stop",
+                                                     "vehicle_stops": "hub_stop"}[stall.reason_name]]
+    late = synchrosim.simulate_shift(1, 2, engine_rpm=9000, delta_rpm=500, fork_force_n=0, horizon_s=0.01)
+    assert late.status == "not_synced_within_horizon" and late.events == []
+    assert synchrosim.solve_model.__module__ == "synchrosim.solvers.generic"

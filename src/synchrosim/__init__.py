@@ -7,9 +7,11 @@ Quickstart::
     print(r.status, r.t_sync)        # synced 0.0336495...
     r.plot()
 
-Layout: ``physics`` (pure equations), ``params`` (validated parameter sets),
-``model`` (assembles Eqs. 1-2), ``solvers`` (closed form, ODE), ``result``,
-``api`` (entry points), ``cli`` (command line).
+Layout (docs/architecture.md): ``physics`` (pure equations), ``params`` and
+``scenario`` (validated data), ``status`` (how a run ends), ``model`` and
+``models`` (the shift model; the model interface), ``solvers`` (closed form,
+batched event kernels, the generic model solver ``solve_model``, ODE),
+``result``, ``api`` (entry points), ``analyses``, ``rig``, ``cli``, ``app``.
 """
 
 from __future__ import annotations
@@ -31,6 +33,9 @@ _LAZY = {
     "SynchrosimError": ("errors", "SynchrosimError"),
     "ParameterError": ("errors", "ParameterError"),
     "InputError": ("errors", "InputError"),
+    "Model": ("models", "Model"),
+    "TwoInertiaConePhase": ("models", "TwoInertiaConePhase"),
+    "solve_model": ("solvers.generic", "solve"),
 }
 
 __all__ = sorted(_LAZY) + ["__version__"]

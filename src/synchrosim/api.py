@@ -289,14 +289,14 @@ def simulate_shift(shift_from=None, shift_to=None, *, engine_rpm=None, delta_rpm
         time = wg = wh = ff = None
         if traces:
             time = np.linspace(0.0, one["t_end"], n_points) if one["t_end"] > 0 else np.zeros(1)
-            import sys
+            from .solvers import interpreted
 
-            # the compiled kernel once numba is loaded anyway; before that, the same source interpreted
-            # (a few ms for the traces, against about 0.4 s to load numba)
-            if "numba" in sys.modules:
-                from .solvers.closed_form import speed_traces
+            # the first few shifts of a process: the same source interpreted (about 1 ms for the traces,
+            # against about 0.4 s to load numba); then, or once numba is loaded anyway, the compiled kernel
+            if interpreted.use_interpreted():
+                speed_traces = interpreted.speed_traces
             else:
-                from .solvers.interpreted import speed_traces
+                from .solvers.closed_form import speed_traces
 
             f = values["fork_force_n"]
             wg, wh = speed_traces(time, c.omega_gear0[0], c.omega_hub0[0],

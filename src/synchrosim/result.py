@@ -126,6 +126,38 @@ class ShiftResult:
         return self.status == "synced"
 
     @property
+    def reason_name(self) -> str:
+        """The reason's short name in :mod:`synchrosim.status` (e.g. ``speeds_met``, ``engine_stalls``)."""
+        from .status import REASON_NAMES, REASON_TEXT
+
+        return REASON_NAMES[REASON_TEXT.index(self.reason)] if self.reason in REASON_TEXT else ""
+
+    @property
+    def traces(self) -> dict:
+        """The traces by name, units in the names, as the model declares its states:
+        ``time_s``, ``omega_gear_rad_s``, ``omega_hub_rad_s``, ``gap_rad_s`` (w_g - w_h) and
+        ``fork_force_n``; empty without traces."""
+        if self.time is None:
+            return {}
+        return {"time_s": self.time, "omega_gear_rad_s": self.omega_gear, "omega_hub_rad_s": self.omega_hub,
+                "gap_rad_s": self.omega_gear - self.omega_hub, "fork_force_n": self.fork_force}
+
+    @property
+    def events(self) -> list:
+        """The event log of the run, as :class:`synchrosim.models.TwoInertiaConePhase` names its events:
+        ``sync`` (the gap reaches 0), ``gear_stop`` (the engine stalls) or ``hub_stop`` (the car
+        stops), each ``{"event", "t_s", "state_before", "state_after", "terminal"}`` with the
+        state's speeds [rad/s] (the cone phase has no resets: before and after are the same). A run
+        that ends at the horizon, or is decided there, logs no event."""
+        name = {"speeds_met": "sync", "engine_stalls": "gear_stop", "vehicle_stops": "hub_stop"}.get(
+            self.reason_name)
+        if name is None:
+            return []
+        state = {"omega_gear_rad_s": self.omega_gear_end, "omega_hub_rad_s": self.omega_hub_end}
+        return [{"event": name, "t_s": self.t_end, "state_before": dict(state), "state_after": dict(state),
+                 "terminal": True}]
+
+    @property
     def engine_idle_rpm(self) -> float:
         """The parameter set's engine idle speed (NaN if it has none). [rpm]"""
         idle = getattr(getattr(self.params, "vehicle", None), "engine_idle_speed", None)

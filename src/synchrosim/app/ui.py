@@ -179,6 +179,19 @@ def _g(x) -> str:
     return f"{x:g}" if isinstance(x, (int, float)) else str(x)
 
 
+def _schema_rule(name: str) -> dict:
+    """The allowed range of scenario input ``name`` as a :func:`logic.number_problem` rule."""
+    from .. import scenario
+
+    w = scenario.widget_spec(name)
+    rule = dict(lo=w["allowed_lo"], lo_open=w["lo_open"], unit=w["unit"])
+    if w["allowed_hi"] is not None:
+        rule.update(hi=w["allowed_hi"], hi_open=w["hi_open"])
+    if w["integer"]:
+        rule["integer"] = True
+    return rule
+
+
 def _number_changed(key: str, label: str, rule: dict, name) -> None:
     """on_change of a number field: apply the typed value, or put the field back and say why."""
     ss = st.session_state
@@ -538,12 +551,13 @@ def check_page() -> None:
     defaults = _check_defaults(ps)
     with st.sidebar:
         st.markdown("**Conditions**")
+        # the conditions' allowed ranges come from the scenario schema (synchrosim.scenario), as `check`'s
         force = _number("Fork force [N]", "ck_force", defaults["ck_force"], step=50.0, fmt="%g",
-                        rule=dict(lo=0.0, unit="N"))
+                        rule=_schema_rule("fork_force_n"))
         mu = _number("Cone friction coefficient [-]", "ck_mu", defaults["ck_mu"], step=0.005, fmt="%g",
-                     rule=dict(lo=0.0, lo_open=True, unit="-"))
+                     rule=_schema_rule("mu_cone"))
         delta = _number("Speed deficit for the specific power [rpm]", "ck_delta", defaults["ck_delta"], step=10.0,
-                        fmt="%g", rule=dict(lo=0.0, unit="rpm"))
+                        fmt="%g", rule=_schema_rule("delta_rpm"))
         st.caption("Upshifts start at the design upshift speed, downshifts at the downshift one "
                    f"({ps.design.upshift_engine_speed / logic.RPM:g} / {ps.design.downshift_engine_speed / logic.RPM:g}"
                    " rpm), as `synchrosim check` does.")

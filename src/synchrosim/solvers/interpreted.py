@@ -21,10 +21,27 @@ import functools
 import importlib.util
 import types
 
-__all__ = ["MAX_ROWS", "closed_form", "solve_constant_force", "speed_traces"]
+__all__ = ["MAX_ROWS", "MAX_CALLS", "use_interpreted", "closed_form", "solve_constant_force", "speed_traces"]
 
 #: Batches of at most this many rows are solved here; larger ones by the compiled kernels.
 MAX_ROWS = 16
+#: Interpreted calls after which a process switches to the compiled kernels for good: a process
+#: that keeps solving single shifts pays numba's load (about 0.4 s) once, then ~0.1 ms a shift.
+MAX_CALLS = 40
+
+_calls = 0
+
+
+def use_interpreted(rows: int = 1) -> bool:
+    """True if ``rows`` rows are best solved here: a few rows, numba not loaded yet, and this process
+    has not yet made :data:`MAX_CALLS` interpreted calls."""
+    import sys
+
+    global _calls
+    if rows > MAX_ROWS or "numba" in sys.modules or _calls >= MAX_CALLS:
+        return False
+    _calls += 1
+    return True
 
 
 def _njit(*args, **options):

@@ -170,7 +170,7 @@ def solve_rows(c, fork_force, horizon, *, rise_time=None, table: Optional[ForceT
         # the thesis's step: the closed form, exactly as a constant force has always been solved; a few
         # rows (one shift, its design checks) by the same source interpreted, which needs no numba
         rows = np.broadcast_shapes(np.shape(c.gap0), np.shape(force), np.shape(horizon))
-        if math.prod(rows) <= interpreted.MAX_ROWS:
+        if interpreted.use_interpreted(math.prod(rows)):
             solve_constant_force = interpreted.solve_constant_force
         else:
             from .closed_form import solve_constant_force
