@@ -27,6 +27,7 @@ test: $(STAMP)
 bench: $(STAMP)
 	$(PY) benchmarks/accuracy_report.py
 	$(PY) benchmarks/bench_batch.py
+	$(PY) benchmarks/bench_constant.py
 	$(PY) benchmarks/bench_profiles.py
 	$(PY) benchmarks/bench_event.py
 	$(PY) benchmarks/bench_generic.py

@@ -7,7 +7,8 @@ each page (1280x800, and the whole page) go to artifacts/screenshots/.
 The issue-8 tests repeat in the browser what tests/test_edges_app.py checks
 with AppTest: Reset moves the fields back, inputs survive page switches, a
 unitless or wrong upload is refused with a visible reason, a rejected number
-says so, start = stop is reported, and a downloaded scenario loads again.
+says so, start = stop is reported, and a downloaded scenario loads again;
+an uploaded fork-force table is solved, and a bad one is refused with its message.
 Waits are on page content (Playwright's auto-waiting expect and wait_for).
 Skipped, with the reason, when /usr/bin/chromium is absent (`.ci/run`
 installs it).
@@ -445,12 +446,71 @@ def test_a_downloaded_scenario_restores_the_page(page, tmp_path, server):
     pg.goto(server, wait_until="networkidle")          # a new session starts from the parameter set
     settle(pg)
     assert metric(pg, "Sync time") == "33.649"
-    pg.locator('[data-testid="stSidebar"] input[type="file"]').set_input_files(str(path))
+    sidebar_upload(pg, "Scenario file").set_input_files(str(path))
     pg.get_by_text("Scenario 'scenario.json' restored").wait_for()
     pg.locator('[data-testid="stMetricValue"]').filter(has_text=shown).wait_for()
     settle(pg)
     assert slider.input_value() == "1550"
     screenshot(pg, "scenario_restored")
+    watch.assert_clean()
+
+
+def sidebar_upload(pg, label):
+    """The <input type=file> of the sidebar uploader whose label starts with ``label`` (the Shift page has two)."""
+    return pg.locator('[data-testid="stSidebar"] [data-testid="stFileUploader"]').filter(has_text=label).locator(
+        'input[type="file"]')
+
+
+def test_a_force_table_upload_is_solved_and_a_bad_one_says_why(page, tmp_path, server):
+    """An uploaded fork-force table gives simulate_shift(fork_force_n=table)'s t_sync, greys out the force and
+    rise-time sliders and is named on the page; a table with a force over 100 kN is refused with the library's
+    message as text; the Scenario JSON carries the table into a new session; 'Use a constant force' goes back."""
+    import synchrosim
+    from playwright.sync_api import expect
+
+    pg, watch = page
+    table = {"time_s": [0.0, 0.005, 0.02], "force_n": [0.0, 1000.0, 2000.0]}
+    r = synchrosim.simulate_shift(1, 2, engine_rpm=9000, delta_rpm=500, fork_force_n=table, traces=False)
+    shown = f"{r.t_sync * 1e3:.3f}"
+    assert metric(pg, "Sync time") == "33.649" != shown
+    csv = b"time_s,force_n\n0,0\n0.005,1000\n0.02,2000\n"
+    sidebar_upload(pg, "Fork force table").set_input_files(
+        files=[{"name": "ramp.csv", "mimeType": "text/csv", "buffer": csv}])
+    pg.locator('[data-testid="stMetricValue"]').filter(has_text=shown).wait_for()
+    settle(pg)
+    assert metric(pg, "Sync time") == shown
+    pg.get_by_text("Force table ramp.csv in use").wait_for()
+    pg.get_by_text("Fork force: table of 3 point(s) over 0-20 ms, 0-2000 N").wait_for()
+    for label in ("Fork force [N]", "Fork force rise time [ms]"):
+        expect(pg.locator('[data-testid="stSlider"]').filter(has_text=label).locator('input[type="range"]')
+               ).to_be_disabled()
+    screenshot(pg, "shift_force_table")
+    with pg.expect_download() as info:
+        pg.get_by_role("button", name="Scenario JSON", exact=True).click()
+    path = tmp_path / "scenario.json"
+    info.value.save_as(path)
+    bad = b"time_s,force_n\n0,0\n0.01,150000\n"
+    sidebar_upload(pg, "Fork force table").set_input_files(
+        files=[{"name": "huge.csv", "mimeType": "text/csv", "buffer": bad}])
+    msg = "force table 'huge.csv': force 150000 N at t = 0.01 s is outside the allowed range [0, 100000] N"
+    pg.get_by_text(msg).wait_for()
+    settle(pg)
+    alert = pg.locator('[data-testid="stSidebar"] [data-testid="stAlert"]').filter(has_text=msg)
+    assert alert.is_visible() and "The force table 'ramp.csv' is still in use" in alert.inner_text()
+    assert metric(pg, "Sync time") == shown
+    screenshot(pg, "shift_force_table_refused")
+    pg.get_by_role("button", name="Use a constant force").click()
+    pg.locator('[data-testid="stMetricValue"]').filter(has_text="33.649").wait_for()
+    settle(pg)
+    expect(pg.locator('[data-testid="stSlider"]').filter(has_text="Fork force [N]").locator('input[type="range"]')
+           ).to_be_enabled()
+    pg.goto(server, wait_until="networkidle")          # a new session: the scenario brings the table back
+    settle(pg)
+    sidebar_upload(pg, "Scenario file").set_input_files(str(path))
+    pg.get_by_text("Scenario 'scenario.json' restored").wait_for()
+    pg.locator('[data-testid="stMetricValue"]').filter(has_text=shown).wait_for()
+    settle(pg)
+    pg.get_by_text("Force table ramp.csv in use").wait_for()
     watch.assert_clean()
 
 

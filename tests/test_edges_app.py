@@ -431,3 +431,111 @@ def test_a_sweep_over_the_rise_time_runs_like_the_library():
                                       traces=False)
         assert t_sync == pytest.approx(r.t_sync, rel=1e-9)
     assert all(b > a for a, b in zip(t, t[1:]))           # a slower rise, a later sync
+
+
+# --------------------------------------------------------------------------- fork force table
+
+TABLE = {"time_s": [0.0, 0.005, 0.02], "force_n": [0.0, 1000.0, 2000.0]}
+TABLE_CSV = b"time_s,force_n\n0,0\n0.005,1000\n0.02,2000\n"
+
+
+def table_uploader(at):
+    found = [u for u in at.get("file_uploader") if u.label == "Fork force table (CSV: time_s, force_n)"]
+    assert len(found) == 1, [u.label for u in at.get("file_uploader")]
+    return found[0]
+
+
+def upload_table(at, name, data):
+    table_uploader(at).set_value((name, data, "text/csv")).run()
+    assert not at.exception, [e.value for e in at.exception]
+    return at
+
+
+def test_an_uploaded_force_table_is_solved_like_simulate_shift():
+    """The page's t_sync is simulate_shift(fork_force_n=table)'s; the sliders are disabled, the page, the profile
+    caption, the plot's force trace and the Scenario JSON show the table; 'Use a constant force' goes back."""
+    at = app()
+    assert metric(at, "Sync time") == "33.649"
+    upload_table(at, "ramp.csv", TABLE_CSV)
+    r = synchrosim.simulate_shift(1, 2, engine_rpm=9000, delta_rpm=500, fork_force_n=TABLE)
+    assert r.t_sync != synchrosim.simulate_shift(1, 2, traces=False).t_sync
+    assert metric(at, "Sync time") == ms(r) == "33.106"
+    assert at.slider(key="in_fork_force_n").disabled and at.slider(key="in_force_rise_ms").disabled
+    assert any("Force table **ramp.csv** in use" in i and "sliders do not apply" in i for i in texts(at, "info"))
+    shown = " ".join(texts(at, "caption"))
+    assert f"Fork force: {r.force_profile['description']}" in shown and "force table ramp.csv" in shown
+    assert "table of 3 point(s) over 0-20 ms, 0-2000 N" in shown
+    assert "Design checks at the force the table holds, 2000 N" in shown
+    table = logic.load_uploaded_force_table("ramp.csv", TABLE_CSV)
+    out = logic.run_shift(at.session_state["ps"], at.session_state["values"], force_table=table)
+    t_ms, force = logic.shift_force_trace(out.result)
+    import numpy as np
+
+    assert 5.0 in t_ms and np.interp(5.0, t_ms, force) == 1000.0        # the table's corner, drawn exactly
+    assert np.interp(12.5, t_ms, force) == pytest.approx(1500.0)         # linear between its points
+    doc = json.loads(logic.scenario_json(out))
+    assert doc["force_table"] == {"name": "ramp.csv", **TABLE}
+    assert doc["result"]["force_profile"]["kind"] == "table"
+    assert doc["result"]["t_sync_s"] == pytest.approx(r.t_sync, rel=1e-12)
+    csv = [b for b in at.get("download_button") if b.proto.label == "Scenario CSV"]
+    assert csv and csv[0].proto.disabled                  # a batch row cannot carry the table
+    visit(at, "sweep")
+    assert any("force table (ramp.csv) is not used here" in i for i in texts(at, "info")), texts(at, "info")
+    visit(at, "shift")
+    assert metric(at, "Sync time") == "33.106"            # the table is still in use after a page visit
+    at.button(key="force_table_off").click().run()
+    assert metric(at, "Sync time") == "33.649" and not at.slider(key="in_fork_force_n").disabled
+    assert table_uploader(at).value is None                              # the uploader is emptied too
+
+
+@pytest.mark.parametrize("name, data, message", [
+    ("f.csv", b"time,force\n0,0\n", "force table 'f.csv' lacks column(s) time_s, force_n; it has: time, force"),
+    ("f.csv", b"time_s,force_n\n0,0\n0.01,1500,3\n", "force table 'f.csv', line 3: 3 field(s), but the header"),
+    ("f.csv", b"time_s,force_n\n0,0\n0.01,15\xe900\n", "force table 'f.csv' is not UTF-8 text"),
+    ("f.csv", b"time_s,force_n\n0,0\n0.01,150000\n",
+     "force table 'f.csv': force 150000 N at t = 0.01 s is outside the allowed range [0, 100000] N"),
+    ("f.csv", b"time_s,force_n\n0,0\n0,1500\n", "times_s must be strictly increasing"),
+    ("f.csv", b"time_s,force_n\n0,lots\n", "line 2: force_n = 'lots' is not a finite number [N]"),
+    ("f.csv", b"time_s,force_n,note\n0,0,a\n", "has column(s) note besides time_s and force_n"),
+    ("f.txt", TABLE_CSV, "'f.txt' is not a force table"),
+])
+def test_a_bad_force_table_shows_its_message(name, data, message):
+    """Refused with the library's message shown on the page (an error element, not a tooltip); the force stays."""
+    at = app()
+    upload_table(at, name, data)
+    errors = texts(at, "error")
+    assert any(message in e for e in errors), errors
+    assert not any("codec" in e or "Traceback" in e for e in errors)
+    assert metric(at, "Sync time") == "33.649"                  # the constant force is still in use
+    assert not at.slider(key="in_fork_force_n").disabled
+    with pytest.raises(synchrosim.errors.InputError, match=re.escape(message)):
+        logic.load_uploaded_force_table(name, data)
+    upload_table(at, "ramp.csv", TABLE_CSV)                     # a bad file after a good one keeps the good one
+    upload_table(at, name, data)
+    assert any("The force table 'ramp.csv' is still in use" in e for e in texts(at, "error"))
+    assert metric(at, "Sync time") == "33.106"
+
+
+def test_a_scenario_with_a_force_table_restores_the_table():
+    at = app()
+    upload_table(at, "ramp.csv", TABLE_CSV)
+    shown = metric(at, "Sync time")
+    out = logic.run_shift(at.session_state["ps"], at.session_state["values"],
+                          force_table=at.session_state["force_table"])
+    data = logic.scenario_json(out).encode("utf-8")
+    fresh = app()
+    fresh.file_uploader(key="scenario_file").set_value(("s.json", data, "application/json")).run()
+    assert not fresh.exception
+    assert "fork force from its table 'ramp.csv'" in " ".join(texts(fresh, "success"))
+    assert metric(fresh, "Sync time") == shown == "33.106"
+    assert fresh.slider(key="in_fork_force_n").disabled
+    # a scenario without a table goes back to the constant force
+    plain_doc = json.loads(data)
+    del plain_doc["force_table"]
+    fresh.file_uploader(key="scenario_file").set_value(("p.json", json.dumps(plain_doc).encode(),
+                                                         "application/json")).run()
+    assert metric(fresh, "Sync time") == "33.649" and not fresh.slider(key="in_fork_force_n").disabled
+    bad = json.loads(data)
+    bad["force_table"]["force_n"][-1] = 2.0e5
+    fresh.file_uploader(key="scenario_file").set_value(("b.json", json.dumps(bad).encode(), "application/json")).run()
+    assert any("scenario file 'b.json': force table 'ramp.csv': force 200000 N" in e for e in texts(fresh, "error"))

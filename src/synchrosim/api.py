@@ -664,8 +664,10 @@ def solve_arrays(cols: dict, *, horizon_s: float, params: ParameterSet, messages
     return res
 
 
-#: Rows per chunk of a large :func:`solve_arrays` call.
-CHUNK_ROWS = 1 << 18
+#: Rows per chunk of a large :func:`solve_arrays` call. A batch of up to 2^21 rows is solved in one
+#: piece (measured: chunks of 2^18 cost 10-30 % at 1e6 rows, in parallel-region launches and copies);
+#: larger batches in chunks of this size, so that memory stays near the inputs plus the outputs.
+CHUNK_ROWS = 1 << 21
 
 
 def _solve_chunks(cols, n, *, messages, **options):
@@ -819,6 +821,7 @@ def solve_batch(cases, *, horizon_s=10.0, params=None, force_table=None, force_t
         else:
             cols[name] = np.full(n, float(d[name]))
     results = solve_arrays(cols, horizon_s=horizon_s, params=params, messages=messages, force_table=table)
+    del cols                        # the float inputs are done with: free them before the frame is built
     out = {}
     frame_keys = dict(zip(data, cases.columns)) if isinstance(cases, pd.DataFrame) else {}
     for k, v in data.items():

@@ -323,12 +323,14 @@ def validate(columns, params, messages=None, *, screen=True):
             cols[i.name] = np.full(n, float(d[i.name]))
     n_gears = _n_gears(params)
     bad_any = np.zeros(n, dtype=bool) if fresh else messages != ""
+    suspect = None
     if screen and n >= SCREEN_ROWS:
-        # each row is checked on its own: check only the rows that may fail, and write their messages back
         from .solvers.screen import suspects
 
-        rows = np.flatnonzero(bad_any | suspects([cols[i.name] for i in INPUTS], INPUTS, n_gears,
-                                                 params.gearbox.ratios))
+        suspect = suspects([cols[i.name] for i in INPUTS], INPUTS, n_gears, params.gearbox.ratios)
+    if suspect is not None:
+        # each row is checked on its own: check only the rows that may fail, and write their messages back
+        rows = np.flatnonzero(bad_any | suspect)
         invalid = np.zeros(n, dtype=bool)
         if rows.size:
             sub = messages[rows]

@@ -30,7 +30,8 @@ from ..params.units import factor as _factor, from_si
 __all__ = [
     "InputSpec", "SCENARIO_INPUTS", "SYNCHRONIZER_INPUTS", "ALL_INPUTS", "input_defaults", "input_specs",
     "params_for", "ShiftOutcome", "run_shift", "shift_checks", "shift_figure_png", "shift_force_trace",
-    "force_profile_text", "scenario_json",
+    "force_profile_text", "scenario_json", "ForceTableUpload", "load_uploaded_force_table",
+    "MAX_FORCE_TABLE_UPLOAD_BYTES",
     "scenario_csv", "traces_csv", "CHECK_LABELS", "checks_frame", "checks_matrix", "run_checks",
     "SweepDim", "sweepable", "sweep_label", "output_label", "SWEEP_OUTPUTS", "MAX_SWEEP_POINTS",
     "MAX_SWEEP_COUNT", "sweep_points", "run_sweep", "sweep_base", "sweep_figure_png", "sweep_csv", "sweep_summary",
@@ -278,28 +279,149 @@ class ShiftOutcome:
     check_error: Optional[str] = None
     values: dict = field(default_factory=dict)
     parameter_set: str = ""
+    force_table: Optional["ForceTableUpload"] = None    # the uploaded fork-force table the shift was solved with
 
 
-def run_shift(params: ParameterSet, values: dict, n_points: int = 400) -> ShiftOutcome:
-    """Simulate the page's shift and run its design checks (all through the library)."""
+def run_shift(params: ParameterSet, values: dict, n_points: int = 400,
+              force_table: Optional["ForceTableUpload"] = None) -> ShiftOutcome:
+    """Simulate the page's shift and run its design checks (all through the library).
+
+    ``force_table`` (an uploaded table, :func:`load_uploaded_force_table`)
+    replaces the page's fork force and rise time: the shift is solved with
+    ``fork_force_n=force_table.mapping()``, and the design checks run at the
+    force the table ends on and holds (the one that engages the sleeve), as
+    ``synchrosim shift --force-table`` does.
+    """
     from ..api import simulate_shift
 
     name = params.name
+    if force_table is not None:
+        force = {"fork_force_n": force_table.mapping()}
+        checked = {**values, "fork_force_n": force_table.held_n}
+    else:
+        force = {"fork_force_n": values["fork_force_n"], "force_rise_ms": values.get("force_rise_ms", 0.0)}
+        checked = values
     try:
         p = params_for(params, values)
         result = simulate_shift(int(values["shift_from"]), int(values["shift_to"]), engine_rpm=values["engine_rpm"],
-                                delta_rpm=values["delta_rpm"], fork_force_n=values["fork_force_n"],
-                                force_rise_ms=values.get("force_rise_ms", 0.0),
+                                delta_rpm=values["delta_rpm"], **force,
                                 horizon_s=values.get("horizon_s", 10.0), params=p, n_points=n_points)
     except SynchrosimError as e:
-        return ShiftOutcome(error=str(e), values=dict(values), parameter_set=name)
+        return ShiftOutcome(error=str(e), values=dict(values), parameter_set=name, force_table=force_table)
     try:
-        checks = tuple(shift_checks(p, values))
+        checks = tuple(shift_checks(p, checked))
         check_error = None
     except SynchrosimError as e:
         checks, check_error = (), str(e)
     return ShiftOutcome(result=result, checks=checks, check_error=check_error, values=dict(values),
-                        parameter_set=name)
+                        parameter_set=name, force_table=force_table)
+
+
+#: Largest fork-force table accepted by upload. [bytes]
+MAX_FORCE_TABLE_UPLOAD_BYTES = 1024 * 1024
+_TABLE_COLUMNS = ("time_s", "force_n")
+
+
+@dataclass(frozen=True)
+class ForceTableUpload:
+    """An uploaded fork-force table, checked by the library: file name, times [s] and forces [N]."""
+
+    name: str
+    time_s: tuple
+    force_n: tuple
+
+    def mapping(self) -> dict:
+        """The table as ``simulate_shift(fork_force_n=...)`` takes it."""
+        return {"time_s": list(self.time_s), "force_n": list(self.force_n)}
+
+    @property
+    def held_n(self) -> float:
+        """The force the table ends on, held after its last time [N]."""
+        return float(self.force_n[-1])
+
+    def text(self) -> str:
+        """One line: points, time span [ms], force range [N] and the held force.
+
+        >>> ForceTableUpload("f.csv", (0.0, 0.02), (0.0, 1500.0)).text()
+        '2 points over 0–20 ms, 0–1500 N, held at 1500 N after 20 ms'
+        """
+        n = len(self.time_s)
+        t0, t1 = self.time_s[0] * 1e3, self.time_s[-1] * 1e3
+        return (f"{n} point{'s' if n != 1 else ''} over {t0:g}–{t1:g} ms, {min(self.force_n):g}–"
+                f"{max(self.force_n):g} N, held at {self.held_n:g} N after {t1:g} ms")
+
+
+def _table_message(filename: str, e: Exception) -> str:
+    """The library's message about a table, naming the uploaded file once."""
+    text = str(e)
+    for head in ("fork force table: ", "fork force table "):
+        if text.startswith(head):
+            return f"force table '{filename}'" + (": " if head.endswith(": ") else " ") + text[len(head):]
+    return text if f"'{filename}'" in text else f"force table '{filename}': {text}"
+
+
+def force_table_from_columns(filename: str, time_s, force_n) -> ForceTableUpload:
+    """Check (times [s], forces [N]) with :func:`synchrosim.api.force_table_from` (strictly increasing times,
+    finite values, forces in [0, 100000] N). Raises InputError naming ``filename``."""
+    from ..api import force_table_from
+
+    try:
+        table = force_table_from({"time_s": time_s, "force_n": force_n})
+    except InputError as e:
+        raise InputError(_table_message(filename, e)) from None
+    return ForceTableUpload(str(filename), tuple(float(t) for t in table.time_s),
+                            tuple(float(f) for f in table.force))
+
+
+def load_uploaded_force_table(filename: str, data: bytes) -> ForceTableUpload:
+    """Read an uploaded fork-force CSV (columns ``time_s`` [s], ``force_n`` [N]) as ``synchrosim shift
+    --force-table`` does: strictly (:func:`synchrosim.tables.read_csv_strict`: UTF-8, comma-separated,
+    every row with the header's field count), then checked by the library.
+
+    Raises InputError naming the file, the line or the value and the allowed range.
+    """
+    import pandas as pd
+
+    from ..tables import read_csv_strict
+
+    if Path(filename).suffix.lower() != ".csv":
+        suffix = Path(filename).suffix.lower()
+        raise InputError(f"'{filename}' is not a force table: the explorer takes CSV files (.csv) with the columns "
+                         f"time_s [s] and force_n [N], this one is "
+                         + (f"a {suffix} file" if suffix else "a file without extension"))
+    if len(data) > MAX_FORCE_TABLE_UPLOAD_BYTES:
+        raise InputError(f"force table '{filename}' is {len(data):,} bytes; the explorer accepts at most "
+                         f"{MAX_FORCE_TABLE_UPLOAD_BYTES // 1024 ** 2} MB")
+    buf = io.BytesIO(bytes(data))
+    buf.name = filename
+    df = read_csv_strict(buf, what="force table", dtype=str, keep_default_na=False, expected=_TABLE_COLUMNS)
+    columns = list(map(str, df.columns))
+    if "force_fraction" in columns and "force_n" not in columns:
+        raise InputError(f"force table '{filename}' has the column force_fraction: the Shift page takes forces in "
+                         f"N, in a column force_n")
+    missing = [c for c in _TABLE_COLUMNS if c not in columns]
+    if missing:
+        raise InputError(f"force table '{filename}' lacks column(s) {', '.join(missing)}; it has: "
+                         f"{', '.join(columns)} (expected columns time_s [s], force_n [N])")
+    extra = [c for c in columns if c not in _TABLE_COLUMNS]
+    if extra:
+        raise InputError(f"force table '{filename}' has column(s) {', '.join(extra)} besides time_s and force_n; "
+                         f"a force table has exactly the columns time_s [s] and force_n [N]")
+    if len(df) == 0:
+        raise InputError(f"force table '{filename}' has a header but no rows: give at least one (time_s, force_n) "
+                         f"row")
+    lines = df.attrs.get("lines") or list(range(2, len(df) + 2))
+    cols = {}
+    for c, unit in zip(_TABLE_COLUMNS, ("s", "N")):
+        text = df[c].astype(str).str.strip()
+        values = pd.to_numeric(text, errors="coerce").to_numpy(dtype=float, na_value=float("nan"))
+        bad = [i for i, v in enumerate(values) if not math.isfinite(v)]
+        if bad:
+            i = bad[0]
+            raise InputError(f"force table '{filename}', line {lines[i]}: {c} = '{df[c].iloc[i]}' is not a finite "
+                             f"number [{unit}]")
+        cols[c] = values
+    return force_table_from_columns(filename, cols["time_s"], cols["force_n"])
 
 
 def shift_checks(params: ParameterSet, values: dict) -> list:
@@ -338,6 +460,12 @@ def shift_force_trace(result):
     """
     t_ms = [float(t) * 1e3 for t in result.time]
     f = [float(x) for x in result.fork_force]
+    profile = getattr(result, "force_profile", None) or {}
+    if profile.get("kind") == "table" and t_ms:    # a table: its own points (corners) between the samples
+        pts = sorted({*zip(t_ms, f), *((float(t) * 1e3, float(x)) for t, x in zip(profile["time_s"],
+                                                                               profile["force_n"])
+                                       if t_ms[0] <= float(t) * 1e3 <= t_ms[-1])})
+        t_ms, f = [p[0] for p in pts], [p[1] for p in pts]
     if f and f[0] != 0.0:          # a step: the force jumps from 0 at t = 0
         t_ms, f = [t_ms[0]] + t_ms, [0.0] + f
     return t_ms, f
@@ -390,6 +518,9 @@ def scenario_json(outcome: ShiftOutcome, parameter_file: Optional[tuple] = None)
            "inputs": _inputs_with_units(outcome.values)}
     if parameter_file is not None:
         doc["parameter_file"] = {"name": str(parameter_file[0]), "toml": str(parameter_file[1])}
+    if outcome.force_table is not None:       # it replaces the inputs fork_force_n and force_rise_ms
+        ft = outcome.force_table
+        doc["force_table"] = {"name": ft.name, "time_s": list(ft.time_s), "force_n": list(ft.force_n)}
     if outcome.result is not None:
         doc["result"] = outcome.result.to_dict()
         doc["checks"] = [c.to_dict() for c in outcome.checks]
@@ -424,7 +555,8 @@ class Scenario:
     values: dict
     parameter_set: str
     parameter_file: Optional[tuple] = None      # (file name, TOML text) of an uploaded set
-    missing: tuple = ()                         # inputs the file lacks (left at the set's values)
+    missing: tuple = ()
+    force_table: Optional[ForceTableUpload] = None     # the uploaded fork-force table, if the shift used one                         # inputs the file lacks (left at the set's values)
 
 
 def scenario_from_json(filename: str, data: bytes) -> Scenario:
@@ -482,7 +614,22 @@ def scenario_from_json(filename: str, data: bytes) -> Scenario:
             raise InputError(f"scenario file '{filename}': \"parameter_file\" must hold a \"name\" and the "
                              f"\"toml\" text")
         pf = (pf["name"], pf["toml"])
-    return Scenario(values=values, parameter_set=name, parameter_file=pf, missing=tuple(missing))
+    ft = doc.get("force_table")
+    if ft is not None:
+        if not (isinstance(ft, dict) and isinstance(ft.get("name"), str) and isinstance(ft.get("time_s"), list)
+                and isinstance(ft.get("force_n"), list)):
+            raise InputError(f"scenario file '{filename}': \"force_table\" must hold a \"name\" and the lists "
+                             f"\"time_s\" [s] and \"force_n\" [N]")
+        for key in ("time_s", "force_n"):
+            bad = [v for v in ft[key] if isinstance(v, bool) or not isinstance(v, (int, float))]
+            if bad:
+                raise InputError(f"scenario file '{filename}': force_table {key} holds {bad[0]!r}, which is not a "
+                                 f"number")
+        try:
+            ft = force_table_from_columns(ft["name"], ft["time_s"], ft["force_n"])
+        except InputError as e:
+            raise InputError(f"scenario file '{filename}': {e}") from None
+    return Scenario(values=values, parameter_set=name, parameter_file=pf, missing=tuple(missing), force_table=ft)
 
 
 def scenario_csv(outcome: ShiftOutcome) -> str:

@@ -45,13 +45,13 @@ _SHIFT_STATUS = {"synced": ("green", "Synchronized"), "not_synced_within_horizon
 # --------------------------------------------------------------------------- cached library calls
 
 @st.cache_data(max_entries=512, show_spinner=False, hash_funcs=_HASH)
-def _shift(ps, items):
-    return logic.run_shift(ps, dict(items))
+def _shift(ps, items, table=None):
+    return logic.run_shift(ps, dict(items), force_table=table)
 
 
 @st.cache_data(max_entries=256, show_spinner=False, hash_funcs=_HASH)
-def _shift_png(ps, items):
-    out = _shift(ps, items)
+def _shift_png(ps, items, table=None):
+    out = _shift(ps, items, table)
     return logic.shift_figure_png(out.result) if out.result is not None else None
 
 
@@ -168,7 +168,69 @@ def _store(name: str, key: str) -> None:
 def _reset_inputs() -> None:
     ss = st.session_state
     _use_params(_ps(), ss.get("ps_origin", ""), ss.get("ps_text"))
-    ss["scenario_msg"] = ("success", f"Every input is back at the values of '{_ps().name}'.")
+    table = ss.get("force_table")
+    _use_constant_force()
+    ss["scenario_msg"] = ("success", f"Every input is back at the values of '{_ps().name}'"
+                          + (f" (the force table '{table.name}' is no longer used)" if table else "") + ".")
+
+
+# --------------------------------------------------------------------------- fork force table
+
+def _force_table():
+    """The uploaded fork-force table in use (:class:`logic.ForceTableUpload`), or None: a constant force."""
+    return st.session_state.get("force_table")
+
+
+def _use_constant_force() -> None:
+    """Back to the force and rise-time sliders; the table uploader is emptied (a new widget key)."""
+    ss = st.session_state
+    ss["force_table"] = None
+    ss.pop("force_table_msg", None)
+    ss["force_table_gen"] = ss.get("force_table_gen", 0) + 1
+
+
+def _force_table_key() -> str:
+    return f"force_table_file_{st.session_state.get('force_table_gen', 0)}"
+
+
+def _load_force_table(key: str) -> None:
+    """on_change of the force-table upload: use a valid table, refuse a bad one with the library's message."""
+    ss = st.session_state
+    up = ss.get(key)
+    ss.pop("scenario_msg", None)
+    if up is None:     # emptied (also on the way to a replacing file): the table in use stays, with its button
+        return
+    held = _force_table()
+    try:
+        table = logic.load_uploaded_force_table(up.name, up.getvalue())
+    except SynchrosimError as e:
+        still = (f"The force table '{held.name}' is still in use." if held is not None else
+                 "The force stays constant (the sliders above).")
+        ss["force_table_msg"] = ("error", f"{e}. {still}")
+        return
+    ss["force_table"] = table
+    ss["force_table_msg"] = ("success", f"'{up.name}' is in use: {table.text()}.")
+
+
+def _force_table_inputs() -> None:
+    """The table upload, what is in use, and the way back to a constant force (in the sidebar)."""
+    ss = st.session_state
+    table = _force_table()
+    key = _force_table_key()
+    st.file_uploader("Fork force table (CSV: time_s, force_n)", key=key, on_change=_load_force_table, args=(key,),
+                     max_upload_size=MAX_UPLOAD_MB,
+                     help=f"A CSV with the columns time_s [s] and force_n [N] (at most "
+                          f"{logic.MAX_FORCE_TABLE_UPLOAD_BYTES // 1024 ** 2} MB): the force is linear between "
+                          f"its points and held after the last one, as `synchrosim shift --force-table`. It "
+                          f"replaces the fork force and rise-time sliders.")
+    msg = ss.get("force_table_msg")
+    if msg and msg[0] == "error":
+        st.error(_msg(msg[1]), icon=":material/block:")
+    if table is not None:
+        st.info(f"Force table **{_md(table.name)}** in use ({_msg(table.text())}): the fork force and rise-time "
+                f"sliders do not apply.", icon=":material/table_chart:")
+        st.button("Use a constant force", key="force_table_off", on_click=_use_constant_force,
+                  icon=":material/undo:", help="Forget the table: the fork force and rise-time sliders apply again.")
 
 
 # --------------------------------------------------------------------------- checked number fields
@@ -237,7 +299,7 @@ def _rejections(prefixes) -> None:
 
 # --------------------------------------------------------------------------- widgets
 
-def _input(spec: logic.InputSpec, value, n_gears: int, ratios=()):
+def _input(spec: logic.InputSpec, value, n_gears: int, ratios=(), disabled: bool = False):
     key = f"in_{spec.name}"
     if spec.widget == "number":
         rule = dict(lo=spec.lo, hi=spec.hi, lo_open=spec.lo_open, hi_open=spec.hi_open, integer=spec.integer,
@@ -246,7 +308,7 @@ def _input(spec: logic.InputSpec, value, n_gears: int, ratios=()):
         return _number(spec.full_label, key, default, rule=rule, step=int(spec.step) if spec.integer else
                        float(spec.step), fmt=None if spec.integer else spec.fmt, help=spec.help or None,
                        name=spec.name, persist=False, placeholder="not set" if spec.optional else None)
-    common = dict(key=key, help=spec.help or None, on_change=_store, args=(spec.name, key))
+    common = dict(key=key, help=spec.help or None, on_change=_store, args=(spec.name, key), disabled=disabled)
     label = spec.full_label
     if spec.widget == "gear":
         options = list(range(1, n_gears + 1))
@@ -280,8 +342,12 @@ def _shift_inputs() -> dict:
             _input(specs["shift_from"], values["shift_from"], n, ratios)
         with c2:
             _input(specs["shift_to"], values["shift_to"], n, ratios)
-        for name in ("engine_rpm", "delta_rpm", "fork_force_n", "force_rise_ms"):
+        for name in ("engine_rpm", "delta_rpm"):
             _input(specs[name], values[name], n)
+        table = _force_table()
+        for name in ("fork_force_n", "force_rise_ms"):
+            _input(specs[name], values[name], n, disabled=table is not None)
+        _force_table_inputs()
         st.markdown("**Synchronizer**")
         for name in ("mu_cone", "cone_diameter", "n_cones"):
             _input(specs[name], values[name], n)
@@ -331,7 +397,10 @@ def _load_scenario() -> None:
         return
     _use_params(ps, origin, text)
     _apply_values(values)
+    _use_constant_force()
+    ss["force_table"] = sc.force_table           # a scenario without a table: a constant force
     note = f"; not in the file, left at the set's values: {', '.join(sc.missing)}" if sc.missing else ""
+    note += f"; fork force from its table '{sc.force_table.name}'" if sc.force_table is not None else ""
     ss["scenario_msg"] = ("success", f"Scenario '{up.name}' restored with the parameter set '{ps.name}'{note}.")
 
 
@@ -346,11 +415,12 @@ def _page_caption(extra: str = "") -> None:
                    + ".", icon=":material/warning:")
 
 
-def _shift_title(v: dict) -> str:
+def _shift_title(v: dict, table=None) -> str:
     kind = "upshift" if v["shift_to"] > v["shift_from"] else "downshift"
     rise = v.get("force_rise_ms") or 0.0
-    return (f"{kind} {v['shift_from']}→{v['shift_to']}, {v['engine_rpm']:g} rpm, deficit {v['delta_rpm']:g} rpm, "
-            f"{v['fork_force_n']:g} N" + (f" reached in {rise:g} ms" if rise else ""))
+    force = (f"force table {_md(table.name)}" if table is not None else
+             f"{v['fork_force_n']:g} N" + (f" reached in {rise:g} ms" if rise else ""))
+    return f"{kind} {v['shift_from']}→{v['shift_to']}, {v['engine_rpm']:g} rpm, deficit {v['delta_rpm']:g} rpm, {force}"
 
 
 # --------------------------------------------------------------------------- pages
@@ -360,9 +430,10 @@ def shift_page() -> None:
     values = _shift_inputs()
     ps = _ps()
     items = _items(values)
-    out = _shift(ps, items)
+    table = _force_table()
+    out = _shift(ps, items, table)
     st.subheader("Shift")
-    _page_caption(_shift_title(values))
+    _page_caption(_shift_title(values, table))
     _rejections("in_")
     if out.error:
         st.error(f"Cannot simulate this shift: {_msg(out.error)}", icon=":material/error:")
@@ -372,8 +443,11 @@ def shift_page() -> None:
     st.markdown(f":{color}-badge[{text}] &nbsp; {_msg(r.reason)}")
     profile = logic.force_profile_text(r)
     if profile:
-        st.caption(_md(profile) + " (green line in the plot, right axis [N])", help="The fork force's profile as "
-                   "the library solved it (`ShiftResult.force_profile`); it is in the Scenario JSON too.")
+        source = f" — from the uploaded table {table.name}" if table is not None else ""
+        st.caption(_md(profile + source) + " (green line in the plot, right axis [N])", help="The fork force's "
+                   "profile as the library solved it (`ShiftResult.force_profile`); it is in the Scenario JSON too.")
+    if table is not None:
+        st.caption(f"Design checks at the force the table holds, {table.held_n:g} N.")
     e = r.energies
     cols = st.columns(6)
     metrics = [
@@ -393,7 +467,7 @@ def shift_page() -> None:
     for c, (label, value, k) in zip(cols, metrics):
         c.metric(label, value, help=helps[k])
     _check_strip(out)
-    png = _shift_png(ps, items)
+    png = _shift_png(ps, items, table)
     if png is not None:
         st.image(png, width="stretch")
     d1, d2, d3, _ = st.columns([1, 1, 1, 2])
@@ -402,8 +476,10 @@ def shift_page() -> None:
                        "application/json", key="dl_json", icon=":material/download:", on_click="ignore",
                        help="Every input and the result; load it again in the sidebar (Load a scenario).")
     d2.download_button("Scenario CSV", logic.scenario_csv(out), f"{stem}.csv", "text/csv", key="dl_csv",
-                       icon=":material/download:", on_click="ignore",
-                       help="One row in the format of `synchrosim batch`, with the result.")
+                       icon=":material/download:", on_click="ignore", disabled=table is not None,
+                       help="One row in the format of `synchrosim batch`, with the result." if table is None else
+                       "A batch row has no force table: with a table, use the Scenario JSON, or "
+                       "`synchrosim batch --force-table`.")
     d3.download_button("Speed traces CSV", logic.traces_csv(r), f"{stem}_traces.csv", "text/csv", key="dl_traces",
                        icon=":material/download:", on_click="ignore")
     with st.expander("Result as text"):
@@ -466,6 +542,9 @@ def sweep_page() -> None:
     _page_caption("fixed inputs from the Shift page: " + _shift_title(values) +
                   f", μ = {values['mu_cone']:g}, D = {values['cone_diameter']:g} mm, {values['n_cones']} cones")
     _rejections("sw")
+    if _force_table() is not None:
+        st.info(f"The Shift page's force table ({_md(_force_table().name)}) is not used here: the sweep takes the "
+                f"fork force {values['fork_force_n']:g} N and rise time of its sliders.", icon=":material/info:")
     for problem in problems:
         st.error(f"Nothing to sweep: {_msg(problem)}", icon=":material/block:")
     if over:

@@ -59,8 +59,12 @@ def suspects(columns, inputs, n_gears, ratios):
 
     ``inputs`` are the :class:`~synchrosim.scenario.Input` declarations (their
     ranges, open ends and whole-number flags), ``n_gears`` fills the gears'
-    upper bound and ``ratios`` are the gearbox's ratios. Returns a boolean mask.
+    upper bound and ``ratios`` are the gearbox's ratios. Returns a boolean mask, or None when the
+    inputs are not the nine this kernel knows (gears, engine speed and deficit first).
     """
+    names = tuple(i.name for i in inputs)
+    if len(columns) != 9 or names[:4] != ("shift_from", "shift_to", "engine_rpm", "delta_rpm"):
+        return None
     cols = [np.ascontiguousarray(c, dtype=np.float64) for c in columns]
     lo = np.array([float(i.lo) for i in inputs])
     hi = np.array([math.inf if i.upper(n_gears) is None else float(i.upper(n_gears)) for i in inputs])
