@@ -31,6 +31,7 @@ bench: $(STAMP)
 	$(PY) benchmarks/bench_profiles.py
 	$(PY) benchmarks/bench_event.py
 	$(PY) benchmarks/bench_generic.py
+	$(PY) benchmarks/bench_startup.py
 	$(PY) benchmarks/bench_sweep.py
 	$(PY) benchmarks/bench_rig.py
 	$(PY) benchmarks/bench_app.py
