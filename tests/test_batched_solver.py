@@ -195,11 +195,13 @@ def test_zero_force_ramp_is_the_zero_force_closed_form():
 
 def test_hermite_dip_finds_a_double_crossing():
     """A step whose end values are both positive but whose cubic dips below zero (two crossings)."""
+    from synchrosim.solvers.event_roots import hermite_dip
+
     # p(x) = 1 - 5x + 5x^2: p(0) = p(1) = 1, p'(0) = -5, p'(1) = 5, minimum -0.25 at x = 0.5
-    assert batched._hermite_dip(1.0, 1.0, -5.0, 5.0) == pytest.approx(0.5)
+    assert hermite_dip(1.0, 1.0, -5.0, 5.0) == pytest.approx(0.5)
     # p(x) = 1 - 3x + 3x^2 stays positive (minimum 0.25)
-    assert batched._hermite_dip(1.0, 1.0, -3.0, 3.0) == -1.0
-    assert batched._hermite_dip(1.0, 2.0, 1.0, 1.0) == -1.0      # monotone
+    assert hermite_dip(1.0, 1.0, -3.0, 3.0) == -1.0
+    assert hermite_dip(1.0, 2.0, 1.0, 1.0) == -1.0      # monotone
 
 
 def test_mixed_rows_and_invalid_inputs():

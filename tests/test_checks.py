@@ -21,9 +21,9 @@ import pytest
 from synchrosim import InputError
 from synchrosim.analyses.design_checks import (Check, checks_table, checks_to_json, design_checks, gearbox_shifts,
                                         minimum_engagement_force_at, unavailable_checks)
-from synchrosim.cli.main import main
 from synchrosim.model import RPM
 from synchrosim.params import load_params
+from cli_helpers import call as _call
 
 NAMES = ("self_locking", "blocking_safety", "full_engagement", "tire_slip", "ring_yield", "specific_power")
 #: Downshifts also check that the engine stays above idle (issue 8, thesis 7.2).
@@ -333,15 +333,6 @@ def test_cli_check_strict_exits_1_on_failure(tmp_path):
     assert r.returncode == 1, r.stderr
     assert "Traceback" not in r.stderr
     assert "FAIL" in r.stdout
-
-
-def _call(capsys, *argv):
-    try:
-        rc = main([str(a) for a in argv])
-    except SystemExit as e:
-        rc = e.code
-    out, err = capsys.readouterr()
-    return rc, out, err
 
 
 def test_cli_check_mu_012_fails_self_locking(capsys):

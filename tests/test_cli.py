@@ -20,6 +20,7 @@ import pytest
 
 from synchrosim.api import OUTPUT_COLUMNS
 from synchrosim.cli.main import main
+from cli_helpers import call, assert_user_error
 
 T_FIG_5_4 = 0.0336495  # s
 FIG_5_4_ARGS = ["--from", "1", "--to", "2", "--engine-rpm", "9000", "--delta-rpm", "500", "--force", "1500"]
@@ -33,29 +34,6 @@ def run_cli(*args, cwd) -> subprocess.CompletedProcess:
     env = {**os.environ, "MPLBACKEND": "Agg"}
     return subprocess.run(CLI + [str(a) for a in args], cwd=cwd, capture_output=True, text=True,
                           timeout=120, env=env)
-
-
-def call(capsys, *args):
-    """Run main() in-process; return (exit code, stdout, stderr)."""
-    try:
-        rc = main([str(a) for a in args])
-    except SystemExit as e:  # argparse (--help, usage errors)
-        rc = e.code
-    out, err = capsys.readouterr()
-    return rc, out, err
-
-
-def assert_user_error(rc, err, *parts):
-    """Exit code 2, one line on stderr naming what was wrong, no traceback."""
-    assert rc == 2, (rc, err)
-    assert "Traceback" not in err
-    lines = err.strip().splitlines()
-    assert len(lines) == 1, err
-    for part in parts:
-        if isinstance(part, tuple):  # any of these spellings
-            assert any(p in lines[0] for p in part), (part, lines[0])
-        else:
-            assert part in lines[0], (part, lines[0])
 
 
 def umask() -> int:

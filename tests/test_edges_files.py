@@ -32,6 +32,7 @@ from synchrosim.analyses import sweep as sweep_module
 from synchrosim.analyses.sweep import checkpoint_for, sweep
 from synchrosim.cli.main import main
 from synchrosim.io import atomic_path, atomic_write_text, check_output_path
+from cli_helpers import call, assert_user_error
 
 T_FIG_5_4 = 0.0336495  # s
 DOWN = {"shift_from": 2, "shift_to": 1, "engine_rpm": 2000.0}
@@ -41,24 +42,6 @@ VARY = {"fork_force_n": [1500.0, 2000.0, 2500.0, 3000.0], "delta_rpm": [100.0, 1
 CASES = "shift_from,shift_to,engine_rpm,delta_rpm,fork_force_n\n1,2,9000,500,1500\n2,1,2000,100,2000\n"
 REAL_SOLVE_ARRAYS = sweep_module.solve_arrays
 ENV = {**os.environ, "MPLBACKEND": "Agg"}
-
-
-def call(capsys, *args):
-    try:
-        rc = main([str(a) for a in args])
-    except SystemExit as e:
-        rc = e.code
-    out, err = capsys.readouterr()
-    return rc, out, err
-
-
-def assert_user_error(rc, err, *parts):
-    assert rc == 2, (rc, err)
-    assert "Traceback" not in err
-    lines = err.strip().splitlines()
-    assert len(lines) == 1, err
-    for part in parts:
-        assert part in lines[0], (part, lines[0])
 
 
 def umask() -> int:

@@ -21,12 +21,12 @@ from synchrosim import InputError, simulate_shift
 from synchrosim.analyses.design_checks import (CHECK_MEANINGS, check_conditions, design_checks, scenario_warnings,
                                         unavailable_checks)
 from synchrosim.api import solve_batch
-from synchrosim.cli.main import main
 from synchrosim.errors import ParameterError
 from synchrosim.model import RPM
 from synchrosim.params import (builtin_sets, load_lathe, load_params, load_params_text, plausibility_warnings,
                                schema)
 from synchrosim.params.describe import describe
+from cli_helpers import call as _call
 
 BASE = 'base = "antonini2016"\n'
 #: Table 4 of the thesis: specific power [W/mm^2] at fork forces 1.0 ... 2.0 kN.
@@ -45,15 +45,6 @@ def _err(text, name="user.toml") -> str:
     for word in INTERNALS:
         assert word not in msg, msg
     return msg
-
-
-def _call(capsys, *argv):
-    try:
-        rc = main([str(a) for a in argv])
-    except SystemExit as e:
-        rc = e.code
-    out, err = capsys.readouterr()
-    return rc, out, err
 
 
 # --------------------------------------------------------------------------- engine idle speed

@@ -17,23 +17,14 @@ import pytest
 import scipy.io
 import scipy.sparse
 
-from synchrosim.cli.main import main
 from synchrosim.errors import InputError
 from synchrosim.rig import (identify, identify_runs, load_record, record_from_arrays, synth_engagement, synth_pull,
                             validate_engagement, write_record)
 from synchrosim.rig import identification as ident_mod
+from cli_helpers import call
 
 INTERNALS = re.compile(r"np\.float64|np\.int64|array\(|index out of range|codec|Traceback|dtype\(|<U\d|"
                        r"\[\('|NoneType|object has no attribute")
-
-
-def call(capsys, *args):
-    try:
-        rc = main([str(a) for a in args])
-    except SystemExit as e:
-        rc = e.code
-    out, err = capsys.readouterr()
-    return rc, out, err
 
 
 def assert_no_internals(text):

@@ -30,7 +30,7 @@ import synchrosim.analyses.sweep as sweep_module  # noqa: E402
 from synchrosim import simulate_shift, solve_batch  # noqa: E402
 from synchrosim.analyses.sweep import sweep  # noqa: E402
 from synchrosim.api import OUTPUT_COLUMNS  # noqa: E402
-from synchrosim.cli.main import main  # noqa: E402
+from cli_helpers import call  # noqa: E402
 from synchrosim.errors import InputError  # noqa: E402
 from synchrosim.model import RPM, shift_coefficients  # noqa: E402
 from synchrosim.params import load_params  # noqa: E402
@@ -42,12 +42,6 @@ COLUMNS = ("shift_from", "shift_to", "engine_rpm", "delta_rpm", "fork_force_n", 
            "cone_diameter_mm", "n_cones")
 FIG_5_4 = dict(shift_from=1, shift_to=2, engine_rpm=9000.0, delta_rpm=500.0, fork_force_n=1500.0)
 FLOAT_OUTPUTS = [k for k in OUTPUT_COLUMNS if k not in ("status", "reason", "error")]
-
-
-def call(capsys, *args):
-    rc = main([str(a) for a in args])
-    out, err = capsys.readouterr()
-    return rc, out, err
 
 
 def ramp(force, rise_s):

@@ -17,6 +17,7 @@ import pytest
 import scipy.io
 
 from synchrosim.cli.main import main
+from cli_helpers import call, assert_user_error
 
 _SCRIPT = Path(sys.executable).with_name("synchrosim")
 CLI = [str(_SCRIPT)] if _SCRIPT.exists() else [sys.executable, "-m", "synchrosim.cli.main"]
@@ -31,24 +32,6 @@ def run_cli(*args, cwd):
     env = {**os.environ, "MPLBACKEND": "Agg"}
     return subprocess.run(CLI + [str(a) for a in args], cwd=cwd, capture_output=True, text=True, timeout=120,
                           env=env)
-
-
-def call(capsys, *args):
-    try:
-        rc = main([str(a) for a in args])
-    except SystemExit as e:
-        rc = e.code
-    out, err = capsys.readouterr()
-    return rc, out, err
-
-
-def assert_user_error(rc, err, *parts):
-    assert rc == 2, (rc, err)
-    assert "Traceback" not in err
-    lines = err.strip().splitlines()
-    assert len(lines) == 1, err
-    for p in parts:
-        assert p in lines[0], (p, lines[0])
 
 
 @pytest.fixture(scope="module")

@@ -27,9 +27,9 @@ from synchrosim import InputError
 from synchrosim.analyses import sweep as sweep_module
 from synchrosim.analyses.sweep import RESULT_VARIABLES, parse_range, sweep, sweep_to_frame, write_sweep
 from synchrosim.api import solve_batch
-from synchrosim.cli.main import main
 from synchrosim.params import load_params
 from synchrosim.solvers.closed_form import STATUS_NAMES
+from cli_helpers import call as _call
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 # Thesis 5.2: "the upshift begins with the engine at 9,000rpm and the downshift ... at 2,000rpm".
@@ -448,15 +448,6 @@ def test_cli_sweep_writes_netcdf_and_png(tmp_path):
         t = ds["t_sync_s"].sel(fork_force_n=1500.0, delta_rpm=500.0).item()
     assert round(t, 7) == T_FIG_5_4
     assert not (tmp_path / "out.nc.partial").exists()
-
-
-def _call(capsys, *argv):
-    try:
-        rc = main([str(a) for a in argv])
-    except SystemExit as e:
-        rc = e.code
-    out, err = capsys.readouterr()
-    return rc, out, err
 
 
 @pytest.mark.parametrize("vary, words", [

@@ -20,7 +20,7 @@ from pathlib import Path
 
 from .errors import InputError
 
-__all__ = ["read_csv_strict"]
+__all__ = ["read_csv_strict", "number_columns"]
 
 _NUMBER = re.compile(r"^\s*[-+]?\d+\s*$")
 
@@ -201,3 +201,32 @@ def read_csv_strict(source, *, what: str, dtype=None, comments: bool = False, ke
     if len(df) == len(row_lines):
         df.attrs["lines"] = row_lines
     return df
+
+
+def number_columns(df, columns, *, label: str, units: dict, finite: bool = False) -> dict:
+    """The text ``columns`` of a :func:`read_csv_strict` table (read with ``dtype=str``) as float arrays.
+
+    A cell that is not a number raises InputError naming ``label`` (e.g. ``force table 'ramp.csv'``),
+    its line in the file, the column, the cell and the column's unit (``units[column]``). With
+    ``finite`` the text ``nan`` and infinities are refused here too; without, ``nan`` is left for the
+    caller's own range checks.
+    """
+    import math
+
+    import pandas as pd
+
+    lines = df.attrs.get("lines") or list(range(2, len(df) + 2))
+    out = {}
+    for c in columns:
+        text = df[c].astype(str).str.strip()
+        values = pd.to_numeric(text, errors="coerce").to_numpy(dtype=float, na_value=float("nan"))
+        if finite:
+            bad = [i for i, v in enumerate(values) if not math.isfinite(v)]
+        else:
+            bad = [i for i, v in enumerate(values) if v != v and text.iloc[i].lower() != "nan"]
+        if bad:
+            i = bad[0]
+            raise InputError(f"{label}, line {lines[i]}: {c} = '{df[c].iloc[i]}' is not a "
+                             f"{'finite ' if finite else ''}number [{units[c]}]")
+        out[c] = values
+    return out

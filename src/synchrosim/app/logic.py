@@ -380,9 +380,7 @@ def load_uploaded_force_table(filename: str, data: bytes) -> ForceTableUpload:
 
     Raises InputError naming the file, the line or the value and the allowed range.
     """
-    import pandas as pd
-
-    from ..tables import read_csv_strict
+    from ..tables import number_columns, read_csv_strict
 
     if Path(filename).suffix.lower() != ".csv":
         suffix = Path(filename).suffix.lower()
@@ -410,17 +408,8 @@ def load_uploaded_force_table(filename: str, data: bytes) -> ForceTableUpload:
     if len(df) == 0:
         raise InputError(f"force table '{filename}' has a header but no rows: give at least one (time_s, force_n) "
                          f"row")
-    lines = df.attrs.get("lines") or list(range(2, len(df) + 2))
-    cols = {}
-    for c, unit in zip(_TABLE_COLUMNS, ("s", "N")):
-        text = df[c].astype(str).str.strip()
-        values = pd.to_numeric(text, errors="coerce").to_numpy(dtype=float, na_value=float("nan"))
-        bad = [i for i, v in enumerate(values) if not math.isfinite(v)]
-        if bad:
-            i = bad[0]
-            raise InputError(f"force table '{filename}', line {lines[i]}: {c} = '{df[c].iloc[i]}' is not a finite "
-                             f"number [{unit}]")
-        cols[c] = values
+    cols = number_columns(df, _TABLE_COLUMNS, label=f"force table '{filename}'", units={"time_s": "s", "force_n": "N"},
+                          finite=True)
     return force_table_from_columns(filename, cols["time_s"], cols["force_n"])
 
 

@@ -178,10 +178,8 @@ def _read_force_table(path, force_column="force_n"):
     repeated columns, comma-separated, UTF-8); a cell that is not a number is
     named with its line.
     """
-    import pandas as pd
-
     from ..errors import InputError
-    from ..tables import read_csv_strict
+    from ..tables import number_columns, read_csv_strict
 
     columns = ("time_s", force_column)
     df = read_csv_strict(path, what="force table", dtype=str, keep_default_na=False, expected=columns)
@@ -199,19 +197,8 @@ def _read_force_table(path, force_column="force_n"):
                          f"it has: {', '.join(map(str, df.columns))}")
     if len(df) == 0:
         raise InputError(f"force table '{path}' has a header but no rows: give at least one (time_s, force_n) row")
-    lines = df.attrs.get("lines") or list(range(2, len(df) + 2))
-    table = {}
-    for c in columns:
-        text = df[c].astype(str).str.strip()
-        values = pd.to_numeric(text, errors="coerce").to_numpy(dtype=float, na_value=float("nan"))
-        bad = [i for i, v in enumerate(values) if v != v and text.iloc[i].lower() not in ("nan",)]
-        if bad:
-            i = bad[0]
-            unit = {"time_s": " [s]", "force_n": " [N]"}.get(c, " [-]")
-            raise InputError(f"force table '{path}', line {lines[i]}: {c} = '{df[c].iloc[i]}' is not a number"
-                             f"{unit}")
-        table[c] = values
-    return table
+    return number_columns(df, columns, label=f"force table '{path}'",
+                          units={"time_s": "s", "force_n": "N", "force_fraction": "-"})
 
 
 def _cmd_shift(args) -> int:

@@ -76,6 +76,7 @@ import numpy as np
 from numba import njit, prange
 
 from . import closed_form as _cf
+from .event_roots import hermite_dip
 from .closed_form import INVALID, NEVER, NOT_WITHIN_HORIZON, REASON_TEXT, STATUS_NAMES, SYNCED
 
 __all__ = ["solve_ramp_batch", "solve_table_batch", "solve_piecewise_traces", "ramp_table", "coefficient_arrays",
@@ -307,34 +308,6 @@ def _event_value(k, y0, y1, g0, wg0, wh0):
 
 
 @njit(cache=True)
-def _hermite_dip(ea, eb, da, db):
-    """theta in (0, 1) where the cubic Hermite interpolant of an event (values ea, eb
-    > 0, derivatives da, db times the step) dips to <= 0, or -1 if it does not."""
-    # p(th) = ea + da th + c2 th^2 + c3 th^3
-    c2 = 3.0 * (eb - ea) - 2.0 * da - db
-    c3 = 2.0 * (ea - eb) + da + db
-    # p'(th) = da + 2 c2 th + 3 c3 th^2
-    qa, qb, qc = 3.0 * c3, 2.0 * c2, da
-    best = -1.0
-    r1 = r2 = -1.0
-    if qa == 0.0:
-        if qb != 0.0:
-            r1 = -qc / qb
-    else:
-        disc = qb * qb - 4.0 * qa * qc
-        if disc >= 0.0:
-            q = -0.5 * (qb + math.copysign(math.sqrt(disc), qb))
-            r1 = q / qa
-            r2 = qc / q if q != 0.0 else -1.0
-    for th in (r1, r2):
-        if 0.0 < th < 1.0:
-            p = ea + th * (da + th * (c2 + th * c3))
-            if p <= 0.0 and (best < 0.0 or th < best):
-                best = th
-    return best
-
-
-@njit(cache=True)
 def _dense_event(k, s, x, y0, y1, c, g0, wg0, wh0):
     return s * _event_value(k, _dense(x, y0, c[0], c[1], c[2], c[3], c[4], c[5], c[6]),
                             _dense(x, y1, c[7], c[8], c[9], c[10], c[11], c[12], c[13]), g0, wg0, wh0)
@@ -394,7 +367,7 @@ def _pick_event(method, t, h, y0, y1, y2, y3, n0, n1, k10, k11, k12, k13, f0, f1
         if eb <= 0.0:
             hi = 1.0
         else:
-            hi = _hermite_dip(ea, eb, da, db)
+            hi = hermite_dip(ea, eb, da, db)
         if hi > 0.0:
             any_c = True
             if k == 0:

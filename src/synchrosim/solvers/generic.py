@@ -53,6 +53,7 @@ from ..status import (EVENT_BUDGET, HORIZON_REACHED, INVALID, INVALID_INPUT, MEE
                       NOT_WITHIN_HORIZON, REASON_TEXT, STATUS_NAMES, STEP_BUDGET, SYNCED)
 from ..models.base import Model
 from . import dop853 as _tab
+from .event_roots import hermite_dip
 
 __all__ = ["compile_model", "solve", "ModelRun", "LoggedEvent", "DEFAULT_RTOL", "DEFAULT_ATOL", "MAX_STEPS",
            "MAX_EVENTS", "PARALLEL_THRESHOLD"]
@@ -228,32 +229,6 @@ def _build_kernels(model):
         for j in range(ns):
             out[j] = y[j] + x * (F[0, j] + x1 * (F[1, j] + x * (F[2, j] + x1 * (
                 F[3, j] + x * (F[4, j] + x1 * (F[5, j] + x * F[6, j]))))))
-
-    @njit(error_model="numpy")
-    def hermite_dip(ea, eb, da, db):
-        """theta in (0, 1) where the cubic Hermite interpolant (values ea, eb > 0, derivatives da, db
-        times the step) dips to <= 0, or -1 if it does not."""
-        c2 = 3.0 * (eb - ea) - 2.0 * da - db
-        c3 = 2.0 * (ea - eb) + da + db
-        qa, qb, qc = 3.0 * c3, 2.0 * c2, da
-        best = -1.0
-        r1 = -1.0
-        r2 = -1.0
-        if qa == 0.0:
-            if qb != 0.0:
-                r1 = -qc / qb
-        else:
-            disc = qb * qb - 4.0 * qa * qc
-            if disc >= 0.0:
-                q = -0.5 * (qb + math.copysign(math.sqrt(disc), qb))
-                r1 = q / qa
-                r2 = qc / q if q != 0.0 else -1.0
-        for th in (r1, r2):
-            if 0.0 < th < 1.0:
-                v = ea + th * (da + th * (c2 + th * c3))
-                if v <= 0.0 and (best < 0.0 or th < best):
-                    best = th
-        return best
 
     @njit(error_model="numpy")
     def crossed(ga, gb, d):
