@@ -50,7 +50,7 @@ from ..model import RPM, sync_torque_per_force
 from ..params import ParameterSet, load_params
 
 __all__ = ["Check", "design_checks", "gearbox_shifts", "checks_table", "checks_to_json", "checks_report",
-           "check_conditions", "scenario_warnings", "CHECK_MEANINGS", "minimum_engagement_force_at",
+           "check_conditions", "scenario_warnings", "failing_checks", "grid_warnings", "CHECK_MEANINGS", "minimum_engagement_force_at",
            "unavailable_checks", "WARN_FRACTION"]
 
 #: A check warns when the value is within this fraction of its limit.
@@ -526,6 +526,15 @@ def scenario_warnings(params=None, *, shift_from=None, shift_to=None, engine_rpm
     >>> scenario_warnings(mu_cone=2.0)[0][:40]
     'self_locking FAILS for these inputs: Eq.'
     """
+    return [f"{c.name} FAILS for these inputs: {c.detail}"
+            for c in failing_checks(params, shift_from=shift_from, shift_to=shift_to, engine_rpm=engine_rpm,
+                                    delta_rpm=delta_rpm, fork_force_n=fork_force_n, mu_cone=mu_cone,
+                                    cone_diameter_mm=cone_diameter_mm, n_cones=n_cones)]
+
+
+def failing_checks(params=None, *, shift_from=None, shift_to=None, engine_rpm=None, delta_rpm=None,
+                   fork_force_n=None, mu_cone=None, cone_diameter_mm=None, n_cones=None) -> list:
+    """The :class:`Check` objects that FAIL for one shift's inputs (see :func:`scenario_warnings`)."""
     from .. import scenario
 
     params = load_params(params)
@@ -549,4 +558,42 @@ def scenario_warnings(params=None, *, shift_from=None, shift_to=None, engine_rpm
     except Exception as e:   # a ParameterError of the replaced values: name them as inputs
         raise InputError(str(e)) from None
     checks = design_checks(ps, fork_force_n=fork_force_n, delta_rpm=delta_rpm, shifts=[(a, b)])
-    return [f"{c.name} FAILS for these inputs: {c.detail}" for c in checks if c.status == "FAIL"]
+    return [c for c in checks if c.status == "FAIL"]
+
+
+#: Varied scenario inputs whose grid corners :func:`grid_warnings` checks (at most this many).
+GRID_CORNER_AXES = 4
+
+
+def grid_warnings(params, base: dict, vary: dict) -> list:
+    """Design checks that fail somewhere on a sweep's grid, one sentence per check.
+
+    ``base`` holds the fixed scenario inputs and ``vary`` the swept values (boundary units, by
+    scenario input name; other keys, such as a parameter axis like cone_angle, are held at their
+    base value). The checks are monotone in each scenario input over the ranges a sweep spans
+    (self-locking in mu, ring yield and tire slip in force, ...), so they are evaluated at the
+    corners of the first :data:`GRID_CORNER_AXES` varied scenario inputs. A corner that is not a
+    valid scenario is skipped: the sweep reports such points as invalid itself.
+    """
+    from .. import scenario
+    from ..errors import SynchrosimError
+
+    # every scenario input but the rise time, which no design check depends on
+    names = tuple(n for n in scenario.NAMES if n != "force_rise_ms")
+    fixed = {k: v for k, v in base.items() if k in names}
+    axes = {k: (min(v), max(v)) for k, v in vary.items() if k in names and len(v)}
+    axes = dict(list(axes.items())[:GRID_CORNER_AXES])
+    corners = [{}]
+    for k, (lo, hi) in axes.items():
+        corners = [{**c, k: x} for c in corners for x in ((lo,) if lo == hi else (lo, hi))]
+    failing = {}
+    for c in corners:
+        try:
+            checks = failing_checks(params, **{**fixed, **c})
+        except SynchrosimError:
+            continue
+        for check in checks:
+            failing.setdefault(check.name, (check, ", ".join(f"{k} = {v:g}" for k, v in c.items())))
+    return [f"{check.name} FAILS on this sweep's grid: {check.detail}"
+            + (f" (at {where}, a corner of the grid)" if where else "")
+            for check, where in failing.values()]

@@ -331,7 +331,9 @@ def _cmd_sweep(args) -> int:
           + ", ".join(f"{int(c)} {n}" for c, n in zip(counts, STATUS_NAMES)) + f" -> {out}")
     if ds.attrs.get("n_invalid"):
         print(f"  invalid points, e.g.: {ds.attrs['invalid_examples']}", file=sys.stderr)
-    for line in _sweep_design_warnings(checked, vary, args.params):
+    from ..analyses.design_checks import grid_warnings
+
+    for line in grid_warnings(args.params, checked, vary):
         print(f"warning: {line}", file=sys.stderr)
     if args.plot:
         from ..analyses.plots import plot_sweep
@@ -339,42 +341,6 @@ def _cmd_sweep(args) -> int:
         plot_sweep(ds, args.plot_variable, path=args.plot)
         print(f"plot written to {args.plot}")
     return 0
-
-
-def _sweep_design_warnings(base: dict, vary: dict, params) -> list:
-    """Design checks that fail somewhere on a sweep's grid, one line per check.
-
-    The checks are monotone in each scenario input over the ranges a sweep
-    spans (self-locking in mu, ring yield and tire slip in force, ...), so they
-    are evaluated at the corners of the varied scenario inputs (at most 2^4 of
-    them; a parameter axis such as cone_angle is held at its base value).
-    """
-    from ..analyses.design_checks import scenario_warnings
-    from ..errors import SynchrosimError
-
-    # every scenario input but the rise time, which no design check depends on
-    names = tuple(n for n in scenario.NAMES if n != "force_rise_ms")
-    fixed = {k: v for k, v in base.items() if k in names}
-    axes = {k: (min(v), max(v)) for k, v in vary.items() if k in names and len(v)}
-    axes = dict(list(axes.items())[:4])
-    corners = [{}]
-    for k, (lo, hi) in axes.items():
-        corners = [{**c, k: x} for c in corners for x in ((lo,) if lo == hi else (lo, hi))]
-    failing = {}
-    for c in corners:
-        try:
-            lines = scenario_warnings(params, **{**fixed, **c})
-        except SynchrosimError:
-            continue   # such a point is reported as invalid by the sweep itself
-        for line in lines:
-            check = line.split(" ", 1)[0]
-            where = ", ".join(f"{k} = {v:g}" for k, v in c.items())
-            failing.setdefault(check, (line, where))
-    out = []
-    for check, (line, where) in failing.items():
-        line = line.replace("FAILS for these inputs", "FAILS on this sweep's grid", 1)
-        out.append(line + (f" (at {where}, a corner of the grid)" if where else ""))
-    return out
 
 
 def _cmd_check(args) -> int:
