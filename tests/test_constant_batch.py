@@ -54,7 +54,9 @@ def _solve(cols, monkeypatch, fused=True, screen=True, chunk=None, horizon_s=10.
     monkeypatch.setattr(api, "_FUSED_ROWS", 2048 if fused else 10 ** 12)
     monkeypatch.setattr(scenario, "SCREEN_ROWS", 2048 if screen else 10 ** 12)
     monkeypatch.setattr(api, "CHUNK_ROWS", chunk if chunk else 10 ** 12)
-    return api.solve_arrays({k: v.copy() for k, v in cols.items()}, horizon_s=horizon_s, params=params)
+    # the exact path (the reference and the fallback of solvers/vector.py): _vector=False
+    return api.solve_arrays({k: v.copy() for k, v in cols.items()}, horizon_s=horizon_s, params=params,
+                            _vector=False)
 
 
 @pytest.mark.parametrize("horizon_s", [10.0, 0.01])

@@ -571,7 +571,73 @@ def _numeric(name, arr, messages, n_gears):
 _FUSED_ROWS = 2048
 
 
-def solve_arrays(cols: dict, *, horizon_s: float, params: ParameterSet, messages=None, force_table=None) -> dict:
+#: The result keys of :func:`solve_arrays` filled from :data:`synchrosim.solvers.vector.OUTPUTS`, in order.
+_VECTOR_KEYS = {"t_sync": "t_sync_s", "t_end": "t_end_s", "omega_gear_end": "omega_gear_end_rad_s",
+                "omega_hub_end": "omega_hub_end_rad_s", "cone_friction_energy": "cone_friction_energy_j",
+                "fork_loss_energy": "fork_loss_energy_j", "engine_drag_energy": "engine_drag_energy_j",
+                "car_drag_energy": "car_drag_energy_j", "energy_dissipated": "energy_dissipated_j",
+                "specific_power": "specific_power_w_mm2", "cone_specific_power": "cone_specific_power_w_mm2",
+                "friction_area_mm2": "friction_area_mm2", "engine_rpm_end": "engine_rpm_end",
+                "engine_rpm_min": "engine_rpm_min"}
+#: The order of :func:`solve_arrays`'s result keys (that of a batch's output columns).
+_RESULT_ORDER = ("status", "reason", "t_sync_s", "omega_gear_end_rad_s", "omega_hub_end_rad_s", "energy_dissipated_j",
+                 "cone_friction_energy_j", "fork_loss_energy_j", "specific_power_w_mm2", "cone_specific_power_w_mm2",
+                 "friction_area_mm2", "engine_drag_energy_j", "car_drag_energy_j", "t_end_s", "engine_rpm_end",
+                 "engine_rpm_min", "error")
+
+
+def _vector_columns(cols, n):
+    """The nine input columns for :mod:`synchrosim.solvers.vector`, or None if one is not a plain
+    real array of length n (or a number)."""
+    out = []
+    for k in INPUT_COLUMNS:
+        v = cols.get(k)
+        if v is None:
+            return None
+        if isinstance(v, np.ndarray):
+            if v.shape != (n,) or v.dtype.kind not in "fiu":
+                return None
+        elif not isinstance(v, (int, float)) or isinstance(v, bool):
+            return None
+        out.append(v)
+    return out
+
+
+def _vector_applies(params) -> bool:
+    """Whether :mod:`synchrosim.solvers.vector` knows the parameter set's model (the engine-drag forms
+    of the thesis, a gearbox of two gears or more)."""
+    return params.vehicle.engine_drag_reflection in ("thesis", "consistent") and params.gearbox.n_gears >= 2
+
+
+def _solve_vector(columns, cols, n, *, horizon_s, params):
+    """Constant-force rows through :mod:`synchrosim.solvers.vector`; the rows it leaves (the screen
+    flagged them, a force rise, an outcome its certificates do not decide) through the exact path."""
+    from .solvers import interpreted
+
+    if interpreted.use_interpreted(n):
+        solver = interpreted.vector()
+    else:
+        from .solvers import vector as solver
+    ranges = solver.input_ranges(scenario.INPUTS, params.gearbox.n_gears)
+    status, reason, out, fallback = solver.solve_chunked(columns, n, params, horizon_s, ranges)
+    res = {"status": status, "reason": reason}
+    res.update({_VECTOR_KEYS[k]: out[i] for i, k in enumerate(solver.OUTPUTS)})
+    messages = scenario.empty_messages(n)
+    if fallback.size:
+        sub = {k: (np.asarray(v, dtype=np.float64)[fallback] if isinstance(v, np.ndarray)
+                   else np.full(fallback.size, float(v))) for k, v in cols.items()}
+        exact = solve_arrays(sub, horizon_s=horizon_s, params=params, _vector=False)
+        for k, v in exact.items():
+            if k == "error":
+                messages[fallback] = v
+            else:
+                res[k][fallback] = v
+    res["error"] = messages
+    return {k: res[k] for k in _RESULT_ORDER}
+
+
+def solve_arrays(cols: dict, *, horizon_s: float, params: ParameterSet, messages=None, force_table=None,
+                 _vector=True) -> dict:
     """Solve numeric scenario columns; return result arrays keyed like :data:`OUTPUT_COLUMNS`.
 
     ``cols`` maps names of :data:`INPUT_COLUMNS` to float arrays of one length,
@@ -595,6 +661,13 @@ def solve_arrays(cols: dict, *, horizon_s: float, params: ParameterSet, messages
     those of one call.
     """
     n = len(cols["shift_from"]) if "shift_from" in cols else len(next(iter(cols.values())))
+    if _vector and messages is None and force_table is None:
+        missing = {k: float(v) for k, v in scenario.defaults(params).items() if k not in cols}
+        columns = _vector_columns({**cols, **missing}, n) if _vector_applies(params) else None
+        if columns is not None:
+            return _solve_vector(columns, {**cols, **missing}, n, horizon_s=horizon_s, params=params)
+    cols = {k: (np.asarray(v, dtype=np.float64) if isinstance(v, np.ndarray) else np.full(n, float(v)))
+            for k, v in cols.items()}
     if n > CHUNK_ROWS and all(isinstance(v, np.ndarray) and v.shape == (n,) for v in cols.values()):
         return _solve_chunks(cols, n, horizon_s=horizon_s, params=params, messages=messages,
                              force_table=force_table)
@@ -809,18 +882,24 @@ def solve_batch(cases, *, horizon_s=10.0, params=None, force_table=None, force_t
     elif force_table_scale is not None:
         raise InputError(f"force_table_scale = {_show(force_table_scale)} scales a force table, and no "
                          f"force_table is given")
-    messages = scenario.empty_messages(n)
     d = scenario.defaults(params)
     cols = {}
+    # real columns go to the solver as they are (it converts them chunk by chunk); other columns are
+    # read cell by cell, with a message for each cell that is not a real number
+    plain = all(data[name].dtype.kind in "fiu" for name in INPUT_COLUMNS if name in data)
+    messages = None if plain else scenario.empty_messages(n)
     for name in INPUT_COLUMNS:
         if name in data:
             arr = data[name]
             if arr.ndim == 0:
                 arr = np.full(n, arr)
-            cols[name] = _numeric(name, arr, messages, params.gearbox.n_gears)
+            cols[name] = arr if plain else _numeric(name, arr, messages, params.gearbox.n_gears)
         else:
-            cols[name] = np.full(n, float(d[name]))
+            cols[name] = float(d[name])
+    if not plain or table is not None:
+        cols = {k: (np.full(n, v) if isinstance(v, float) else v) for k, v in cols.items()}
     results = solve_arrays(cols, horizon_s=horizon_s, params=params, messages=messages, force_table=table)
+    messages = results["error"]
     del cols                        # the float inputs are done with: free them before the frame is built
     out = {}
     frame_keys = dict(zip(data, cases.columns)) if isinstance(cases, pd.DataFrame) else {}

@@ -19,9 +19,13 @@ from __future__ import annotations
 import builtins
 import functools
 import importlib.util
+import math
 import types
 
-__all__ = ["MAX_ROWS", "MAX_CALLS", "use_interpreted", "closed_form", "solve_constant_force", "speed_traces"]
+import numpy as np
+
+__all__ = ["MAX_ROWS", "MAX_CALLS", "use_interpreted", "load", "closed_form", "vector", "solve_constant_force",
+           "speed_traces"]
 
 #: Batches of at most this many rows are solved here; larger ones by the compiled kernels.
 MAX_ROWS = 16
@@ -54,17 +58,28 @@ def _njit(*args, **options):
 _NUMBA_STUB = types.SimpleNamespace(njit=_njit, prange=range)
 
 
-@functools.lru_cache(maxsize=1)
-def closed_form() -> types.ModuleType:
-    """A module object holding :mod:`synchrosim.solvers.closed_form` as plain Python functions."""
-    name = "synchrosim.solvers.closed_form"
+#: What the interpreted lanes of :mod:`synchrosim.solvers.vector` see as ``math``: functions that
+#: return NaN or inf where numba's compiled arithmetic does (``math.sqrt(-1)`` would raise); the
+#: transcendental functions stay the C library's, as in the compiled code.
+_LANE_MATH = types.SimpleNamespace(**{k: getattr(math, k) for k in dir(math) if not k.startswith("_")})
+_LANE_MATH.sqrt = np.sqrt
+_LANE_MATH.floor = np.floor
+_LANE_MATH.copysign = np.copysign
+
+
+@functools.lru_cache(maxsize=None)
+def load(name: str) -> types.ModuleType:
+    """A module object holding the solver module ``name`` as plain Python functions."""
     spec = importlib.util.find_spec(name)
-    code = spec.loader.get_code(name)      # closed_form.py's own bytecode (its .pyc when there is one)
+    code = spec.loader.get_code(name)      # the module's own bytecode (its .pyc when there is one)
     real_import = builtins.__import__
+    lanes = name.endswith(".vector")
 
     def _import(what, globals=None, locals=None, fromlist=(), level=0):
         if what == "numba" and level == 0:
             return _NUMBA_STUB
+        if what == "math" and level == 0 and lanes:
+            return _LANE_MATH
         return real_import(what, globals, locals, fromlist, level)
 
     module = types.ModuleType(name + " (interpreted)")
@@ -72,6 +87,17 @@ def closed_form() -> types.ModuleType:
                             "__builtins__": {**vars(builtins), "__import__": _import}})
     exec(code, module.__dict__)
     return module
+
+
+def closed_form() -> types.ModuleType:
+    """:mod:`synchrosim.solvers.closed_form` as plain Python functions."""
+    return load("synchrosim.solvers.closed_form")
+
+
+def vector() -> types.ModuleType:
+    """:mod:`synchrosim.solvers.vector` as plain Python functions (its lanes on numpy float64 values,
+    so that a division by zero gives inf as in the compiled passes)."""
+    return load("synchrosim.solvers.vector")
 
 
 def solve_constant_force(*args, **kwargs):

@@ -1,0 +1,720 @@
+"""Constant-force batches across SIMD lanes: the closed form of :mod:`.closed_form`, chunk by chunk.
+
+The exact kernel (:mod:`synchrosim.solvers.closed_form`) solves one scenario at
+a time, calling scalar libm for every tanh, tan, expm1, log1p and atanh; those
+calls are most of its cost. numpy's own ufuncs for these functions are
+SIMD-dispatched (AVX2/AVX-512 where the CPU has them) and cost 1-3 ns per
+float64 element. This module solves a batch as structure-of-arrays chunks:
+
+1. ``_prepare`` (compiled, one pass): the conservative validity screen of
+   :mod:`synchrosim.solvers.screen`, the coefficients of Eqs. (1)-(2)
+   (operation by operation those of :func:`synchrosim.model.shift_coefficients`
+   and ``closed_form._sides``), the second-order Taylor guess of the crossing,
+   the arguments of the zero-speed times. Rows are placed by the hub side's
+   case (sigma^2 > 0: tanh; sigma^2 < 0: tan) so that each case is one
+   contiguous run of lanes.
+2. numpy ufuncs over the chunk: arctanh/arctan (zero-speed times) and
+   tanh/tan (the closed-form speeds), then a compiled Halley step with the
+   kernel's convergence test, repeated while any lane iterates.
+3. The end state: tanh/tan, expm1 and log1p by ufunc, the angle integrals,
+   the energies of Eqs. (18)-(20) and the specific powers in one compiled pass
+   that writes each row of the output columns.
+
+A row is finished here only when the closed form's own reasoning decides it:
+a gap that is monotone for all time (the speeds move in opposite
+directions: one root), or, when both speeds move the same way, a gap whose
+rate is enclosed away from zero on [0, T] by the end values of the two
+monotone rates (at most one root there). Every other row (an input the screen
+flags, a force rise, a degenerate coefficient, a Halley iteration that does not
+converge, an outcome the enclosure cannot decide) is returned as a *fallback*
+row and solved by the exact kernel; its result is the kernel's. The statuses
+are those of the kernel; t_sync agrees with it to rounding.
+
+Chunks of :data:`CHUNK` rows keep the working set in the core's cache; a
+batch of several chunks runs on one thread per core (the compiled passes
+release the GIL, and so do numpy's ufuncs).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import threading
+from concurrent.futures import ThreadPoolExecutor
+
+import numpy as np
+from numba import njit
+
+from ..status import NEVER, NOT_WITHIN_HORIZON, SYNCED
+
+__all__ = ["solve_chunked", "input_ranges", "applies", "OUTPUTS", "CHUNK", "Constants"]
+
+_INF = math.inf
+_RPM = math.pi / 30.0
+
+
+# ------------------------------------------------------------------ work layout
+
+#: Padding of each work row [float64 elements]: rows a power of two of bytes apart would share the
+#: same L1 cache sets (a pass touches some 30 rows at once) and thrash it (measured: 10x slower).
+_PAD = 40
+
+#: Lanes per chunk, and the distance between two rows of the work buffer [float64 elements]. Every
+#: pass addresses one flat buffer at compile-time offsets, so the compiler sees that its rows never
+#: overlap and vectorizes the passes (with rows at run-time offsets it gives up on the alias checks).
+CHUNK = 16384
+_M = CHUNK + _PAD
+# rows of the work buffer: lane fields, the chunk's nine inputs, ufunc arguments and results
+(_T, _G0, _WG0, _WH0, _BG, _CG, _QG, _CH, _QH, _PH, _S2H, _SGH, _TS, _TF, _JG, _RTO, _AREA, _TZG, _TZH, _T1,
+ _TEND, _STATE, _TP, _QP) = [r * _M for r in range(24)]
+_COLS = 24 * _M
+(_X0, _X1, _X2, _X3, _X4) = [(33 + r) * _M for r in range(5)]
+(_Y0, _Y1, _Y2, _Y3, _Y4, _Y5, _Y6) = [(38 + r) * _M for r in range(7)]
+_L1P = _Y6
+_ROWS = 45
+# _finish writes its 14 output columns over the input and argument rows (dead by then), the status
+# and reason over _TP and _QP; the caller copies them out (stores at run-time offsets into the
+# result columns would again keep the compiler from vectorizing)
+_OUT = _COLS
+
+#: Float output columns, in the order of the rows of the output array.
+OUTPUTS = ("t_sync", "t_end", "omega_gear_end", "omega_hub_end", "cone_friction_energy", "fork_loss_energy",
+           "engine_drag_energy", "car_drag_energy", "energy_dissipated", "specific_power", "cone_specific_power",
+           "friction_area_mm2", "engine_rpm_end", "engine_rpm_min")
+
+# lane states (floats, so that every pass is straight-line arithmetic the compiler vectorizes):
+# iterating, converged to a root, handed to the exact kernel, no root found by the iteration; and for
+# a lane without a Taylor guess: the gap to be evaluated at t1, then at t_dom, then both known
+_ITER, _DONE, _FALLBACK, _NOROOT, _PROBE1, _PROBE2, _PROBED = 0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0
+#: Halley steps over the whole chunk (ufuncs); lanes still iterating then finish with scalar libm.
+VECTOR_STEPS = 2
+#: Halley steps in all before a lane that has not converged is left without a root.
+MAX_STEPS = 40
+_HALF_PI = 0.5 * math.pi
+
+
+class Constants:
+    """The parameter set's scalars as one float array, in the order the passes read them."""
+
+    NAMES = ("c1", "c0", "consistent", "j_engine", "j_h", "k2", "k1", "k0", "sin_cone", "generatrix",
+             "fork_per_force", "area_mode", "area_value", "horizon")
+
+    @staticmethod
+    def of(params, horizon_s: float) -> np.ndarray:
+        from ..physics import fork_torque
+
+        veh, syn = params.vehicle, params.synchronizer
+        j_h, k2, k1, k0 = veh.hub_terms()
+        if syn.friction_area:
+            mode, value = 1.0, float(syn.friction_area)
+        elif syn.cone_width:
+            mode, value = 2.0, float(syn.cone_width)
+        else:
+            mode, value = 0.0, math.nan
+        return np.array([veh.engine_viscous_drag, veh.engine_coulomb_drag,
+                         1.0 if veh.engine_drag_reflection == "consistent" else 0.0, veh.engine_inertia,
+                         j_h, k2, k1, k0, float(np.sin(syn.cone_angle)), float(syn.generatrix_half_length),
+                         float(fork_torque(1.0, syn.mu_fork, syn.sleeve_radius)), mode, value, float(horizon_s)],
+                        dtype=np.float64)
+
+
+def applies(params) -> bool:
+    """Whether a parameter set's batches can run here (the engine-drag forms this module knows, and a
+    gearbox of two gears or more)."""
+    return (params.vehicle.engine_drag_reflection in ("thesis", "consistent") and params.gearbox.n_gears >= 2)
+
+
+# ------------------------------------------------------------------ compiled passes (straight-line lanes)
+
+_jit = dict(cache=True, nogil=True, error_model="numpy")
+_inl = dict(cache=True, nogil=True, error_model="numpy", inline="always")
+
+
+@njit(**_inl)
+def _phi(s2, sg, t, f):
+    """closed_form._phi with f = tanh(sg t) (s2 > 0) or tan(sg t) (s2 < 0) computed outside."""
+    y = s2 * t * t
+    series = t * (1.0 + y * (-1.0 / 3.0 + y * (2.0 / 15.0 + y * (-17.0 / 315.0 + y * (62.0 / 2835.0)))))
+    return series if abs(y) < 4e-4 else f / sg
+
+
+@njit(**_inl)
+def _psi2(y, e):
+    """closed_form._psi2 with e = expm1(-y) computed outside."""
+    series = 0.5 + y * (-0.16666666666666666 + y * (0.041666666666666664 + y * (-0.008333333333333333 + y * (0.001388888888888889 + y * (-0.0001984126984126984 + y * (2.48015873015873e-05 + y * (-2.7557319223985893e-06 + y * (2.755731922398589e-07))))))))
+    return series if abs(y) < 0.05 else (y + e) / (y * y)
+
+
+@njit(**_inl)
+def _m_log(z, l1p):
+    """closed_form._m_log with l1p = log1p(z) computed outside."""
+    series = 0.5 + z * (-0.3333333333333333 + z * (0.25 + z * (-0.2 + z * (0.16666666666666666 + z * (-0.14285714285714285 + z * (0.125 + z * (-0.1111111111111111 + z * (0.1 + z * (-0.09090909090909091 + z * (0.08333333333333333 + z * (-0.07692307692307693 + z * (0.07142857142857142))))))))))))
+    return series if abs(z) < 0.05 else (z - l1p) / (z * z)
+
+
+@njit(**_inl)
+def _x_minus_sin_over_x3(x, sin_x):
+    """closed_form._x_minus_sin_over_x3 with sin_x = sin(x) computed outside."""
+    x2 = x * x
+    series = 0.16666666666666666 + x2 * (-0.008333333333333333 + x2 * (0.0001984126984126984 + x2 * (-2.7557319223985893e-06 + x2 * (2.505210838544172e-08 + x2 * (-1.6059043836821613e-10 + x2 * (7.647163731819816e-13 + x2 * (-2.8114572543455206e-15)))))))
+    return series if abs(x) < 0.05 else (x - sin_x) / (x * x * x)
+
+
+@njit(**_inl)
+def _zero_phi(omega0, beta, gamma, q0):
+    """phi* = w0 / (q0 - p w0) of closed_form._zero_time, or inf where the speed never reaches 0."""
+    d = 0.5 * beta * omega0 + gamma
+    return omega0 / d if (q0 > 0.0 and d > 0.0) else _INF
+
+
+@njit(**_jit)
+def _prepare(m, b, ratios, rng, k):
+    """Validity screen, coefficients, Taylor guess and the zero-time ufunc arguments of every lane.
+
+    The rows at ``_COLS`` hold the nine inputs of scenario.INPUTS (display units);
+    ``rng`` their ranges (lo, hi, lo_open, hi_open, integer) as columns.
+    """
+    n_gears = float(ratios.shape[0])
+    c1, c0, consistent, j_e = k[0], k[1], k[2], k[3]
+    j_h, k2, k1, k0 = k[4], k[5], k[6], k[7]
+    s, gl, fpf, area_mode, area_value = k[8], k[9], k[10], k[11], k[12]
+    ah = k2 / j_h
+    bh = k1 / j_h
+    # the screen of solvers/screen.py, column by column
+    for j in range(m):
+        b[_STATE + j] = 0.0
+    for c in range(9):
+        lo, hi, lo_open, hi_open, integer = rng[0, c], rng[1, c], rng[2, c], rng[3, c], rng[4, c]
+        col = _COLS + c * _M
+        for j in range(m):
+            xv = b[col + j]
+            out = not (abs(xv) < _INF)
+            out = out or ((xv <= lo) if lo_open != 0.0 else (xv < lo))
+            out = out or ((xv >= hi) if hi_open != 0.0 else (xv > hi))
+            out = out or (integer != 0.0 and xv != math.floor(xv))
+            prev = b[_STATE + j]                 # loads outside the selects: the compiler
+            b[_STATE + j] = _FALLBACK if out else prev    # vectorizes no conditional load
+    # the gears' ratios: a gather, in its own pass so that the next one is straight-line lanes
+    for j in range(m):
+        sf, stg = b[_COLS + 0 * _M + j], b[_COLS + 1 * _M + j]
+        ok = sf >= 1.0 and sf <= n_gears and stg >= 1.0 and stg <= n_gears
+        b[_TP + j] = ratios[int(sf) - 1 if ok else 0]
+        b[_QP + j] = ratios[int(stg) - 1 if ok else 1]
+    for j in range(m):
+        sf, stg, rpm, delta, force = b[_COLS + 0 * _M + j], b[_COLS + 1 * _M + j], b[_COLS + 2 * _M + j], b[_COLS + 3 * _M + j], b[_COLS + 4 * _M + j]
+        rise, mu, diam, nc = b[_COLS + 5 * _M + j], b[_COLS + 6 * _M + j], b[_COLS + 7 * _M + j], b[_COLS + 8 * _M + j]
+        ok = b[_STATE + j] == 0.0 and sf != stg and rise == 0.0
+        ok = ok and sf >= 1.0 and sf <= n_gears and stg >= 1.0 and stg <= n_gears
+        rf = b[_TP + j]
+        rt = b[_QP + j]
+        r_from = rf if ok else ratios[0]
+        r_to = rt if ok else ratios[1]
+        up = (stg > sf) if ok else True
+        ok = ok and not ((not up) and delta >= rpm * r_to / r_from)
+        # model.shift_coefficients, operation by operation
+        direction = 1.0 if up else -1.0
+        wh0 = rpm * _RPM / r_from
+        g0 = direction * (delta * _RPM) / r_to
+        wg0 = wh0 + g0
+        a_g = c1 * r_to * r_to if consistent != 0.0 else c1 * r_to
+        b_g = c0 * r_to
+        j_g = r_to * r_to * j_e
+        radius = diam * 1e-3 / 2.0
+        qr = gl / radius
+        corr = 1.0 + qr * qr * s * s / 3.0        # numpy evaluates (gl / R) ** 2 as a square
+        per_force = nc * mu * radius / s * corr
+        ts = direction * per_force * force
+        tf = fpf * force
+        # closed_form._sides (gear: alpha = 0)
+        bg = a_g / j_g
+        cg = (ts + b_g) / j_g
+        ch = (k0 + tf - ts) / j_h
+        qg = (0.0 * wg0 + bg) * wg0 + cg
+        qh = (ah * wh0 + bh) * wh0 + ch
+        ph = ah * wh0 + 0.5 * bh
+        s2h = 0.25 * bh * bh - ah * ch
+        sgg = math.sqrt(0.25 * bg * bg - 0.0 * cg)
+        sgh = math.sqrt(abs(s2h))
+        sgn = 1.0 if g0 > 0.0 else -1.0
+        # cases left to the exact kernel: degenerate coefficients, a growing monotone gap
+        ok = ok and g0 != 0.0 and bg > 0.0 and qg != 0.0 and qh != 0.0 and s2h != 0.0 and ah > 0.0
+        ok = ok and not (s2h > 0.0 and not (sgh + ph > 0.0))
+        ok = ok and not (qg * qh <= 0.0 and (qh - qg) * sgn >= 0.0)
+        ok = ok and abs(s2h + qg + qh + wg0 + ts + tf) < _INF
+        # closed_form._taylor_guess (ag = 0)
+        g1 = -qg + qh
+        g2 = bg * qg - (2.0 * ah * wh0 + bh) * qh
+        disc = g1 * g1 - 2.0 * g2 * g0
+        r = -2.0 * g0 / (g1 + math.copysign(math.sqrt(abs(disc)), g1))
+        t0 = -g0 / g1 if (disc < 0.0 or g2 == 0.0 or not (r > 0.0)) else r
+        # no usable guess (the gap first widens, or the guess is past the hub's tan pole): start from t1
+        t0 = t0 if (t0 > 0.0 and t0 < _INF and not (s2h < 0.0 and sgh * t0 >= _HALF_PI)) else -1.0
+        b[_T + j] = t0
+        b[_G0 + j] = g0
+        b[_WG0 + j] = wg0
+        b[_WH0 + j] = wh0
+        b[_BG + j] = bg
+        b[_CG + j] = cg
+        b[_QG + j] = qg
+        b[_CH + j] = ch
+        b[_QH + j] = qh
+        b[_PH + j] = ph
+        b[_S2H + j] = s2h
+        b[_SGH + j] = sgh
+        b[_TS + j] = ts
+        b[_TF + j] = tf
+        b[_JG + j] = j_g
+        b[_RTO + j] = r_to
+        b[_AREA + j] = area_value if area_mode == 1.0 else (nc * math.pi * (diam * 1e-3) * area_value
+                                                          if area_mode == 2.0 else math.nan)
+        b[_STATE + j] = _ITER if ok else _FALLBACK
+        pzg = _zero_phi(wg0, bg, cg, qg)
+        pzh = _zero_phi(wh0, bh, ch, qh)
+        b[_TZG + j] = pzg
+        b[_TZH + j] = pzh
+        yg = sgg * pzg
+        yh = sgh * pzh
+        b[_X0 + j] = yg if yg < 1.0 else 0.0
+        b[_X1 + j] = yh if (yh < 1.0 or (s2h < 0.0 and yh < _INF)) else 0.0
+
+
+@njit(**_inl)
+def _zero_time(phi_star, sg, s2, f):
+    """closed_form._zero_time from phi* and f = atanh(y) (s2 > 0) or atan(y) (s2 < 0), y = sg phi*."""
+    y = sg * phi_star
+    tz = phi_star if y < 1e-8 else f / sg
+    tz = _INF if (s2 > 0.0 and y >= 1.0) else tz
+    return _INF if phi_star == _INF else tz
+
+
+@njit(**_jit)
+def _zero_times(m, b, horizon):
+    """Zero-speed times, t1 = min(horizon, t_dom), and the first iterate's ufunc arguments."""
+    for j in range(m):
+        bg = b[_BG + j]
+        s2h = b[_S2H + j]
+        sgg = math.sqrt(0.25 * bg * bg)
+        tzg = _zero_time(b[_TZG + j], sgg, 1.0, b[_Y0 + j])
+        f_atanh = b[_Y1 + j]
+        f_atan = b[_Y2 + j]
+        tzh = _zero_time(b[_TZH + j], b[_SGH + j], s2h, f_atanh if s2h > 0.0 else f_atan)
+        b[_TZG + j] = tzg
+        b[_TZH + j] = tzh
+        t1 = min(horizon, min(tzg, tzh))
+        b[_T1 + j] = t1
+        t = b[_T + j]
+        # no usable Taylor guess (the gap first widens): look at the gap at t1 first (``_advance``)
+        start_ok = t1 < _INF and not (s2h < 0.0 and b[_SGH + j] * t1 >= _HALF_PI)
+        st = b[_STATE + j]
+        st = (_PROBE1 if start_ok else _NOROOT) if (st == _ITER and t < 0.0) else st
+        b[_STATE + j] = st
+        t = t if t > 0.0 else t1
+        b[_T + j] = t
+        b[_X2 + j] = sgg * t
+        b[_X3 + j] = b[_SGH + j] * t
+
+
+@njit(**_inl)
+def _gap_step(t, g0, wg0, wh0, bg, cg, qg, ah, bh, ch, qh, ph, s2h, sgh, fg_raw, fh_raw):
+    """The gap, its rate and the Halley step at t (closed_form._gap_derivatives and _refine)."""
+    sgg = math.sqrt(0.25 * bg * bg)
+    pg = 0.5 * bg
+    fg = _phi(0.25 * bg * bg, sgg, t, fg_raw)
+    fh = _phi(s2h, sgh, t, fh_raw)
+    dg = -qg * fg / (1.0 + pg * fg)
+    dh = -qh * fh / (1.0 + ph * fh)
+    wg = wg0 + dg
+    wh = wh0 + dh
+    q_g = (0.0 * wg + bg) * wg + cg
+    q_h = (ah * wh + bh) * wh + ch
+    gt = g0 + dg - dh
+    d = q_h - q_g
+    dd = (2.0 * 0.0 * wg + bg) * q_g - (2.0 * ah * wh + bh) * q_h
+    den = 2.0 * d * d - gt * dd
+    tn = t - 2.0 * gt * d / den if den != 0.0 else -1.0
+    return gt, tn, max(abs(q_g), abs(q_h))
+
+
+@njit(**_inl)
+def _next_state(st, gt, t, tn, s2h, sgh):
+    """The kernel's acceptance: a step inside (0, inf) below 1e-6 of t; a step that leaves (0, inf),
+    reaches the hub's tan pole or is not finite ends the iteration without a root."""
+    inside = tn > 0.0 and tn < _INF and not (s2h < 0.0 and sgh * tn >= _HALF_PI)
+    conv = abs(tn - t) <= 1e-6 * abs(tn)
+    new = _DONE if (gt == 0.0 or (inside and conv)) else (_ITER if inside else _NOROOT)
+    return new if st == _ITER else st
+
+
+@njit(**_inl)
+def _advance(st, t, gt, tn, s2h, sgh, sgn, t1, tdom, gp1, gp2):
+    """A lane's next (state, t, g(t1), g(t_dom)) after the gap g(t) = gt and the Halley step tn at t.
+
+    An iterating lane takes the step (``_next_state``). A lane without a Taylor guess is looked at
+    first at t1: if the gap has changed sign there, a root lies in (0, t1] and the lane iterates from
+    t1; otherwise the gap at t_dom (when t1 < t_dom < inf) is looked at too, which decides whether a
+    root lies beyond the horizon (``_finish``), and no root is sought.
+    """
+    root_inside = st == _PROBE1 and sgn * gt <= 0.0
+    it = st == _ITER or root_inside
+    new_it = _next_state(_ITER, gt, t, tn, s2h, sgh)
+    moved = gt != 0.0 and (new_it == _DONE or new_it == _ITER)
+    probe2 = t1 < tdom and tdom < _INF and not (s2h < 0.0 and sgh * tdom >= _HALF_PI)
+    if it:
+        return new_it, (tn if moved else t), gp1, gp2
+    if st == _PROBE1:
+        return (_PROBE2 if probe2 else _PROBED), (tdom if probe2 else t), gt, gp2
+    if st == _PROBE2:
+        return _PROBED, t1, gp1, gt
+    return st, t, gp1, gp2
+
+
+@njit(**_jit)
+def _halley(m, b, ah, bh):
+    """One Halley step (or look) at every lane, tanh/tan from the ufuncs; returns the lanes still going."""
+    left = 0
+    for j in range(m):
+        t = b[_T + j]
+        st = b[_STATE + j]
+        s2h = b[_S2H + j]
+        sgh = b[_SGH + j]
+        f_tanh = b[_Y4 + j]
+        f_tan = b[_Y5 + j]
+        g0 = b[_G0 + j]
+        gt, tn, qmax = _gap_step(t, g0, b[_WG0 + j], b[_WH0 + j], b[_BG + j], b[_CG + j], b[_QG + j], ah, bh,
+                                 b[_CH + j], b[_QH + j], b[_PH + j], s2h, sgh, b[_Y3 + j],
+                                 f_tanh if s2h > 0.0 else f_tan)
+        gp1 = b[_TP + j]
+        gp2 = b[_QP + j]
+        new, tt, gp1, gp2 = _advance(st, t, gt, tn, s2h, sgh, 1.0 if g0 > 0.0 else -1.0, b[_T1 + j],
+                                     min(b[_TZG + j], b[_TZH + j]), gp1, gp2)
+        b[_TP + j] = gp1
+        b[_QP + j] = gp2
+        b[_T + j] = tt
+        b[_STATE + j] = new
+        b[_X2 + j] = math.sqrt(0.25 * b[_BG + j] * b[_BG + j]) * tt
+        b[_X3 + j] = sgh * tt
+        left += 1 if (new == _ITER or new == _PROBE1 or new == _PROBE2) else 0
+    return left
+
+
+@njit(**_jit)
+def _halley_scalar(m, b, ah, bh, steps):
+    """The lanes still going, to the end with scalar libm (few lanes: no ufunc pass)."""
+    for j in range(m):
+        for _ in range(steps):
+            st = b[_STATE + j]
+            if not (st == _ITER or st == _PROBE1 or st == _PROBE2):
+                break
+            t = b[_T + j]
+            s2h = b[_S2H + j]
+            sgh = b[_SGH + j]
+            bg = b[_BG + j]
+            g0 = b[_G0 + j]
+            fg_raw = math.tanh(math.sqrt(0.25 * bg * bg) * t)
+            fh_raw = math.tanh(sgh * t) if s2h > 0.0 else math.tan(sgh * t)
+            gt, tn, qmax = _gap_step(t, g0, b[_WG0 + j], b[_WH0 + j], bg, b[_CG + j], b[_QG + j], ah, bh,
+                                     b[_CH + j], b[_QH + j], b[_PH + j], s2h, sgh, fg_raw, fh_raw)
+            new, tt, gp1, gp2 = _advance(st, t, gt, tn, s2h, sgh, 1.0 if g0 > 0.0 else -1.0, b[_T1 + j],
+                                         min(b[_TZG + j], b[_TZH + j]), b[_TP + j], b[_QP + j])
+            b[_TP + j] = gp1
+            b[_QP + j] = gp2
+            b[_T + j] = tt
+            b[_STATE + j] = new
+        st = b[_STATE + j]
+        if st == _ITER or st == _PROBE1 or st == _PROBE2:
+            b[_STATE + j] = _NOROOT
+
+
+@njit(**_jit)
+def _end_arguments(m, b):
+    """t_end of every lane (the root when it lies in [0, t1], else t1) and the ufunc arguments there."""
+    for j in range(m):
+        st = b[_STATE + j]
+        t = b[_T + j]
+        t1 = b[_T1 + j]
+        te = t if (st == _DONE and t <= t1) else t1
+        bad = not (te < _INF)
+        b[_STATE + j] = _FALLBACK if bad else st
+        te = 1.0 if bad else te
+        b[_TEND + j] = te
+        bg = b[_BG + j]
+        xg = math.sqrt(0.25 * bg * bg) * te
+        xh = b[_SGH + j] * te
+        b[_X0 + j] = xg                         # tanh: the gear speed
+        b[_X1 + j] = xh                         # tanh / tan: the hub speed
+        b[_X2 + j] = -2.0 * xg                  # expm1: the gear angle
+        b[_X3 + j] = -2.0 * xh                  # expm1: the hub angle (tanh lanes)
+        b[_X4 + j] = 0.5 * xh                   # tan of the half angle: the hub angle (tan lanes)
+
+
+@njit(**_jit)
+def _log_arguments(m, b, ah):
+    """The argument of log1p in the hub's angle integral: z (tanh lanes) or E - 1 (tan lanes)."""
+    for j in range(m):
+        te = b[_TEND + j]
+        qh, ph, s2h, sg = b[_QH + j], b[_PH + j], b[_S2H + j], b[_SGH + j]
+        xh = sg * te
+        e2h = b[_Y4 + j]
+        h = te if xh < 1e-8 else -e2h / (2.0 * sg)
+        z = ah * qh * h / (sg + ph)
+        tau = b[_Y5 + j]                                # tan(x/2)
+        sh2 = tau * tau / (1.0 + tau * tau)          # sin^2(x/2)
+        sin_x = 2.0 * tau / (1.0 + tau * tau)
+        e1 = -2.0 * sh2 + ph * (te * (1.0 - xh * xh * _x_minus_sin_over_x3(xh, sin_x)))
+        b[_X0 + j] = z if s2h > 0.0 else e1
+
+
+@njit(**_jit)
+def _finish(m, b, ah, bh, j_h):
+    """Statuses, end state, energies and derived columns of every lane, into the rows at _OUT, _TP
+    and _QP (a lane left to the exact kernel is overwritten later). Returns the fallback count."""
+    nf = 0
+    for j in range(m):
+        te = b[_TEND + j]
+        t1 = b[_T1 + j]
+        t_root = b[_T + j]
+        state = b[_STATE + j]
+        g0, wg0, wh0 = b[_G0 + j], b[_WG0 + j], b[_WH0 + j]
+        bg, cg, qg = b[_BG + j], b[_CG + j], b[_QG + j]
+        ch, qh, ph, s2h, sgh = b[_CH + j], b[_QH + j], b[_PH + j], b[_S2H + j], b[_SGH + j]
+        sgg = math.sqrt(0.25 * bg * bg)
+        pg = 0.5 * bg
+        # speeds at t_end
+        fg = _phi(0.25 * bg * bg, sgg, te, b[_Y0 + j])
+        f_tanh = b[_Y1 + j]
+        f_tan = b[_Y2 + j]
+        fh = _phi(s2h, sgh, te, f_tanh if s2h > 0.0 else f_tan)
+        dwg = -qg * fg / (1.0 + pg * fg)
+        dwh = -qh * fh / (1.0 + ph * fh)
+        wg1 = wg0 + dwg
+        wh1 = wh0 + dwh
+        sgn = 1.0 if g0 > 0.0 else -1.0
+        q_g1 = (0.0 * wg1 + bg) * wg1 + cg
+        q_h1 = (ah * wh1 + bh) * wh1 + ch
+        # Both speeds moving the same way (qg qh > 0): (a) the gap rate g' = q_h - q_g on [0, t_end]
+        # lies between the end values of the two monotone rates; enclosed away from zero, g is
+        # monotone there. (b) ln(q_h / q_g) has the derivative kappa = b_g - (2 a_h w_h + b_h)
+        # (q_g' = -b_g q_g, q_h' = -(2 a_h w_h + b_h) q_h), monotone in t with w_h: if kappa keeps
+        # its sign on [0, t_end], g' changes sign at most once there (g is unimodal).
+        same = qg * qh > 0.0
+        d_low = min(qh, q_h1) - max(qg, q_g1)
+        d_high = max(qh, q_h1) - min(qg, q_g1)
+        enclosed = (not same) or d_low > 0.0 or d_high < 0.0
+        kap0 = bg - (2.0 * ah * wh0 + bh)
+        kap1 = bg - (2.0 * ah * wh1 + bh)
+        unimodal = (kap0 > 0.0 and kap1 > 0.0) or (kap0 < 0.0 and kap1 < 0.0)
+        shape_ok = enclosed or (unimodal and wh1 > 0.0)
+        synced = state == _DONE and t_root <= t1
+        # synced: for a unimodal g, a root where g moves toward zero from its initial side is the first
+        sync_ok = enclosed or sgn * (q_h1 - q_g1) < 0.0
+        # not synced: no root in [0, t1] (g keeps its sign at t1, and g is monotone there, or unimodal
+        # and moving away from zero first, or unimodal and moving toward zero at both ends)
+        s0 = sgn * (qh - qg)
+        s1 = sgn * (q_h1 - q_g1)
+        none_ok = (g0 + dwg - dwh) * sgn > 0.0 and (enclosed or s0 > 0.0 or (s0 < 0.0 and s1 < 0.0))
+        tzg, tzh = b[_TZG + j], b[_TZH + j]
+        tdom = min(tzg, tzh)
+        stall = t1 >= tdom
+        # a root after the horizon, before either speed stops: the iteration found one, or the gap
+        # changes sign between t1 and t_dom, or (no stop) between t1 and the limit speeds
+        lim_g = -cg / (sgg + 0.5 * bg)
+        lim_h = -ch / (sgh + 0.5 * bh)
+        g_inf = lim_g - lim_h
+        probed = state == _PROBED and t1 < tdom
+        later = ((state == _DONE and t1 < t_root and t_root < tdom)
+                 or (probed and tdom < _INF and b[_QP + j] * sgn < 0.0)
+                 or (probed and tdom == _INF and s2h > 0.0 and g_inf * sgn < 0.0))
+        decided = state != _FALLBACK and shape_ok and ((synced and sync_ok) or
+                                                        ((not synced) and none_ok and (stall or later)))
+        st = SYNCED if synced else (NEVER if stall else NOT_WITHIN_HORIZON)
+        rs = 0 if synced else ((2 if tzg <= tzh else 3) if stall else 1)
+        tsync = te if synced else math.nan
+        # angle integrals (closed_form._delta_angle)
+        xg = sgg * te
+        e2g = b[_Y3 + j]
+        hg = te if xg < 1e-8 else -e2g / (2.0 * sgg)
+        psig = -qg / (sgg + pg) * (2.0 * sgg * te * te * _psi2(2.0 * xg, b[_Y3 + j]) + hg * 0.0 * 0.5)
+        xh = sgh * te
+        e2h = b[_Y4 + j]
+        hh = te if xh < 1e-8 else -e2h / (2.0 * sgh)
+        sph = sgh + ph
+        z = ah * qh * hh / sph
+        psi_tanh = -qh / sph * (2.0 * sgh * te * te * _psi2(2.0 * xh, b[_Y4 + j]) + hh * z * _m_log(z, b[_L1P + j]))
+        tau = b[_Y5 + j]
+        sh2 = tau * tau / (1.0 + tau * tau)
+        sin_x = 2.0 * tau / (1.0 + tau * tau)
+        xs = _x_minus_sin_over_x3(xh, sin_x)
+        e1 = -2.0 * sh2 + ph * (te * (1.0 - xh * xh * xs))
+        psi_tan = (-e1 * e1 * _m_log(e1, b[_L1P + j]) - 2.0 * sh2 + ph * (-xh * xh * xh * xs / sgh)) / ah
+        psih = psi_tanh if s2h > 0.0 else psi_tan
+        psig = 0.0 if te == 0.0 else psig
+        psih = 0.0 if te == 0.0 else psih
+        # closed_form._solve_row
+        ts, tf, jg = b[_TS + j], b[_TF + j], b[_JG + j]
+        theta_g = wg0 * te + psig
+        theta_h = wh0 * te + psih
+        dtheta = g0 * te + psig - psih
+        e_cone = max(ts * dtheta, 0.0)
+        e_fork = tf * theta_h
+        dekg = 0.5 * jg * dwg * (wg1 + wg0)
+        dekh = 0.5 * j_h * dwh * (wh1 + wh0)
+        e_de = -dekg - ts * theta_g + 0.0
+        e_dc = (ts - tf) * theta_h - dekh + 0.0
+        # closed_form._finish_arrays
+        ed = (-dekg - e_de) - (dekh + e_dc)
+        a_mm2 = b[_AREA + j] * 1e6
+        den = (tsync if tsync > 0 else math.nan) * a_mm2
+        r = b[_RTO + j]
+        b[_TP + j] = st
+        b[_QP + j] = rs
+        b[_OUT + j] = tsync + 0.0
+        b[_OUT + _M + j] = te + 0.0
+        b[_OUT + 2 * _M + j] = wg1 + 0.0
+        b[_OUT + 3 * _M + j] = wh1 + 0.0
+        b[_OUT + 4 * _M + j] = e_cone + 0.0
+        b[_OUT + 5 * _M + j] = e_fork + 0.0
+        b[_OUT + 6 * _M + j] = e_de + 0.0
+        b[_OUT + 7 * _M + j] = e_dc + 0.0
+        b[_OUT + 8 * _M + j] = ed + 0.0
+        b[_OUT + 9 * _M + j] = ed / den + 0.0
+        b[_OUT + 10 * _M + j] = e_cone / den + 0.0
+        b[_OUT + 11 * _M + j] = a_mm2 + 0.0
+        b[_OUT + 12 * _M + j] = wg1 * r / _RPM + 0.0
+        b[_OUT + 13 * _M + j] = min(wg0, wg1) * r / _RPM + 0.0
+        b[_STATE + j] = state if decided else _FALLBACK
+        nf += 0 if decided else 1
+    return nf
+
+
+@njit(**_jit)
+def _fallback_rows(m, b, offset, rows):
+    n = 0
+    for j in range(m):
+        if b[_STATE + j] == _FALLBACK:
+            rows[n] = offset + j
+            n += 1
+    return n
+
+
+# ------------------------------------------------------------------ one chunk, and the batch
+
+class _Work:
+    """One thread's work buffer (see _M) and fallback list."""
+
+    def __init__(self):
+        self.b = np.empty(_ROWS * _M)
+        self.rows = np.empty(CHUNK, dtype=np.int64)
+
+    def row(self, r, m):
+        """Row ``r`` (an offset such as _X0) of the buffer, its first m lanes: a contiguous view."""
+        return self.b[r:r + m]
+
+
+_local = threading.local()
+
+
+def _work():
+    wk = getattr(_local, "work", None)
+    if wk is None:
+        wk = _Work()
+        _local.work = wk
+    return wk
+
+
+def _solve_chunk(columns, lo, hi, ratios, rng, k, out, status, reason):
+    m = hi - lo
+    wk = _work()
+    b = wk.b
+    for c, v in enumerate(columns):
+        # integer columns become float64 here, in cache; a number fills the row
+        b[_COLS + c * _M:_COLS + c * _M + m] = v if isinstance(v, float) else v[lo:hi]
+    r = wk.row
+    ah, bh, j_h = k[5] / k[4], k[6] / k[4], float(k[4])
+    with np.errstate(all="ignore"):
+        _prepare(m, b, ratios, rng, k)
+        np.arctanh(r(_X0, m), out=r(_Y0, m))
+        np.arctanh(r(_X1, m), out=r(_Y1, m))
+        np.arctan(r(_X1, m), out=r(_Y2, m))
+        _zero_times(m, b, k[13])
+        for _ in range(VECTOR_STEPS):
+            np.tanh(r(_X2, m), out=r(_Y3, m))
+            np.tanh(r(_X3, m), out=r(_Y4, m))
+            np.tan(r(_X3, m), out=r(_Y5, m))
+            if _halley(m, b, ah, bh) == 0:
+                break
+        else:
+            _halley_scalar(m, b, ah, bh, MAX_STEPS - VECTOR_STEPS)
+        _end_arguments(m, b)
+        np.tanh(r(_X0, m), out=r(_Y0, m))
+        np.tanh(r(_X1, m), out=r(_Y1, m))
+        np.tan(r(_X1, m), out=r(_Y2, m))
+        np.expm1(r(_X2, m), out=r(_Y3, m))
+        np.expm1(r(_X3, m), out=r(_Y4, m))
+        np.tan(r(_X4, m), out=r(_Y5, m))
+        _log_arguments(m, b, ah)
+        np.log1p(r(_X0, m), out=r(_L1P, m))
+        nf = _finish(m, b, ah, bh, j_h)
+    out[:, lo:hi] = b[_OUT:_OUT + len(OUTPUTS) * _M].reshape(len(OUTPUTS), _M)[:, :m]
+    status[lo:hi] = r(_TP, m)
+    reason[lo:hi] = r(_QP, m)
+    if nf == 0:
+        return None
+    n = _fallback_rows(m, b, lo, wk.rows)
+    return wk.rows[:n].copy()
+
+
+_pool = None
+_pool_lock = threading.Lock()
+
+
+def _threads() -> int:
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:          # pragma: no cover - not Linux
+        return max(1, os.cpu_count() or 1)
+
+
+def _executor():
+    global _pool
+    with _pool_lock:
+        if _pool is None:
+            _pool = ThreadPoolExecutor(max_workers=_threads(), thread_name_prefix="synchrosim-batch")
+        return _pool
+
+
+def input_ranges(inputs, n_gears) -> np.ndarray:
+    """The ranges of the scenario ``inputs`` as the (5, 9) array the screen reads: lo, hi (inf: none),
+    lo_open, hi_open, integer."""
+    r = np.empty((5, len(inputs)))
+    for c, i in enumerate(inputs):
+        hi = i.upper(n_gears)
+        r[:, c] = (float(i.lo), math.inf if hi is None else float(hi), float(i.lo_open), float(i.hi_open),
+                   float(i.integer))
+    return r
+
+
+def solve_chunked(columns, n, params, horizon_s, ranges):
+    """Solve constant-force rows chunk by chunk; return (status, reason, out, fallback rows).
+
+    ``columns`` are the nine inputs of :data:`synchrosim.scenario.INPUTS`
+    (display units; arrays of any real dtype and length n, or numbers
+    shared by every row), ``ranges`` their ranges (:func:`input_ranges`). ``out`` is a
+    (len(OUTPUTS), n) float array (rows padded apart). The rows in the
+    returned index array are not decided here: the caller solves them with the
+    exact kernel and overwrites them.
+    """
+    columns = [c if np.ndim(c) else float(c) for c in columns]       # a number: shared by every row
+    k = Constants.of(params, horizon_s)
+    ratios = np.ascontiguousarray(params.gearbox.ratios, dtype=np.float64)
+    out = np.empty((len(OUTPUTS), n + _PAD))[:, :n]
+    status = np.empty(n, dtype=np.int8)
+    reason = np.empty(n, dtype=np.int8)
+    bounds = [(lo, min(n, lo + CHUNK)) for lo in range(0, n, CHUNK)]
+    if len(bounds) <= 1:
+        parts = [_solve_chunk(columns, lo, hi, ratios, ranges, k, out, status, reason) for lo, hi in bounds]
+    else:
+        parts = list(_executor().map(
+            lambda b: _solve_chunk(columns, b[0], b[1], ratios, ranges, k, out, status, reason), bounds))
+    parts = [q for q in parts if q is not None]
+    fallback = np.concatenate(parts) if parts else np.empty(0, dtype=np.int64)
+    return status, reason, out, fallback
