@@ -609,22 +609,30 @@ def _vector_applies(params) -> bool:
     return params.vehicle.engine_drag_reflection in ("thesis", "consistent") and params.gearbox.n_gears >= 2
 
 
-def _solve_vector(columns, cols, n, *, horizon_s, params):
+def _solve_vector(columns, cols, n, *, horizon_s, params, copies=()):
     """Constant-force rows through :mod:`synchrosim.solvers.vector`; the rows it leaves (the screen
     flagged them, a force rise, an outcome its certificates do not decide) through the exact path."""
+    import time
+
     from .solvers import interpreted
 
-    if interpreted.use_interpreted(n):
+    # before numba is loaded, a batch small enough for what is left of the interpreter's budget runs
+    # the same passes interpreted (identical results: the same IEEE operations and numpy ufuncs)
+    interpret = interpreted.batch_budget(n)
+    if interpret:
         solver = interpreted.vector()
     else:
         from .solvers import vector as solver
+    t0 = time.perf_counter()
     ranges = solver.input_ranges(scenario.INPUTS, params.gearbox.n_gears)
-    status, reason, out, fallback = solver.solve_chunked(columns, n, params, horizon_s, ranges)
+    status, reason, out, fallback = solver.solve_chunked(columns, n, params, horizon_s, ranges, copies)
+    if interpret:
+        interpreted.charge(time.perf_counter() - t0)
     res = {"status": status, "reason": reason}
     res.update({_VECTOR_KEYS[k]: out[i] for i, k in enumerate(solver.OUTPUTS)})
     messages = scenario.empty_messages(n)
     if fallback.size:
-        sub = {k: (np.asarray(v, dtype=np.float64)[fallback] if isinstance(v, np.ndarray)
+        sub = {k: (np.asarray(v[fallback], dtype=np.float64) if isinstance(v, np.ndarray)
                    else np.full(fallback.size, float(v))) for k, v in cols.items()}
         exact = solve_arrays(sub, horizon_s=horizon_s, params=params, _vector=False)
         for k, v in exact.items():
@@ -637,7 +645,7 @@ def _solve_vector(columns, cols, n, *, horizon_s, params):
 
 
 def solve_arrays(cols: dict, *, horizon_s: float, params: ParameterSet, messages=None, force_table=None,
-                 _vector=True) -> dict:
+                 copies=(), _vector=True) -> dict:
     """Solve numeric scenario columns; return result arrays keyed like :data:`OUTPUT_COLUMNS`.
 
     ``cols`` maps names of :data:`INPUT_COLUMNS` to float arrays of one length,
@@ -655,6 +663,10 @@ def solve_arrays(cols: dict, *, horizon_s: float, params: ParameterSet, messages
     :data:`MAX_FORK_FORCE_N`, is invalid. Rows with ``force_rise_ms`` > 0 run
     the batched event solver, the others the closed form.
 
+    ``copies`` are pairs (source, destination) of arrays of the batch's length:
+    each source is copied into its destination during the solve (on the
+    solver's threads, while the rows are in cache).
+
     A batch of more than :data:`CHUNK_ROWS` rows is solved in chunks of that
     many rows into preallocated result arrays, so that its temporaries stay
     the size of a chunk; every row is solved on its own, so the results are
@@ -665,7 +677,9 @@ def solve_arrays(cols: dict, *, horizon_s: float, params: ParameterSet, messages
         missing = {k: float(v) for k, v in scenario.defaults(params).items() if k not in cols}
         columns = _vector_columns({**cols, **missing}, n) if _vector_applies(params) else None
         if columns is not None:
-            return _solve_vector(columns, {**cols, **missing}, n, horizon_s=horizon_s, params=params)
+            return _solve_vector(columns, {**cols, **missing}, n, horizon_s=horizon_s, params=params, copies=copies)
+    for src, dst in copies:
+        dst[...] = src
     cols = {k: (np.asarray(v, dtype=np.float64) if isinstance(v, np.ndarray) else np.full(n, float(v)))
             for k, v in cols.items()}
     if n > CHUNK_ROWS and all(isinstance(v, np.ndarray) and v.shape == (n,) for v in cols.values()):
@@ -898,18 +912,21 @@ def solve_batch(cases, *, horizon_s=10.0, params=None, force_table=None, force_t
             cols[name] = float(d[name])
     if not plain or table is not None:
         cols = {k: (np.full(n, v) if isinstance(v, float) else v) for k, v in cols.items()}
-    results = solve_arrays(cols, horizon_s=horizon_s, params=params, messages=messages, force_table=table)
+    frame_keys = dict(zip(data, cases.columns)) if isinstance(cases, pd.DataFrame) else {}
+    # the copies of the input columns in the result, made during the solve
+    copied = {k: np.empty_like(v) for k, v in data.items() if k not in frame_keys and v.ndim == 1}
+    results = solve_arrays(cols, horizon_s=horizon_s, params=params, messages=messages, force_table=table,
+                           copies=[(data[k], v) for k, v in copied.items()])
     messages = results["error"]
     del cols                        # the float inputs are done with: free them before the frame is built
     out = {}
-    frame_keys = dict(zip(data, cases.columns)) if isinstance(cases, pd.DataFrame) else {}
     for k, v in data.items():
         if k in frame_keys:
             # a copy that keeps the column's dtype (nullable integers, categories, text) and owns its memory
             out[k] = cases[frame_keys[k]].reset_index(drop=True).copy(deep=True)
         else:
-            out[k] = np.full(n, v) if v.ndim == 0 else np.array(v, copy=True)
-    from .solvers.closed_form import REASON_TEXT, STATUS_NAMES
+            out[k] = copied[k] if k in copied else np.full(n, v)
+    from .status import REASON_TEXT, STATUS_NAMES
 
     out["status"] = pd.Categorical.from_codes(results.pop("status"), categories=list(STATUS_NAMES))
     out["reason"] = pd.Categorical.from_codes(results.pop("reason"), categories=list(REASON_TEXT))

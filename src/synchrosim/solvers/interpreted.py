@@ -24,8 +24,8 @@ import types
 
 import numpy as np
 
-__all__ = ["MAX_ROWS", "MAX_CALLS", "use_interpreted", "load", "closed_form", "vector", "solve_constant_force",
-           "speed_traces"]
+__all__ = ["MAX_ROWS", "MAX_CALLS", "BUDGET_S", "use_interpreted", "batch_budget", "charge", "load", "closed_form",
+           "vector", "solve_constant_force", "speed_traces"]
 
 #: Batches of at most this many rows are solved here; larger ones by the compiled kernels.
 MAX_ROWS = 16
@@ -33,7 +33,15 @@ MAX_ROWS = 16
 #: that keeps solving single shifts pays numba's load (about 0.4 s) once, then ~0.1 ms a shift.
 MAX_CALLS = 40
 
+#: Seconds of interpreted batch solving (:mod:`synchrosim.solvers.vector`'s lanes) a process may spend
+#: before it loads numba: about what loading numba and the cached kernels costs (measured 0.25-0.4 s).
+#: Renting before buying: a process never pays more than about twice the better of the two choices.
+BUDGET_S = 0.3
+#: Estimated cost of an interpreted batch: a fixed part and a part per row [s] (measured 4 ms + 53 us).
+BATCH_COST_S = (5e-3, 60e-6)
+
 _calls = 0
+_spent = 0.0
 
 
 def use_interpreted(rows: int = 1) -> bool:
@@ -46,6 +54,20 @@ def use_interpreted(rows: int = 1) -> bool:
         return False
     _calls += 1
     return True
+
+
+def batch_budget(rows: int) -> bool:
+    """True if a batch of ``rows`` rows is best solved by the interpreted lanes: numba is not loaded
+    yet and the batch's estimated cost fits in what is left of :data:`BUDGET_S`."""
+    import sys
+
+    return "numba" not in sys.modules and _spent + BATCH_COST_S[0] + rows * BATCH_COST_S[1] <= BUDGET_S
+
+
+def charge(seconds: float) -> None:
+    """Count ``seconds`` of interpreted batch solving against :data:`BUDGET_S`."""
+    global _spent
+    _spent += seconds
 
 
 def _njit(*args, **options):

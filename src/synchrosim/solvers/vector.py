@@ -57,6 +57,7 @@ _RPM = math.pi / 30.0
 
 #: Padding of each work row [float64 elements]: rows a power of two of bytes apart would share the
 #: same L1 cache sets (a pass touches some 30 rows at once) and thrash it (measured: 10x slower).
+#: A multiple of 8, so that rows stay 64-byte aligned.
 _PAD = 40
 
 #: Lanes per chunk, and the distance between two rows of the work buffer [float64 elements]. Every
@@ -65,13 +66,16 @@ _PAD = 40
 CHUNK = 16384
 _M = CHUNK + _PAD
 # rows of the work buffer: lane fields, the chunk's nine inputs, ufunc arguments and results
+_FIELDS = ("T", "G0", "WG0", "WH0", "BG", "CG", "QG", "CH", "QH", "PH", "S2H", "SGH", "TS", "TF", "JG", "RTO", "AREA",
+           "TZG", "TZH", "T1", "TEND", "STATE", "TP", "QP", "ISGG", "ISGH")
 (_T, _G0, _WG0, _WH0, _BG, _CG, _QG, _CH, _QH, _PH, _S2H, _SGH, _TS, _TF, _JG, _RTO, _AREA, _TZG, _TZH, _T1,
- _TEND, _STATE, _TP, _QP) = [r * _M for r in range(24)]
-_COLS = 24 * _M
-(_X0, _X1, _X2, _X3, _X4) = [(33 + r) * _M for r in range(5)]
-(_Y0, _Y1, _Y2, _Y3, _Y4, _Y5, _Y6) = [(38 + r) * _M for r in range(7)]
+ _TEND, _STATE, _TP, _QP, _ISGG, _ISGH) = [r * _M for r in range(len(_FIELDS))]
+_COLS = len(_FIELDS) * _M
+(_X0, _X1, _X2, _X3, _X4) = [(len(_FIELDS) + 9 + r) * _M for r in range(5)]
+(_Y0, _Y1, _Y2, _Y3, _Y4, _Y5, _Y6) = [(len(_FIELDS) + 14 + r) * _M for r in range(7)]
 _L1P = _Y6
-_ROWS = 45
+_ROWS = len(_FIELDS) + 21
+_INV_RPM = 30.0 / math.pi          # rpm per rad/s
 # _finish writes its 14 output columns over the input and argument rows (dead by then), the status
 # and reason over _TP and _QP; the caller copies them out (stores at run-time offsets into the
 # result columns would again keep the compiler from vectorizing)
@@ -131,11 +135,11 @@ _inl = dict(cache=True, nogil=True, error_model="numpy", inline="always")
 
 
 @njit(**_inl)
-def _phi(s2, sg, t, f):
-    """closed_form._phi with f = tanh(sg t) (s2 > 0) or tan(sg t) (s2 < 0) computed outside."""
+def _phi(s2, inv_sg, t, f):
+    """closed_form._phi with f = tanh(sg t) (s2 > 0) or tan(sg t) (s2 < 0) computed outside, and 1/sg."""
     y = s2 * t * t
     series = t * (1.0 + y * (-1.0 / 3.0 + y * (2.0 / 15.0 + y * (-17.0 / 315.0 + y * (62.0 / 2835.0)))))
-    return series if abs(y) < 4e-4 else f / sg
+    return series if abs(y) < 4e-4 else f * inv_sg
 
 
 @njit(**_inl)
@@ -167,6 +171,14 @@ def _zero_phi(omega0, beta, gamma, q0):
     return omega0 / d if (q0 > 0.0 and d > 0.0) else _INF
 
 
+@njit(**_inl)
+def _outside(x, lo, hi, lo_open, hi_open, integer):
+    """The predicate of screen._outside and scenario.validate, without branches."""
+    below = (x <= lo) if lo_open != 0.0 else (x < lo)
+    above = (x >= hi) if hi_open != 0.0 else (x > hi)
+    return (not (abs(x) < _INF)) | below | above | (integer != 0.0 and x != math.floor(x))
+
+
 @njit(**_jit)
 def _prepare(m, b, ratios, rng, k):
     """Validity screen, coefficients, Taylor guess and the zero-time ufunc arguments of every lane.
@@ -180,30 +192,28 @@ def _prepare(m, b, ratios, rng, k):
     s, gl, fpf, area_mode, area_value = k[8], k[9], k[10], k[11], k[12]
     ah = k2 / j_h
     bh = k1 / j_h
-    # the screen of solvers/screen.py, column by column
-    for j in range(m):
-        b[_STATE + j] = 0.0
-    for c in range(9):
-        lo, hi, lo_open, hi_open, integer = rng[0, c], rng[1, c], rng[2, c], rng[3, c], rng[4, c]
-        col = _COLS + c * _M
-        for j in range(m):
-            xv = b[col + j]
-            out = not (abs(xv) < _INF)
-            out = out or ((xv <= lo) if lo_open != 0.0 else (xv < lo))
-            out = out or ((xv >= hi) if hi_open != 0.0 else (xv > hi))
-            out = out or (integer != 0.0 and xv != math.floor(xv))
-            prev = b[_STATE + j]                 # loads outside the selects: the compiler
-            b[_STATE + j] = _FALLBACK if out else prev    # vectorizes no conditional load
     # the gears' ratios: a gather, in its own pass so that the next one is straight-line lanes
     for j in range(m):
-        sf, stg = b[_COLS + 0 * _M + j], b[_COLS + 1 * _M + j]
+        sf, stg = b[_COLS + j], b[_COLS + _M + j]
         ok = sf >= 1.0 and sf <= n_gears and stg >= 1.0 and stg <= n_gears
         b[_TP + j] = ratios[int(sf) - 1 if ok else 0]
         b[_QP + j] = ratios[int(stg) - 1 if ok else 1]
     for j in range(m):
-        sf, stg, rpm, delta, force = b[_COLS + 0 * _M + j], b[_COLS + 1 * _M + j], b[_COLS + 2 * _M + j], b[_COLS + 3 * _M + j], b[_COLS + 4 * _M + j]
+        sf, stg, rpm, delta, force = (b[_COLS + j], b[_COLS + _M + j], b[_COLS + 2 * _M + j], b[_COLS + 3 * _M + j],
+                                      b[_COLS + 4 * _M + j])
         rise, mu, diam, nc = b[_COLS + 5 * _M + j], b[_COLS + 6 * _M + j], b[_COLS + 7 * _M + j], b[_COLS + 8 * _M + j]
-        ok = b[_STATE + j] == 0.0 and sf != stg and rise == 0.0
+        # the screen of solvers/screen.py (each input's range, whole numbers), then two different gears
+        # and a step force (a rise goes to the batched event solver)
+        out = (_outside(sf, rng[0, 0], rng[1, 0], rng[2, 0], rng[3, 0], rng[4, 0])
+               | _outside(stg, rng[0, 1], rng[1, 1], rng[2, 1], rng[3, 1], rng[4, 1])
+               | _outside(rpm, rng[0, 2], rng[1, 2], rng[2, 2], rng[3, 2], rng[4, 2])
+               | _outside(delta, rng[0, 3], rng[1, 3], rng[2, 3], rng[3, 3], rng[4, 3])
+               | _outside(force, rng[0, 4], rng[1, 4], rng[2, 4], rng[3, 4], rng[4, 4])
+               | _outside(rise, rng[0, 5], rng[1, 5], rng[2, 5], rng[3, 5], rng[4, 5])
+               | _outside(mu, rng[0, 6], rng[1, 6], rng[2, 6], rng[3, 6], rng[4, 6])
+               | _outside(diam, rng[0, 7], rng[1, 7], rng[2, 7], rng[3, 7], rng[4, 7])
+               | _outside(nc, rng[0, 8], rng[1, 8], rng[2, 8], rng[3, 8], rng[4, 8]))
+        ok = (not out) and sf != stg and rise == 0.0
         ok = ok and sf >= 1.0 and sf <= n_gears and stg >= 1.0 and stg <= n_gears
         rf = b[_TP + j]
         rt = b[_QP + j]
@@ -261,6 +271,8 @@ def _prepare(m, b, ratios, rng, k):
         b[_PH + j] = ph
         b[_S2H + j] = s2h
         b[_SGH + j] = sgh
+        b[_ISGG + j] = 1.0 / sgg
+        b[_ISGH + j] = 1.0 / sgh
         b[_TS + j] = ts
         b[_TF + j] = tf
         b[_JG + j] = j_g
@@ -279,10 +291,10 @@ def _prepare(m, b, ratios, rng, k):
 
 
 @njit(**_inl)
-def _zero_time(phi_star, sg, s2, f):
+def _zero_time(phi_star, sg, inv_sg, s2, f):
     """closed_form._zero_time from phi* and f = atanh(y) (s2 > 0) or atan(y) (s2 < 0), y = sg phi*."""
     y = sg * phi_star
-    tz = phi_star if y < 1e-8 else f / sg
+    tz = phi_star if y < 1e-8 else f * inv_sg
     tz = _INF if (s2 > 0.0 and y >= 1.0) else tz
     return _INF if phi_star == _INF else tz
 
@@ -294,10 +306,10 @@ def _zero_times(m, b, horizon):
         bg = b[_BG + j]
         s2h = b[_S2H + j]
         sgg = math.sqrt(0.25 * bg * bg)
-        tzg = _zero_time(b[_TZG + j], sgg, 1.0, b[_Y0 + j])
+        tzg = _zero_time(b[_TZG + j], sgg, b[_ISGG + j], 1.0, b[_Y0 + j])
         f_atanh = b[_Y1 + j]
         f_atan = b[_Y2 + j]
-        tzh = _zero_time(b[_TZH + j], b[_SGH + j], s2h, f_atanh if s2h > 0.0 else f_atan)
+        tzh = _zero_time(b[_TZH + j], b[_SGH + j], b[_ISGH + j], s2h, f_atanh if s2h > 0.0 else f_atan)
         b[_TZG + j] = tzg
         b[_TZH + j] = tzh
         t1 = min(horizon, min(tzg, tzh))
@@ -315,12 +327,11 @@ def _zero_times(m, b, horizon):
 
 
 @njit(**_inl)
-def _gap_step(t, g0, wg0, wh0, bg, cg, qg, ah, bh, ch, qh, ph, s2h, sgh, fg_raw, fh_raw):
+def _gap_step(t, g0, wg0, wh0, bg, cg, qg, ah, bh, ch, qh, ph, s2h, isgg, isgh, fg_raw, fh_raw):
     """The gap, its rate and the Halley step at t (closed_form._gap_derivatives and _refine)."""
-    sgg = math.sqrt(0.25 * bg * bg)
     pg = 0.5 * bg
-    fg = _phi(0.25 * bg * bg, sgg, t, fg_raw)
-    fh = _phi(s2h, sgh, t, fh_raw)
+    fg = _phi(0.25 * bg * bg, isgg, t, fg_raw)
+    fh = _phi(s2h, isgh, t, fh_raw)
     dg = -qg * fg / (1.0 + pg * fg)
     dh = -qh * fh / (1.0 + ph * fh)
     wg = wg0 + dg
@@ -381,7 +392,7 @@ def _halley(m, b, ah, bh):
         f_tan = b[_Y5 + j]
         g0 = b[_G0 + j]
         gt, tn, qmax = _gap_step(t, g0, b[_WG0 + j], b[_WH0 + j], b[_BG + j], b[_CG + j], b[_QG + j], ah, bh,
-                                 b[_CH + j], b[_QH + j], b[_PH + j], s2h, sgh, b[_Y3 + j],
+                                 b[_CH + j], b[_QH + j], b[_PH + j], s2h, b[_ISGG + j], b[_ISGH + j], b[_Y3 + j],
                                  f_tanh if s2h > 0.0 else f_tan)
         gp1 = b[_TP + j]
         gp2 = b[_QP + j]
@@ -413,7 +424,8 @@ def _halley_scalar(m, b, ah, bh, steps):
             fg_raw = math.tanh(math.sqrt(0.25 * bg * bg) * t)
             fh_raw = math.tanh(sgh * t) if s2h > 0.0 else math.tan(sgh * t)
             gt, tn, qmax = _gap_step(t, g0, b[_WG0 + j], b[_WH0 + j], bg, b[_CG + j], b[_QG + j], ah, bh,
-                                     b[_CH + j], b[_QH + j], b[_PH + j], s2h, sgh, fg_raw, fh_raw)
+                                     b[_CH + j], b[_QH + j], b[_PH + j], s2h, b[_ISGG + j], b[_ISGH + j], fg_raw,
+                                     fh_raw)
             new, tt, gp1, gp2 = _advance(st, t, gt, tn, s2h, sgh, 1.0 if g0 > 0.0 else -1.0, b[_T1 + j],
                                          min(b[_TZG + j], b[_TZH + j]), b[_TP + j], b[_QP + j])
             b[_TP + j] = gp1
@@ -440,10 +452,9 @@ def _end_arguments(m, b):
         bg = b[_BG + j]
         xg = math.sqrt(0.25 * bg * bg) * te
         xh = b[_SGH + j] * te
-        b[_X0 + j] = xg                         # tanh: the gear speed
-        b[_X1 + j] = xh                         # tanh / tan: the hub speed
-        b[_X2 + j] = -2.0 * xg                  # expm1: the gear angle
-        b[_X3 + j] = -2.0 * xh                  # expm1: the hub angle (tanh lanes)
+        b[_X1 + j] = xh                         # tan: the hub speed (tan lanes)
+        b[_X2 + j] = -2.0 * xg                  # expm1: the gear speed and angle
+        b[_X3 + j] = -2.0 * xh                  # expm1: the hub speed and angle (tanh lanes)
         b[_X4 + j] = 0.5 * xh                   # tan of the half angle: the hub angle (tan lanes)
 
 
@@ -455,17 +466,18 @@ def _log_arguments(m, b, ah):
         qh, ph, s2h, sg = b[_QH + j], b[_PH + j], b[_S2H + j], b[_SGH + j]
         xh = sg * te
         e2h = b[_Y4 + j]
-        h = te if xh < 1e-8 else -e2h / (2.0 * sg)
-        z = ah * qh * h / (sg + ph)
+        h = te if xh < 1e-8 else -0.5 * e2h * b[_ISGH + j]
+        z = ah * qh * h * (1.0 / (sg + ph))
         tau = b[_Y5 + j]                                # tan(x/2)
-        sh2 = tau * tau / (1.0 + tau * tau)          # sin^2(x/2)
-        sin_x = 2.0 * tau / (1.0 + tau * tau)
+        i1t = 1.0 / (1.0 + tau * tau)
+        sh2 = tau * tau * i1t                        # sin^2(x/2)
+        sin_x = 2.0 * tau * i1t
         e1 = -2.0 * sh2 + ph * (te * (1.0 - xh * xh * _x_minus_sin_over_x3(xh, sin_x)))
         b[_X0 + j] = z if s2h > 0.0 else e1
 
 
 @njit(**_jit)
-def _finish(m, b, ah, bh, j_h):
+def _finish(m, b, ah, bh, j_h, inv_ah):
     """Statuses, end state, energies and derived columns of every lane, into the rows at _OUT, _TP
     and _QP (a lane left to the exact kernel is overwritten later). Returns the fallback count."""
     nf = 0
@@ -480,10 +492,15 @@ def _finish(m, b, ah, bh, j_h):
         sgg = math.sqrt(0.25 * bg * bg)
         pg = 0.5 * bg
         # speeds at t_end
-        fg = _phi(0.25 * bg * bg, sgg, te, b[_Y0 + j])
-        f_tanh = b[_Y1 + j]
+        isgg = b[_ISGG + j]
+        isgh = b[_ISGH + j]
+        # tanh x = -expm1(-2x) / (2 + expm1(-2x)): the expm1 the angle integrals need anyway
+        eg = b[_Y3 + j]
+        eh = b[_Y4 + j]
+        fg = _phi(0.25 * bg * bg, isgg, te, -eg / (2.0 + eg))
+        f_tanh = -eh / (2.0 + eh)
         f_tan = b[_Y2 + j]
-        fh = _phi(s2h, sgh, te, f_tanh if s2h > 0.0 else f_tan)
+        fh = _phi(s2h, isgh, te, f_tanh if s2h > 0.0 else f_tan)
         dwg = -qg * fg / (1.0 + pg * fg)
         dwh = -qh * fh / (1.0 + ph * fh)
         wg1 = wg0 + dwg
@@ -532,20 +549,22 @@ def _finish(m, b, ah, bh, j_h):
         # angle integrals (closed_form._delta_angle)
         xg = sgg * te
         e2g = b[_Y3 + j]
-        hg = te if xg < 1e-8 else -e2g / (2.0 * sgg)
+        hg = te if xg < 1e-8 else -0.5 * e2g * isgg
         psig = -qg / (sgg + pg) * (2.0 * sgg * te * te * _psi2(2.0 * xg, b[_Y3 + j]) + hg * 0.0 * 0.5)
         xh = sgh * te
         e2h = b[_Y4 + j]
-        hh = te if xh < 1e-8 else -e2h / (2.0 * sgh)
+        hh = te if xh < 1e-8 else -0.5 * e2h * isgh
         sph = sgh + ph
-        z = ah * qh * hh / sph
-        psi_tanh = -qh / sph * (2.0 * sgh * te * te * _psi2(2.0 * xh, b[_Y4 + j]) + hh * z * _m_log(z, b[_L1P + j]))
+        isph = 1.0 / sph
+        z = ah * qh * hh * isph
+        psi_tanh = -qh * isph * (2.0 * sgh * te * te * _psi2(2.0 * xh, b[_Y4 + j]) + hh * z * _m_log(z, b[_L1P + j]))
         tau = b[_Y5 + j]
-        sh2 = tau * tau / (1.0 + tau * tau)
-        sin_x = 2.0 * tau / (1.0 + tau * tau)
+        i1t = 1.0 / (1.0 + tau * tau)
+        sh2 = tau * tau * i1t                  # sin^2(x/2)
+        sin_x = 2.0 * tau * i1t
         xs = _x_minus_sin_over_x3(xh, sin_x)
         e1 = -2.0 * sh2 + ph * (te * (1.0 - xh * xh * xs))
-        psi_tan = (-e1 * e1 * _m_log(e1, b[_L1P + j]) - 2.0 * sh2 + ph * (-xh * xh * xh * xs / sgh)) / ah
+        psi_tan = (-e1 * e1 * _m_log(e1, b[_L1P + j]) - 2.0 * sh2 + ph * (-xh * xh * xh * xs * isgh)) * inv_ah
         psih = psi_tanh if s2h > 0.0 else psi_tan
         psig = 0.0 if te == 0.0 else psig
         psih = 0.0 if te == 0.0 else psih
@@ -576,11 +595,12 @@ def _finish(m, b, ah, bh, j_h):
         b[_OUT + 6 * _M + j] = e_de + 0.0
         b[_OUT + 7 * _M + j] = e_dc + 0.0
         b[_OUT + 8 * _M + j] = ed + 0.0
-        b[_OUT + 9 * _M + j] = ed / den + 0.0
-        b[_OUT + 10 * _M + j] = e_cone / den + 0.0
+        iden = 1.0 / den
+        b[_OUT + 9 * _M + j] = ed * iden + 0.0
+        b[_OUT + 10 * _M + j] = e_cone * iden + 0.0
         b[_OUT + 11 * _M + j] = a_mm2 + 0.0
-        b[_OUT + 12 * _M + j] = wg1 * r / _RPM + 0.0
-        b[_OUT + 13 * _M + j] = min(wg0, wg1) * r / _RPM + 0.0
+        b[_OUT + 12 * _M + j] = wg1 * r * _INV_RPM + 0.0
+        b[_OUT + 13 * _M + j] = min(wg0, wg1) * r * _INV_RPM + 0.0
         b[_STATE + j] = state if decided else _FALLBACK
         nf += 0 if decided else 1
     return nf
@@ -602,7 +622,11 @@ class _Work:
     """One thread's work buffer (see _M) and fallback list."""
 
     def __init__(self):
-        self.b = np.empty(_ROWS * _M)
+        # 64-byte aligned (a cache line; _M * 8 bytes is a multiple of 64, so every row is aligned too):
+        # vector loads that straddle cache lines cost up to half again as much (measured)
+        raw = np.empty(_ROWS * _M + 8)
+        skip = (-raw.ctypes.data % 64) // 8
+        self.b = raw[skip:skip + _ROWS * _M]
         self.rows = np.empty(CHUNK, dtype=np.int64)
 
     def row(self, r, m):
@@ -621,8 +645,10 @@ def _work():
     return wk
 
 
-def _solve_chunk(columns, lo, hi, ratios, rng, k, out, status, reason):
+def _solve_chunk(columns, lo, hi, ratios, rng, k, out, status, reason, copies=()):
     m = hi - lo
+    for src, dst in copies:
+        dst[lo:hi] = src[lo:hi]
     wk = _work()
     b = wk.b
     for c, v in enumerate(columns):
@@ -645,15 +671,13 @@ def _solve_chunk(columns, lo, hi, ratios, rng, k, out, status, reason):
         else:
             _halley_scalar(m, b, ah, bh, MAX_STEPS - VECTOR_STEPS)
         _end_arguments(m, b)
-        np.tanh(r(_X0, m), out=r(_Y0, m))
-        np.tanh(r(_X1, m), out=r(_Y1, m))
         np.tan(r(_X1, m), out=r(_Y2, m))
         np.expm1(r(_X2, m), out=r(_Y3, m))
         np.expm1(r(_X3, m), out=r(_Y4, m))
         np.tan(r(_X4, m), out=r(_Y5, m))
         _log_arguments(m, b, ah)
         np.log1p(r(_X0, m), out=r(_L1P, m))
-        nf = _finish(m, b, ah, bh, j_h)
+        nf = _finish(m, b, ah, bh, j_h, 1.0 / ah)
     out[:, lo:hi] = b[_OUT:_OUT + len(OUTPUTS) * _M].reshape(len(OUTPUTS), _M)[:, :m]
     status[lo:hi] = r(_TP, m)
     reason[lo:hi] = r(_QP, m)
@@ -693,7 +717,7 @@ def input_ranges(inputs, n_gears) -> np.ndarray:
     return r
 
 
-def solve_chunked(columns, n, params, horizon_s, ranges):
+def solve_chunked(columns, n, params, horizon_s, ranges, copies=()):
     """Solve constant-force rows chunk by chunk; return (status, reason, out, fallback rows).
 
     ``columns`` are the nine inputs of :data:`synchrosim.scenario.INPUTS`
@@ -701,7 +725,9 @@ def solve_chunked(columns, n, params, horizon_s, ranges):
     shared by every row), ``ranges`` their ranges (:func:`input_ranges`). ``out`` is a
     (len(OUTPUTS), n) float array (rows padded apart). The rows in the
     returned index array are not decided here: the caller solves them with the
-    exact kernel and overwrites them.
+    exact kernel and overwrites them. ``copies`` are pairs (source, destination)
+    of n-row arrays copied chunk by chunk on the same threads (a batch's copies
+    of its input columns).
     """
     columns = [c if np.ndim(c) else float(c) for c in columns]       # a number: shared by every row
     k = Constants.of(params, horizon_s)
@@ -711,10 +737,10 @@ def solve_chunked(columns, n, params, horizon_s, ranges):
     reason = np.empty(n, dtype=np.int8)
     bounds = [(lo, min(n, lo + CHUNK)) for lo in range(0, n, CHUNK)]
     if len(bounds) <= 1:
-        parts = [_solve_chunk(columns, lo, hi, ratios, ranges, k, out, status, reason) for lo, hi in bounds]
+        parts = [_solve_chunk(columns, lo, hi, ratios, ranges, k, out, status, reason, copies) for lo, hi in bounds]
     else:
         parts = list(_executor().map(
-            lambda b: _solve_chunk(columns, b[0], b[1], ratios, ranges, k, out, status, reason), bounds))
+            lambda b: _solve_chunk(columns, b[0], b[1], ratios, ranges, k, out, status, reason, copies), bounds))
     parts = [q for q in parts if q is not None]
     fallback = np.concatenate(parts) if parts else np.empty(0, dtype=np.int64)
     return status, reason, out, fallback
