@@ -22,7 +22,10 @@ What is measured (every number in the same run)
    of what the call allocates (numpy reports its buffers to tracemalloc), a
    figure the allocator's caching does not blur. The CPU time per scenario
    (both cores' sum) is printed too: on a busy machine it moves less than
-   the wall-clock rate. ``--src`` measures another copy of the package
+   the wall-clock rate; user and system time apart (system time is mostly the
+   kernel faulting in and zeroing the fresh pages of the result). Each size
+   runs a second time with glibc keeping freed memory (``REUSE_ENV``), where
+   a call reuses the pages of the result freed before it. ``--src`` measures another copy of the package
    (e.g. ``git archive`` of an earlier commit) for before/after numbers.
 2. The peer: a simple numba kernel written here (not from the library) that
    computes t_sync only, from the same arrays, with a fixed eight Newton
@@ -67,6 +70,10 @@ J_ENGINE, C1_ENGINE, C0_ENGINE = 0.1052, 0.1526, 35.0141
 J_HUB, K2_HUB, K1_HUB, K0_HUB = 7.2028, 0.000137, 0.01045, 9.5982
 SEED = 7
 WARMUP_N = 10_000
+#: glibc settings under which freed result memory stays with the allocator (mmap threshold and trim
+#: threshold raised): a call then reuses the pages of the result the caller freed instead of taking
+#: fresh pages from the kernel, which it must fault in and zero (the "system" CPU time).
+REUSE_ENV = {"MALLOC_MMAP_THRESHOLD_": "2000000000", "MALLOC_TRIM_THRESHOLD_": "4000000000"}
 
 
 # --------------------------------------------------------------------------- the peer kernel
@@ -148,15 +155,19 @@ def worker(n: int, repeats: int, src: str) -> dict:
     rss_base = _rss_now()
     cases = make_scenarios(n, SEED)
     inputs_bytes = sum(v.nbytes for v in cases.values())
-    times, cpu = [], []
+    times, cpu, user, system = [], [], [], []
     df = None
     out_bytes = 0
     for _ in range(repeats):
         df = None                                # free the previous result before the next call
+        r0 = resource.getrusage(resource.RUSAGE_SELF)
         t0, c0 = time.perf_counter(), time.process_time()
         df = synchrosim.solve_batch(cases)
         times.append(time.perf_counter() - t0)
         cpu.append(time.process_time() - c0)
+        r1 = resource.getrusage(resource.RUSAGE_SELF)
+        user.append(r1.ru_utime - r0.ru_utime)
+        system.append(r1.ru_stime - r0.ru_stime)
         if not out_bytes:
             out_bytes = int(df.memory_usage(index=False, deep=False).sum())
     peak_batch = _max_rss() - rss_base
@@ -181,6 +192,7 @@ def worker(n: int, repeats: int, src: str) -> dict:
     return {"n": n, "package": os.path.dirname(synchrosim.__file__), "first_call_s": first_call, "times_s": times,
             "peer_times_s": ptimes, "cpu_ns_per_scenario": 1e9 * min(cpu) / n,
             "peer_cpu_ns_per_scenario": 1e9 * min(pcpu) / n,
+            "user_ns_per_scenario": 1e9 * min(user) / n, "sys_ns_per_scenario": 1e9 * min(system) / n,
             "best_rate": n / min(times), "median_rate": n / statistics.median(times),
             "peer_best_rate": n / min(ptimes), "peer_median_rate": n / statistics.median(ptimes),
             "inputs_bytes": inputs_bytes, "outputs_bytes": out_bytes, "peak_rss_bytes": peak_batch,
@@ -220,6 +232,8 @@ def main(argv=None):
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--accuracy-n", type=int, default=200, help="scenarios checked against the reference (0: none)")
     ap.add_argument("--json", default=None)
+    ap.add_argument("--no-allocator-reuse", dest="allocator_reuse", action="store_false",
+                    help="skip the second run of each size with glibc keeping freed memory (REUSE_ENV)")
     ap.add_argument("--src", default=os.path.join(ROOT, "src"),
                     help="directory holding the synchrosim package to measure (default: this repository's src), "
                          "e.g. an export of an earlier commit for a before/after comparison")
@@ -232,26 +246,33 @@ def main(argv=None):
                           "load_avg": os.getloadavg()}, "sizes": [], "accuracy": None}
     for s in a.sizes.split(","):
         n = int(float(s))
-        p = subprocess.run([sys.executable, os.path.abspath(__file__), "--worker", str(n), "--repeats",
-                            str(a.repeats), "--src", os.path.abspath(a.src)], capture_output=True, text=True, cwd=ROOT)
-        if p.returncode != 0:
-            sys.stderr.write(p.stderr)
-            return p.returncode
-        r = json.loads(p.stdout.strip().splitlines()[-1])
-        report["sizes"].append(r)
-        io = r["inputs_bytes"] + r["outputs_bytes"]
-        print(f"n = {n:>10,d}: solve_batch {r['best_rate'] / 1e6:6.2f} M/s best, {r['median_rate'] / 1e6:6.2f} M/s "
-              f"median; peer (t_sync only, 8 Newton steps) {r['peer_best_rate'] / 1e6:6.2f} M/s best; "
-              f"ratio {r['best_rate'] / r['peer_best_rate']:.2f}")
-        print(f"{'':15s}CPU time per scenario (both cores' sum, less sensitive to a busy machine): solve_batch "
-              f"{r['cpu_ns_per_scenario']:.0f} ns, peer {r['peer_cpu_ns_per_scenario']:.0f} ns")
-        inputs_plus_peak = r["inputs_bytes"] + r["traced_peak_bytes"]
-        print(f"{'':15s}peak memory: max RSS {_gib(r['peak_rss_bytes']):.2f} GiB = "
-              f"{r['peak_rss_bytes'] / io:.2f} x, inputs + traced peak of the call (tracemalloc) "
-              f"{_gib(inputs_plus_peak):.2f} GiB = {inputs_plus_peak / io:.2f} x "
-              f"(inputs {_gib(r['inputs_bytes']):.2f} + outputs "
-              f"{_gib(r['outputs_bytes']):.2f} GiB); first call (10k rows, warm cache) {r['first_call_s']:.2f} s; "
-              f"statuses {r['status_counts']}")
+        for label, env in (("", None), ("reuse", REUSE_ENV)) if a.allocator_reuse else (("", None),):
+            p = subprocess.run([sys.executable, os.path.abspath(__file__), "--worker", str(n), "--repeats",
+                                str(a.repeats), "--src", os.path.abspath(a.src)], capture_output=True, text=True,
+                               cwd=ROOT, env=None if env is None else {**os.environ, **env})
+            if p.returncode != 0:
+                sys.stderr.write(p.stderr)
+                return p.returncode
+            r = json.loads(p.stdout.strip().splitlines()[-1])
+            r["allocator"] = "glibc defaults" if env is None else " ".join(f"{k}={v}" for k, v in env.items())
+            report["sizes"].append(r)
+            io = r["inputs_bytes"] + r["outputs_bytes"]
+            head = f"n = {n:>10,d}:" if not label else f"{'':10s}reuse:"
+            print(f"{head} solve_batch {r['best_rate'] / 1e6:6.2f} M/s best, {r['median_rate'] / 1e6:6.2f} M/s "
+                  f"median; peer (t_sync only, 8 Newton steps) {r['peer_best_rate'] / 1e6:6.2f} M/s best; "
+                  f"ratio {r['best_rate'] / r['peer_best_rate']:.2f}; CPU user {r['user_ns_per_scenario']:.0f} ns + "
+                  f"system {r['sys_ns_per_scenario']:.0f} ns a scenario; allocator: {r['allocator']}")
+            if label:
+                continue
+            print(f"{'':15s}CPU time per scenario (both cores' sum, less sensitive to a busy machine): solve_batch "
+                  f"{r['cpu_ns_per_scenario']:.0f} ns, peer {r['peer_cpu_ns_per_scenario']:.0f} ns")
+            inputs_plus_peak = r["inputs_bytes"] + r["traced_peak_bytes"]
+            print(f"{'':15s}peak memory: max RSS {_gib(r['peak_rss_bytes']):.2f} GiB = "
+                  f"{r['peak_rss_bytes'] / io:.2f} x, inputs + traced peak of the call (tracemalloc) "
+                  f"{_gib(inputs_plus_peak):.2f} GiB = {inputs_plus_peak / io:.2f} x "
+                  f"(inputs {_gib(r['inputs_bytes']):.2f} + outputs "
+                  f"{_gib(r['outputs_bytes']):.2f} GiB); first call (10k rows, warm cache) {r['first_call_s']:.2f} s; "
+                  f"statuses {r['status_counts']}")
     if a.accuracy_n > 0:
         acc = accuracy(a.accuracy_n, int(float(a.sizes.split(",")[0])), os.path.abspath(a.src))
         report["accuracy"] = acc

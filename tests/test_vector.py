@@ -149,3 +149,16 @@ def test_solve_batch_takes_the_lanes_for_plain_columns_and_keeps_its_contract():
     assert df["shift_from"].dtype == cols["shift_from"].dtype
     assert not np.shares_memory(df["engine_rpm"].to_numpy(), cols["engine_rpm"])
     assert (df["error"] == "").all()
+
+
+@pytest.mark.skipif(not hasattr(os, "fork"), reason="fork")
+def test_a_forked_child_solves_large_batches():
+    """The thread pool of the parent does not exist in a forked child: the child gets its own."""
+    import multiprocessing as mp
+
+    cols = _valid(_cases(3 * vector.CHUNK, seed=9, wide=False))
+    want = _lanes(cols)                   # the parent's pool is made here
+    ctx = mp.get_context("fork")
+    with ctx.Pool(1) as pool:
+        got = pool.apply_async(_lanes, (cols,)).get(timeout=120)
+    np.testing.assert_array_equal(got["t_sync_s"], want["t_sync_s"])

@@ -90,8 +90,11 @@ OUTPUTS = ("t_sync", "t_end", "omega_gear_end", "omega_hub_end", "cone_friction_
 # iterating, converged to a root, handed to the exact kernel, no root found by the iteration; and for
 # a lane without a Taylor guess: the gap to be evaluated at t1, then at t_dom, then both known
 _ITER, _DONE, _FALLBACK, _NOROOT, _PROBE1, _PROBE2, _PROBED = 0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0
-#: Halley steps over the whole chunk (ufuncs); lanes still iterating then finish with scalar libm.
+#: Halley steps over the whole chunk (ufuncs) at most; lanes still iterating then finish with scalar libm.
 VECTOR_STEPS = 2
+#: Share of the lanes still going below which they finish with scalar libm rather than another ufunc pass
+#: (a pass costs some 10 ns a lane; a scalar step some 40 ns a lane that takes it).
+SCALAR_SHARE = 0.2
 #: Halley steps in all before a lane that has not converged is left without a root.
 MAX_STEPS = 40
 _HALF_PI = 0.5 * math.pi
@@ -662,14 +665,15 @@ def _solve_chunk(columns, lo, hi, ratios, rng, k, out, status, reason, copies=()
         np.arctanh(r(_X1, m), out=r(_Y1, m))
         np.arctan(r(_X1, m), out=r(_Y2, m))
         _zero_times(m, b, k[13])
-        for _ in range(VECTOR_STEPS):
+        for step in range(VECTOR_STEPS):
             np.tanh(r(_X2, m), out=r(_Y3, m))
             np.tanh(r(_X3, m), out=r(_Y4, m))
             np.tan(r(_X3, m), out=r(_Y5, m))
-            if _halley(m, b, ah, bh) == 0:
-                break
-        else:
-            _halley_scalar(m, b, ah, bh, MAX_STEPS - VECTOR_STEPS)
+            left = _halley(m, b, ah, bh)
+            if left <= SCALAR_SHARE * m:
+                break                   # a few lanes: scalar libm costs less than another ufunc pass
+        if left:
+            _halley_scalar(m, b, ah, bh, MAX_STEPS - step - 1)
         _end_arguments(m, b)
         np.tan(r(_X1, m), out=r(_Y2, m))
         np.expm1(r(_X2, m), out=r(_Y3, m))
@@ -699,11 +703,13 @@ def _threads() -> int:
 
 
 def _executor():
+    """The process's pool of one thread per core (a new one in a forked child, whose copy of the
+    parent's pool has no threads)."""
     global _pool
     with _pool_lock:
-        if _pool is None:
-            _pool = ThreadPoolExecutor(max_workers=_threads(), thread_name_prefix="synchrosim-batch")
-        return _pool
+        if _pool is None or _pool[0] != os.getpid():
+            _pool = (os.getpid(), ThreadPoolExecutor(max_workers=_threads(), thread_name_prefix="synchrosim-batch"))
+        return _pool[1]
 
 
 def input_ranges(inputs, n_gears) -> np.ndarray:
