@@ -162,3 +162,20 @@ def test_a_forked_child_solves_large_batches():
     with ctx.Pool(1) as pool:
         got = pool.apply_async(_lanes, (cols,)).get(timeout=120)
     np.testing.assert_array_equal(got["t_sync_s"], want["t_sync_s"])
+
+
+def test_rows_left_to_the_exact_path_run_interpreted_with_the_compiled_bits():
+    """While the scalar kernel is not loaded the few rows the lanes leave run its source interpreted
+    (a cold cache then compiles the lanes only); the results are the compiled kernel's to the last bit."""
+    cols = {k: np.asarray(v, dtype=float) for k, v in _valid(_cases(300, seed=12)).items()}
+    cols["delta_rpm"][:20] = np.geomspace(1e-12, 1e-3, 20)
+    compiled = _exact(cols)
+    with interpreted.preferred():
+        assert interpreted.use_interpreted(10 ** 6)
+        interp = _exact(cols)
+    assert not interpreted.use_interpreted(10 ** 6)      # outside the block: the size decides again
+    for k, v in compiled.items():
+        if k == "error":
+            assert list(v) == list(interp[k])
+        else:
+            assert np.array_equal(np.asarray(v).view(np.uint8), np.asarray(interp[k]).view(np.uint8)), k

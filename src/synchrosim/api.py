@@ -6,10 +6,12 @@ the unit in the name; everything inside is SI.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import datetime
 import math
 import numbers
+import sys
 from collections.abc import Mapping
 
 import numpy as np
@@ -603,6 +605,11 @@ def _vector_columns(cols, n):
     return out
 
 
+#: Rows left by the vector lanes up to which the exact path runs interpreted while its compiled kernel
+#: is not loaded (about 60 us a row, against seconds to compile the kernel into a cold cache).
+FALLBACK_INTERPRETED = 512
+
+
 def _vector_applies(params) -> bool:
     """Whether :mod:`synchrosim.solvers.vector` knows the parameter set's model (the engine-drag forms
     of the thesis, a gearbox of two gears or more)."""
@@ -634,7 +641,11 @@ def _solve_vector(columns, cols, n, *, horizon_s, params, copies=()):
     if fallback.size:
         sub = {k: (np.asarray(v[fallback], dtype=np.float64) if isinstance(v, np.ndarray)
                    else np.full(fallback.size, float(v))) for k, v in cols.items()}
-        exact = solve_arrays(sub, horizon_s=horizon_s, params=params, _vector=False)
+        # a few rows, and the scalar kernel not loaded: its source interpreted (the same results to
+        # the last bit), so that a cold cache compiles the lanes only
+        few = fallback.size <= FALLBACK_INTERPRETED and "synchrosim.solvers.closed_form" not in sys.modules
+        with interpreted.preferred() if few else contextlib.nullcontext():
+            exact = solve_arrays(sub, horizon_s=horizon_s, params=params, _vector=False)
         for k, v in exact.items():
             if k == "error":
                 messages[fallback] = v

@@ -17,14 +17,16 @@ compiled kernel stays the reference.
 from __future__ import annotations
 
 import builtins
+import contextlib
 import functools
 import importlib.util
 import math
+import threading
 import types
 
 import numpy as np
 
-__all__ = ["MAX_ROWS", "MAX_CALLS", "BUDGET_S", "use_interpreted", "batch_budget", "charge", "load", "closed_form",
+__all__ = ["MAX_ROWS", "MAX_CALLS", "BUDGET_S", "use_interpreted", "preferred", "batch_budget", "charge", "load", "closed_form",
            "vector", "solve_constant_force", "speed_traces"]
 
 #: Batches of at most this many rows are solved here; larger ones by the compiled kernels.
@@ -44,12 +46,29 @@ _calls = 0
 _spent = 0.0
 
 
+_preferred = threading.local()
+
+
+@contextlib.contextmanager
+def preferred():
+    """Within this block, this thread's closed-form solves run interpreted whatever their size (the
+    few rows the vector lanes leave to the exact kernel: no compile of the scalar kernel for them)."""
+    before = getattr(_preferred, "on", False)
+    _preferred.on = True
+    try:
+        yield
+    finally:
+        _preferred.on = before
+
+
 def use_interpreted(rows: int = 1) -> bool:
     """True if ``rows`` rows are best solved here: a few rows, numba not loaded yet, and this process
-    has not yet made :data:`MAX_CALLS` interpreted calls."""
+    has not yet made :data:`MAX_CALLS` interpreted calls (or inside :func:`preferred`)."""
     import sys
 
     global _calls
+    if getattr(_preferred, "on", False):
+        return True
     if rows > MAX_ROWS or "numba" in sys.modules or _calls >= MAX_CALLS:
         return False
     _calls += 1
