@@ -60,7 +60,8 @@ class Counting:
         if self.after is not None and self.calls >= self.after:
             raise KeyboardInterrupt
         self.calls += 1
-        self.points += len(cols["fork_force_n"])
+        # the rows of the call: the length of its array columns (an input the grid does not vary is a number)
+        self.points += next(len(v) for v in cols.values() if isinstance(v, np.ndarray))
         return REAL_SOLVE_ARRAYS(cols, **kwargs)
 
 

@@ -659,8 +659,9 @@ def solve_arrays(cols: dict, *, horizon_s: float, params: ParameterSet, messages
                  copies=(), _vector=True) -> dict:
     """Solve numeric scenario columns; return result arrays keyed like :data:`OUTPUT_COLUMNS`.
 
-    ``cols`` maps names of :data:`INPUT_COLUMNS` to float arrays of one length,
-    in their display units (rpm, N, ms, mm); a name left out takes the
+    ``cols`` maps names of :data:`INPUT_COLUMNS` to float arrays of one length
+    (or numbers shared by every row; at least one array), in their display
+    units (rpm, N, ms, mm); a name left out takes the
     parameter set's value (:func:`synchrosim.scenario.defaults`). The columns
     are validated once and converted to SI once (:mod:`synchrosim.scenario`).
     Rows that fail validation get status code 3 (invalid) and their
@@ -683,7 +684,10 @@ def solve_arrays(cols: dict, *, horizon_s: float, params: ParameterSet, messages
     the size of a chunk; every row is solved on its own, so the results are
     those of one call.
     """
-    n = len(cols["shift_from"]) if "shift_from" in cols else len(next(iter(cols.values())))
+    arrays = [v for v in cols.values() if isinstance(v, np.ndarray) and v.ndim == 1]
+    if not arrays:
+        raise InputError("solve_arrays needs at least one column given as an array (the number of rows)")
+    n = len(arrays[0])
     if _vector and messages is None and force_table is None:
         missing = {k: float(v) for k, v in scenario.defaults(params).items() if k not in cols}
         columns = _vector_columns({**cols, **missing}, n) if _vector_applies(params) else None

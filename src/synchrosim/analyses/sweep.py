@@ -704,7 +704,8 @@ def sweep(base=None, vary=None, *, params=None, horizon_s=10.0, progress=None, c
                 if buf["start"] is not None and start != buf["stop"]:
                     flush()
                 idx = np.unravel_index(np.arange(lo, hi), col_shape) if col_dims else ()
-                cols = {k: np.full(hi - lo, fixed[k]) for k in INPUT_COLUMNS}
+                # an input the grid does not vary is one number for the whole chunk (the solver fills it)
+                cols = {k: (float(fixed[k]) if col_dims else np.full(hi - lo, fixed[k])) for k in INPUT_COLUMNS}
                 for d, k in enumerate(col_dims):
                     cols[kinds[k][1]] = values[k][idx[d]]
                 res = solve_arrays(cols, horizon_s=horizon_s, params=variant(v), force_table=table)
