@@ -67,9 +67,9 @@ CHUNK = 16384
 _M = CHUNK + _PAD
 # rows of the work buffer: lane fields, the chunk's nine inputs, ufunc arguments and results
 _FIELDS = ("T", "G0", "WG0", "WH0", "BG", "CG", "QG", "CH", "QH", "PH", "S2H", "SGH", "TS", "TF", "JG", "RTO", "AREA",
-           "TZG", "TZH", "T1", "TEND", "STATE", "TP", "QP", "ISGG", "ISGH")
+           "TZG", "TZH", "T1", "TEND", "STATE", "TP", "QP", "ISGG", "ISGH", "W2")
 (_T, _G0, _WG0, _WH0, _BG, _CG, _QG, _CH, _QH, _PH, _S2H, _SGH, _TS, _TF, _JG, _RTO, _AREA, _TZG, _TZH, _T1,
- _TEND, _STATE, _TP, _QP, _ISGG, _ISGH) = [r * _M for r in range(len(_FIELDS))]
+ _TEND, _STATE, _TP, _QP, _ISGG, _ISGH, _W2) = [r * _M for r in range(len(_FIELDS))]
 _COLS = len(_FIELDS) * _M
 (_X0, _X1, _X2, _X3, _X4) = [(len(_FIELDS) + 9 + r) * _M for r in range(5)]
 (_Y0, _Y1, _Y2, _Y3, _Y4, _Y5, _Y6) = [(len(_FIELDS) + 14 + r) * _M for r in range(7)]
@@ -98,6 +98,10 @@ SCALAR_SHARE = 0.2
 #: Halley steps in all before a lane that has not converged is left without a root.
 MAX_STEPS = 40
 _HALF_PI = 0.5 * math.pi
+#: Relative margins of the ties left to the exact kernel: a root this close (relative) to the horizon or
+#: a stop, and a gap this close to zero relative to the speeds (8 and 64 double-precision epsilons).
+_T_TIE = 8.0 * 2.220446049250313e-16
+_G_TIE = 64.0 * 2.220446049250313e-16
 
 
 class Constants:
@@ -283,6 +287,9 @@ def _prepare(m, b, ratios, rng, k):
         b[_AREA + j] = area_value if area_mode == 1.0 else (nc * math.pi * (diam * 1e-3) * area_value
                                                           if area_mode == 2.0 else math.nan)
         b[_STATE + j] = _ITER if ok else _FALLBACK
+        b[_TP + j] = math.nan                    # the looks at t_dom (``_advance``): none yet
+        b[_QP + j] = math.nan
+        b[_W2 + j] = math.nan
         pzg = _zero_phi(wg0, bg, cg, qg)
         pzh = _zero_phi(wh0, bh, ch, qh)
         b[_TZG + j] = pzg
@@ -346,7 +353,7 @@ def _gap_step(t, g0, wg0, wh0, bg, cg, qg, ah, bh, ch, qh, ph, s2h, isgg, isgh, 
     dd = (2.0 * 0.0 * wg + bg) * q_g - (2.0 * ah * wh + bh) * q_h
     den = 2.0 * d * d - gt * dd
     tn = t - 2.0 * gt * d / den if den != 0.0 else -1.0
-    return gt, tn, max(abs(q_g), abs(q_h))
+    return gt, tn, d, wh
 
 
 @njit(**_inl)
@@ -360,8 +367,9 @@ def _next_state(st, gt, t, tn, s2h, sgh):
 
 
 @njit(**_inl)
-def _advance(st, t, gt, tn, s2h, sgh, sgn, t1, tdom, gp1, gp2):
-    """A lane's next (state, t, g(t1), g(t_dom)) after the gap g(t) = gt and the Halley step tn at t.
+def _advance(st, t, gt, tn, d, wh, s2h, sgh, sgn, t1, tdom, r2, g2, w2):
+    """A lane's next (state, t, and at t_dom: the gap rate, the gap, the hub speed) after the gap
+    g(t) = gt, its rate d, the hub speed wh and the Halley step tn at t.
 
     An iterating lane takes the step (``_next_state``). A lane without a Taylor guess is looked at
     first at t1: if the gap has changed sign there, a root lies in (0, t1] and the lane iterates from
@@ -374,12 +382,12 @@ def _advance(st, t, gt, tn, s2h, sgh, sgn, t1, tdom, gp1, gp2):
     moved = gt != 0.0 and (new_it == _DONE or new_it == _ITER)
     probe2 = t1 < tdom and tdom < _INF and not (s2h < 0.0 and sgh * tdom >= _HALF_PI)
     if it:
-        return new_it, (tn if moved else t), gp1, gp2
+        return new_it, (tn if moved else t), r2, g2, w2
     if st == _PROBE1:
-        return (_PROBE2 if probe2 else _PROBED), (tdom if probe2 else t), gt, gp2
+        return (_PROBE2 if probe2 else _PROBED), (tdom if probe2 else t), r2, g2, w2
     if st == _PROBE2:
-        return _PROBED, t1, gp1, gt
-    return st, t, gp1, gp2
+        return _PROBED, t1, d, gt, wh
+    return st, t, r2, g2, w2
 
 
 @njit(**_jit)
@@ -394,15 +402,17 @@ def _halley(m, b, ah, bh):
         f_tanh = b[_Y4 + j]
         f_tan = b[_Y5 + j]
         g0 = b[_G0 + j]
-        gt, tn, qmax = _gap_step(t, g0, b[_WG0 + j], b[_WH0 + j], b[_BG + j], b[_CG + j], b[_QG + j], ah, bh,
-                                 b[_CH + j], b[_QH + j], b[_PH + j], s2h, b[_ISGG + j], b[_ISGH + j], b[_Y3 + j],
-                                 f_tanh if s2h > 0.0 else f_tan)
-        gp1 = b[_TP + j]
-        gp2 = b[_QP + j]
-        new, tt, gp1, gp2 = _advance(st, t, gt, tn, s2h, sgh, 1.0 if g0 > 0.0 else -1.0, b[_T1 + j],
-                                     min(b[_TZG + j], b[_TZH + j]), gp1, gp2)
-        b[_TP + j] = gp1
-        b[_QP + j] = gp2
+        gt, tn, d, wh = _gap_step(t, g0, b[_WG0 + j], b[_WH0 + j], b[_BG + j], b[_CG + j], b[_QG + j], ah, bh,
+                                  b[_CH + j], b[_QH + j], b[_PH + j], s2h, b[_ISGG + j], b[_ISGH + j], b[_Y3 + j],
+                                  f_tanh if s2h > 0.0 else f_tan)
+        r2 = b[_TP + j]
+        g2 = b[_QP + j]
+        w2 = b[_W2 + j]
+        new, tt, r2, g2, w2 = _advance(st, t, gt, tn, d, wh, s2h, sgh, 1.0 if g0 > 0.0 else -1.0, b[_T1 + j],
+                                       min(b[_TZG + j], b[_TZH + j]), r2, g2, w2)
+        b[_TP + j] = r2
+        b[_QP + j] = g2
+        b[_W2 + j] = w2
         b[_T + j] = tt
         b[_STATE + j] = new
         b[_X2 + j] = math.sqrt(0.25 * b[_BG + j] * b[_BG + j]) * tt
@@ -426,13 +436,14 @@ def _halley_scalar(m, b, ah, bh, steps):
             g0 = b[_G0 + j]
             fg_raw = math.tanh(math.sqrt(0.25 * bg * bg) * t)
             fh_raw = math.tanh(sgh * t) if s2h > 0.0 else math.tan(sgh * t)
-            gt, tn, qmax = _gap_step(t, g0, b[_WG0 + j], b[_WH0 + j], bg, b[_CG + j], b[_QG + j], ah, bh,
-                                     b[_CH + j], b[_QH + j], b[_PH + j], s2h, b[_ISGG + j], b[_ISGH + j], fg_raw,
-                                     fh_raw)
-            new, tt, gp1, gp2 = _advance(st, t, gt, tn, s2h, sgh, 1.0 if g0 > 0.0 else -1.0, b[_T1 + j],
-                                         min(b[_TZG + j], b[_TZH + j]), b[_TP + j], b[_QP + j])
-            b[_TP + j] = gp1
-            b[_QP + j] = gp2
+            gt, tn, d, wh = _gap_step(t, g0, b[_WG0 + j], b[_WH0 + j], bg, b[_CG + j], b[_QG + j], ah, bh,
+                                      b[_CH + j], b[_QH + j], b[_PH + j], s2h, b[_ISGG + j], b[_ISGH + j], fg_raw,
+                                      fh_raw)
+            new, tt, r2, g2, w2 = _advance(st, t, gt, tn, d, wh, s2h, sgh, 1.0 if g0 > 0.0 else -1.0, b[_T1 + j],
+                                           min(b[_TZG + j], b[_TZH + j]), b[_TP + j], b[_QP + j], b[_W2 + j])
+            b[_TP + j] = r2
+            b[_QP + j] = g2
+            b[_W2 + j] = w2
             b[_T + j] = tt
             b[_STATE + j] = new
         st = b[_STATE + j]
@@ -525,15 +536,20 @@ def _finish(m, b, ah, bh, j_h, inv_ah):
         unimodal = (kap0 > 0.0 and kap1 > 0.0) or (kap0 < 0.0 and kap1 < 0.0)
         shape_ok = enclosed or (unimodal and wh1 > 0.0)
         synced = state == _DONE and t_root <= t1
+        tzg, tzh = b[_TZG + j], b[_TZH + j]
+        tdom = min(tzg, tzh)
+        # Ties within rounding go to the exact kernel, whose last bits may decide them the other way: a
+        # root within 8 eps of the horizon or of a stop, a gap within 64 eps of the speeds of zero.
+        g_tol = _G_TIE * (abs(wg0) + abs(wh0))
+        tie = state == _DONE and (abs(t_root - t1) <= _T_TIE * t1
+                                  or (tdom < _INF and abs(t_root - tdom) <= _T_TIE * tdom))
         # synced: for a unimodal g, a root where g moves toward zero from its initial side is the first
         sync_ok = enclosed or sgn * (q_h1 - q_g1) < 0.0
         # not synced: no root in [0, t1] (g keeps its sign at t1, and g is monotone there, or unimodal
         # and moving away from zero first, or unimodal and moving toward zero at both ends)
         s0 = sgn * (qh - qg)
         s1 = sgn * (q_h1 - q_g1)
-        none_ok = (g0 + dwg - dwh) * sgn > 0.0 and (enclosed or s0 > 0.0 or (s0 < 0.0 and s1 < 0.0))
-        tzg, tzh = b[_TZG + j], b[_TZH + j]
-        tdom = min(tzg, tzh)
+        none_ok = (g0 + dwg - dwh) * sgn > g_tol and (enclosed or s0 > 0.0 or (s0 < 0.0 and s1 < 0.0))
         stall = t1 >= tdom
         # a root after the horizon, before either speed stops: the iteration found one, or the gap
         # changes sign between t1 and t_dom, or (no stop) between t1 and the limit speeds
@@ -542,10 +558,20 @@ def _finish(m, b, ah, bh, j_h, inv_ah):
         g_inf = lim_g - lim_h
         probed = state == _PROBED and t1 < tdom
         later = ((state == _DONE and t1 < t_root and t_root < tdom)
-                 or (probed and tdom < _INF and b[_QP + j] * sgn < 0.0)
-                 or (probed and tdom == _INF and s2h > 0.0 and g_inf * sgn < 0.0))
-        decided = state != _FALLBACK and shape_ok and ((synced and sync_ok) or
-                                                        ((not synced) and none_ok and (stall or later)))
+                 or (probed and tdom < _INF and b[_QP + j] * sgn < -g_tol)
+                 or (probed and tdom == _INF and s2h > 0.0 and g_inf * sgn < -g_tol))
+        # the speeds never meet, a stop coming after the horizon (the kernel's stall reason): opposite
+        # directions (one root at most) with the root after the stop; or, looked at t_dom, the gap keeps
+        # its sign there and is unimodal on [0, t_dom], moving away from zero first or toward it throughout
+        kap2 = bg - (2.0 * ah * b[_W2 + j] + bh)
+        s2 = sgn * b[_TP + j]
+        shape2 = (((kap0 > 0.0 and kap2 > 0.0) or (kap0 < 0.0 and kap2 < 0.0)) and b[_W2 + j] >= 0.0
+                  and (s0 > 0.0 or (s0 < 0.0 and s2 < 0.0)))
+        never_after = ((not same) and state == _DONE and t1 < tdom and tdom < t_root and tdom < _INF) or (
+            probed and tdom < _INF and b[_QP + j] * sgn > g_tol and shape2)
+        decided = state != _FALLBACK and shape_ok and not tie and (
+            (synced and sync_ok) or ((not synced) and none_ok and (stall or later or never_after)))
+        stall = stall or never_after
         st = SYNCED if synced else (NEVER if stall else NOT_WITHIN_HORIZON)
         rs = 0 if synced else ((2 if tzg <= tzh else 3) if stall else 1)
         tsync = te if synced else math.nan
