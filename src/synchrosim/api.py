@@ -610,12 +610,6 @@ def _vector_columns(cols, n):
 FALLBACK_INTERPRETED = 512
 
 
-def _vector_applies(params) -> bool:
-    """Whether :mod:`synchrosim.solvers.vector` knows the parameter set's model (the engine-drag forms
-    of the thesis, a gearbox of two gears or more)."""
-    return params.vehicle.engine_drag_reflection in ("thesis", "consistent") and params.gearbox.n_gears >= 2
-
-
 def _solve_vector(columns, cols, n, *, horizon_s, params, copies=()):
     """Constant-force rows through :mod:`synchrosim.solvers.vector`; the rows it leaves (the screen
     flagged them, a force rise, an outcome its certificates do not decide) through the exact path."""
@@ -690,7 +684,10 @@ def solve_arrays(cols: dict, *, horizon_s: float, params: ParameterSet, messages
     n = len(arrays[0])
     if _vector and messages is None and force_table is None:
         missing = {k: float(v) for k, v in scenario.defaults(params).items() if k not in cols}
-        columns = _vector_columns({**cols, **missing}, n) if _vector_applies(params) else None
+        from .solvers import interpreted
+
+        # vector.applies, read from the interpreted module: no numba to load for the question
+        columns = _vector_columns({**cols, **missing}, n) if interpreted.vector().applies(params) else None
         if columns is not None:
             return _solve_vector(columns, {**cols, **missing}, n, horizon_s=horizon_s, params=params, copies=copies)
     for src, dst in copies:

@@ -4,35 +4,43 @@ The exact kernel (:mod:`synchrosim.solvers.closed_form`) solves one scenario at
 a time, calling scalar libm for every tanh, tan, expm1, log1p and atanh; those
 calls are most of its cost. numpy's own ufuncs for these functions are
 SIMD-dispatched (AVX2/AVX-512 where the CPU has them) and cost 1-3 ns per
-float64 element. This module solves a batch as structure-of-arrays chunks:
+float64 element. This module solves a batch as chunks of :data:`CHUNK` lanes
+(scenarios) held as rows of one per-thread work buffer:
 
-1. ``_prepare`` (compiled, one pass): the conservative validity screen of
-   :mod:`synchrosim.solvers.screen`, the coefficients of Eqs. (1)-(2)
-   (operation by operation those of :func:`synchrosim.model.shift_coefficients`
-   and ``closed_form._sides``), the second-order Taylor guess of the crossing,
-   the arguments of the zero-speed times. Rows are placed by the hub side's
-   case (sigma^2 > 0: tanh; sigma^2 < 0: tan) so that each case is one
-   contiguous run of lanes.
-2. numpy ufuncs over the chunk: arctanh/arctan (zero-speed times) and
-   tanh/tan (the closed-form speeds), then a compiled Halley step with the
-   kernel's convergence test, repeated while any lane iterates.
-3. The end state: tanh/tan, expm1 and log1p by ufunc, the angle integrals,
-   the energies of Eqs. (18)-(20) and the specific powers in one compiled pass
-   that writes each row of the output columns.
+1. ``_prepare`` (compiled): the validity screen of :mod:`synchrosim.solvers.screen`,
+   the coefficients of Eqs. (1)-(2) (operation by operation those of
+   :func:`synchrosim.model.shift_coefficients` and ``closed_form._sides``), the
+   second-order Taylor guess of the crossing, the arguments of the
+   zero-speed times.
+2. numpy's arctanh/arctan (the zero-speed times, ``_zero_times``), then up to
+   :data:`VECTOR_STEPS` Halley steps (``_halley``: tanh/tan by ufunc, the
+   kernel's acceptance test); the few lanes still going finish with scalar
+   libm (``_halley_scalar``). A lane without a Taylor guess (the gap first
+   widens) is looked at at t1 and at the first zero-speed time instead.
+3. expm1, tan and log1p by ufunc at t_end, then ``_finish``: the statuses,
+   the angle integrals, the energies of Eqs. (18)-(20), the specific powers
+   and the engine speeds.
 
-A row is finished here only when the closed form's own reasoning decides it:
-a gap that is monotone for all time (the speeds move in opposite
-directions: one root), or, when both speeds move the same way, a gap whose
-rate is enclosed away from zero on [0, T] by the end values of the two
-monotone rates (at most one root there). Every other row (an input the screen
-flags, a force rise, a degenerate coefficient, a Halley iteration that does not
-converge, an outcome the enclosure cannot decide) is returned as a *fallback*
-row and solved by the exact kernel; its result is the kernel's. The statuses
-are those of the kernel; t_sync agrees with it to rounding.
+Every lane runs the same straight-line code (both of the hub's cases,
+tanh and tan, are computed and one is selected), which LLVM vectorizes.
 
-Chunks of :data:`CHUNK` rows keep the working set in the core's cache; a
-batch of several chunks runs on one thread per core (the compiled passes
-release the GIL, and so do numpy's ufuncs).
+A row is decided here only where the closed form's own reasoning decides it:
+the speeds move in opposite directions (the gap is monotone for all time:
+one root); or they move the same way and the gap rate is enclosed away from
+zero on [0, t_end] by the end values of the two monotone rates, or
+kappa = b_g - (2 a_h w_h + b_h), the derivative of ln(q_h / q_g), keeps its
+sign there (the gap is unimodal); "not synchronized" only with no root in
+[0, t1] by the same shapes, then a stop, or a root beyond the horizon. A root
+within 8 eps of the horizon or of a stop, or a gap within 64 eps of zero there,
+is a tie. Every row not decided (an input the screen flags, a force rise, a
+degenerate coefficient, an iteration that leaves (0, inf), a tie, an outcome
+the shapes do not decide) is returned as a *fallback* row for the exact
+kernel. The statuses are the kernel's; the numbers agree with it to rounding.
+
+Chunks keep the working set near the core's cache; a batch of several chunks
+runs on one thread per core (the compiled passes release the GIL, and so do
+numpy's ufuncs). The same source runs interpreted for a few rows before numba
+is loaded (:func:`synchrosim.solvers.interpreted.vector`), with the same bits.
 """
 
 from __future__ import annotations
