@@ -19,6 +19,7 @@ sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "src"))
 from synchrosim import api, scenario, solve_batch  # noqa: E402
 from synchrosim.params import load_params  # noqa: E402
 from synchrosim.solvers import interpreted, vector  # noqa: E402
+from lane_helpers import exact as _exact, lanes as _lanes, valid as _valid  # noqa: E402
 
 PARAMS = load_params()
 PAIRS = np.array([(a, b) for a in range(1, 8) for b in range(1, 8) if a != b])
@@ -41,22 +42,6 @@ def _cases(n, seed=11, wide=True):
             "fork_force_n": rng.uniform(50.0 if wide else 200.0, 6000.0, n),
             "mu_cone": rng.uniform(0.03, 0.25, n), "cone_diameter_mm": rng.uniform(30.0, 150.0, n),
             "n_cones": rng.integers(1, 6, n)}
-
-
-def _valid(cols):
-    """Drop downshifts whose deficit reaches the target engine speed (invalid rows, tested elsewhere)."""
-    r = np.asarray(PARAMS.gearbox.ratios)
-    ok = ~((cols["shift_to"] < cols["shift_from"])
-           & (cols["delta_rpm"] >= cols["engine_rpm"] * r[cols["shift_to"] - 1] / r[cols["shift_from"] - 1]))
-    return {k: v[ok] for k, v in cols.items()}
-
-
-def _exact(cols, horizon_s=10.0, params=PARAMS):
-    return api.solve_arrays(dict(cols), horizon_s=horizon_s, params=params, _vector=False)
-
-
-def _lanes(cols, horizon_s=10.0, params=PARAMS):
-    return api.solve_arrays(dict(cols), horizon_s=horizon_s, params=params)
 
 
 def _agree(got, want):

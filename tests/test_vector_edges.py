@@ -29,6 +29,7 @@ from synchrosim import api, model, scenario, solve_batch  # noqa: E402
 from synchrosim.params import load_params  # noqa: E402
 from synchrosim.params.schema import PLAUSIBLE  # noqa: E402
 from synchrosim.solvers import vector  # noqa: E402
+from lane_helpers import exact as _exact, lanes as _lanes, valid as _valid  # noqa: E402
 
 PARAMS = load_params()
 FLOATS = [k for k in api.OUTPUT_COLUMNS if k not in ("status", "reason", "error")]
@@ -97,22 +98,6 @@ def _scenarios(rng, n, params):
             "mu_cone": rng.uniform(0.01, 0.4, n), "cone_diameter_mm": rng.uniform(20.0, 250.0, n),
             "n_cones": rng.integers(1, 9, n)}
     return _valid(cols, params)
-
-
-def _valid(cols, params):
-    """Drop downshifts whose deficit reaches the target engine speed (invalid rows, tested elsewhere)."""
-    r = np.asarray(params.gearbox.ratios)
-    ok = ~((cols["shift_to"] < cols["shift_from"])
-           & (cols["delta_rpm"] >= cols["engine_rpm"] * r[cols["shift_to"] - 1] / r[cols["shift_from"] - 1]))
-    return {k: v[ok] for k, v in cols.items()}
-
-
-def _exact(cols, horizon_s=10.0, params=PARAMS):
-    return api.solve_arrays(dict(cols), horizon_s=horizon_s, params=params, _vector=False)
-
-
-def _lanes(cols, horizon_s=10.0, params=PARAMS):
-    return api.solve_arrays(dict(cols), horizon_s=horizon_s, params=params)
 
 
 def _coefficients(cols, params):
