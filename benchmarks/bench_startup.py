@@ -61,12 +61,19 @@ synchrosim.solve_batch(cases)
 print(time.perf_counter() - t0)
 """
 
-#: (label, python arguments, target [s], timed inside the process)
+#: The same first call with pandas imported before the clock starts: what the call itself costs.
+FIRST_BATCH_PANDAS = FIRST_BATCH.replace("import synchrosim\n", "import synchrosim\nimport pandas\n", 1)
+#: pandas's own import, in a fresh process.
+PANDAS = "import time; t0 = time.perf_counter(); import pandas; print(time.perf_counter() - t0)"
+
+#: (label, python arguments, target [s] or None, timed inside the process)
 CASES = [
     ("synchrosim --help", ["-c", CLI, "--help"], 0.1, False),
     ("synchrosim shift --force 1500", ["-c", CLI, "shift", "--force", "1500"], 0.3, False),
     ("import synchrosim; simulate_shift(...)", ["-c", SHIFT], 0.3, False),
     ("first solve_batch, 1000 rows", ["-c", FIRST_BATCH], 0.3, True),
+    ("  the same, pandas already imported", ["-c", FIRST_BATCH_PANDAS], None, True),
+    ("  import pandas alone", ["-c", PANDAS], None, True),
 ]
 
 
@@ -118,8 +125,9 @@ def main(argv=None) -> int:
     for label, _, target, _ in CASES:
         n, b = now[label], base[label]
         rng = f"{n['min_s']:.3f}-{n['max_s']:.3f}"
-        met = "yes" if n["median_s"] <= target else "NO"
-        print(f"{label:<40} {n['median_s']:7.3f} {rng:>13} {target:7.2f} {met:>4} {b['median_s']:8.3f} "
+        met = "" if target is None else ("yes" if n["median_s"] <= target else "NO")
+        shown = "" if target is None else f"{target:.2f}"
+        print(f"{label:<40} {n['median_s']:7.3f} {rng:>13} {shown:>7} {met:>4} {b['median_s']:8.3f} "
               f"{b['median_s'] / n['median_s']:5.1f}x")
     if a.json:
         Path(a.json).write_text(json.dumps({"runs": a.runs, "baseline": a.baseline, "now": now, "base": base,
