@@ -96,7 +96,7 @@ def test_line_numbers_count_blank_and_comment_lines():
     df = read_csv_strict(io.StringIO(text.replace("1,2,3", "1,2")), what="record", comments=True)
     assert list(df.columns) == ["time_s", "force_n"]
     assert df["force_n"].tolist() == [1, 2]
-    assert df.attrs["lines"] == [4, 6]
+    assert df.attrs["lines"].tolist() == [4, 6]
 
 
 def test_comment_lines_are_refused_unless_allowed():

@@ -164,3 +164,39 @@ def test_rows_left_to_the_exact_path_run_interpreted_with_the_compiled_bits():
             assert list(v) == list(interp[k])
         else:
             assert np.array_equal(np.asarray(v).view(np.uint8), np.asarray(interp[k]).view(np.uint8)), k
+
+
+def test_a_table_of_text_that_is_all_numbers_takes_the_lanes(monkeypatch):
+    """`synchrosim batch` reads every cell as text; a file whose input cells are all numbers is solved by
+    the lanes, with the bits of the same batch given as arrays (a bad cell sends the batch the exact way)."""
+    import pandas as pd
+
+    cols = _valid(_cases(2_000, seed=13))
+    calls = []
+    real = vector.solve_chunked
+    monkeypatch.setattr(vector, "solve_chunked", lambda *a, **k: calls.append(1) or real(*a, **k))
+    text = pd.DataFrame({k: [repr(float(x)) if k not in ("shift_from", "shift_to", "n_cones") else str(int(x))
+                             for x in v] for k, v in cols.items()})
+    got = solve_batch(text)
+    assert calls, "the lanes were not used"
+    want = solve_batch(cols)
+    for k in FLOATS:
+        np.testing.assert_array_equal(got[k].to_numpy(), want[k].to_numpy(), err_msg=k)
+    calls.clear()
+    bad = text.copy()
+    bad.loc[3, "engine_rpm"] = "fast"
+    out = solve_batch(bad)
+    assert not calls and out["status"][3] == "invalid" and "engine_rpm" in out["error"][3]
+    np.testing.assert_array_equal(out["status"].to_numpy()[4:], want["status"].to_numpy()[4:])
+
+
+def test_strict_csv_line_numbers_are_an_array():
+    """read_csv_strict keeps each row's file line as an int64 array in attrs: pandas deep-copies attrs into
+    every frame and column derived from the table, and a list of a million ints made that take seconds."""
+    import io
+
+    from synchrosim.tables import read_csv_strict
+
+    df = read_csv_strict(io.StringIO("a,b\n1,2\n\n3,4\n"), what="cases file")
+    assert isinstance(df.attrs["lines"], np.ndarray) and df.attrs["lines"].dtype == np.int64
+    assert df.attrs["lines"].tolist() == [2, 4]

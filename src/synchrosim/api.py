@@ -922,7 +922,9 @@ def solve_batch(cases, *, horizon_s=10.0, params=None, force_table=None, force_t
             cols[name] = arr if plain else _numeric(name, arr, messages, params.gearbox.n_gears)
         else:
             cols[name] = float(d[name])
-    if not plain or table is not None:
+    if not plain and messages is not None and not (messages != "").any():
+        messages = None             # text that was all numbers (a CSV file): the fast path as for arrays
+    if messages is not None or table is not None:
         cols = {k: (np.full(n, v) if isinstance(v, float) else v) for k, v in cols.items()}
     frame_keys = dict(zip(data, cases.columns)) if isinstance(cases, pd.DataFrame) else {}
     # the copies of the input columns in the result, made during the solve

@@ -98,7 +98,7 @@ def read_csv_strict(source, *, what: str, dtype=None, comments: bool = False, ke
     -------
     pandas.DataFrame
         Column names stripped of surrounding blanks. ``df.attrs["lines"]`` holds
-        the 1-based line number of each data row in the file. A file with a
+        the 1-based line number of each data row in the file (an int64 array). A file with a
         header and no rows gives an empty frame (callers decide if that is an error).
 
     Raises
@@ -112,6 +112,7 @@ def read_csv_strict(source, *, what: str, dtype=None, comments: bool = False, ke
 
     Blank lines are skipped. The decimal mark is ``.``.
     """
+    import numpy as np
     import pandas as pd
 
     try:
@@ -199,7 +200,9 @@ def read_csv_strict(source, *, what: str, dtype=None, comments: bool = False, ke
         raise InputError(f"{label} cannot be read as a comma-separated table") from None
     df.columns = [str(c).strip() for c in df.columns]
     if len(df) == len(row_lines):
-        df.attrs["lines"] = row_lines
+        # an integer array, not a list: pandas deep-copies attrs on every derived frame or column, and a
+        # list of a million ints costs a million copies each time (seconds for a large batch file)
+        df.attrs["lines"] = np.asarray(row_lines, dtype=np.int64)
     return df
 
 
@@ -215,7 +218,9 @@ def number_columns(df, columns, *, label: str, units: dict, finite: bool = False
 
     import pandas as pd
 
-    lines = df.attrs.get("lines") or list(range(2, len(df) + 2))
+    lines = df.attrs.get("lines")
+    if lines is None:
+        lines = list(range(2, len(df) + 2))
     out = {}
     for c in columns:
         text = df[c].astype(str).str.strip()

@@ -248,7 +248,8 @@ def _cmd_batch(args) -> int:
     # solve_batch converts the known input columns to numbers
     cases = read_csv_strict(args.cases, what="cases file", dtype=str, keep_default_na=False,
                             expected=("shift_from", "shift_to"))
-    lines = cases.attrs.get("lines")
+    # the file line of each row, for the messages; taken off the frame (pandas would copy it along)
+    lines = cases.attrs.pop("lines", None)
     from ..solvers.closed_form import STATUS_NAMES
 
     table = _shared_table(args)
@@ -271,7 +272,7 @@ def _cmd_batch(args) -> int:
         if source == "geometry" else "none (no synchronizer.friction_area or cone_width): no specific powers"))
     bad = out.index[out["status"] == "invalid"]
     for i in bad[:5]:
-        where = f" (line {lines[i]})" if lines and i < len(lines) else ""
+        where = f" (line {lines[i]})" if lines is not None and i < len(lines) else ""
         print(f"  row {i + 1}{where}: {out.at[i, 'error']}", file=sys.stderr)
     if len(bad) > 5:
         print(f"  ... and {len(bad) - 5} more invalid row(s); see the 'error' column", file=sys.stderr)
