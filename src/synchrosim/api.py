@@ -849,8 +849,9 @@ def solve_batch(cases, *, horizon_s=10.0, params=None, force_table=None, force_t
         of :data:`synchrosim.scenario.INPUTS`. A missing column takes the
         parameter set's value (``force_rise_ms``: 0); other columns pass through.
         Rows with ``force_rise_ms`` 0 are solved by the exact closed form
-        (identical to a constant force), rows with a rise by the batched event
-        solver (:mod:`synchrosim.solvers.batched`).
+        (identical to a constant force), many at once across SIMD lanes
+        (:mod:`synchrosim.solvers.vector`, one thread per core); rows with a
+        rise by the batched event solver (:mod:`synchrosim.solvers.batched`).
     horizon_s : float
         Longest time simulated. [s]
     params : str, path or ParameterSet, optional
