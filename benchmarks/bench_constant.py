@@ -59,15 +59,10 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
 sys.path.insert(0, HERE)
 
-from bench_batch import make_scenarios  # noqa: E402  (the same scenarios as the batch benchmark)
-
-# thesis Table 3 / Appendix C, typed in again for the peer (as in bench_batch.py)
-RATIOS = np.array([3.077, 2.185, 1.626, 1.286, 1.028, 0.839, 0.69])
-RPM = math.pi / 30.0
-SIN_CONE = math.sin(math.radians(6.55))
-MU_FORK, R_SLEEVE = 0.12, 0.056085
-J_ENGINE, C1_ENGINE, C0_ENGINE = 0.1052, 0.1526, 35.0141
-J_HUB, K2_HUB, K1_HUB, K0_HUB = 7.2028, 0.000137, 0.01045, 9.5982
+# the same scenarios as the batch benchmark, and its Appendix C constants typed in independently of the
+# library (thesis Table 3) for the peer kernel
+from bench_batch import (C0_ENGINE, C1_ENGINE, J_ENGINE, J_HUB, K0_HUB, K1_HUB, K2_HUB, MU_FORK,  # noqa: E402
+                         R_SLEEVE, RATIOS, RPM, SIN_CONE, make_scenarios)
 SEED = 7
 WARMUP_N = 10_000
 #: glibc settings under which freed result memory stays with the allocator (mmap threshold and trim

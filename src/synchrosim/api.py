@@ -581,13 +581,6 @@ _VECTOR_KEYS = {"t_sync": "t_sync_s", "t_end": "t_end_s", "omega_gear_end": "ome
                 "specific_power": "specific_power_w_mm2", "cone_specific_power": "cone_specific_power_w_mm2",
                 "friction_area_mm2": "friction_area_mm2", "engine_rpm_end": "engine_rpm_end",
                 "engine_rpm_min": "engine_rpm_min"}
-#: The order of :func:`solve_arrays`'s result keys (that of a batch's output columns).
-_RESULT_ORDER = ("status", "reason", "t_sync_s", "omega_gear_end_rad_s", "omega_hub_end_rad_s", "energy_dissipated_j",
-                 "cone_friction_energy_j", "fork_loss_energy_j", "specific_power_w_mm2", "cone_specific_power_w_mm2",
-                 "friction_area_mm2", "engine_drag_energy_j", "car_drag_energy_j", "t_end_s", "engine_rpm_end",
-                 "engine_rpm_min", "error")
-
-
 def _vector_columns(cols, n):
     """The nine input columns for :mod:`synchrosim.solvers.vector`, or None if one is not a plain
     real array of length n (or a number)."""
@@ -610,12 +603,17 @@ def _vector_columns(cols, n):
 FALLBACK_INTERPRETED = 512
 
 
-def _solve_vector(columns, cols, n, *, horizon_s, params, copies=()):
+def _solve_vector(cols, n, *, horizon_s, params, copies=()):
     """Constant-force rows through :mod:`synchrosim.solvers.vector`; the rows it leaves (the screen
-    flagged them, a force rise, an outcome its certificates do not decide) through the exact path."""
+    flagged them, a force rise, an outcome its certificates do not decide) through the exact path.
+    None when the lanes do not take these columns (:func:`_vector_columns`) or this parameter set."""
     import time
 
     from .solvers import interpreted
+
+    columns = _vector_columns(cols, n)
+    if columns is None:
+        return None
 
     # before numba is loaded, a batch small enough for what is left of the interpreter's budget runs
     # the same passes interpreted (identical results: the same IEEE operations and numpy ufuncs)
@@ -624,6 +622,8 @@ def _solve_vector(columns, cols, n, *, horizon_s, params, copies=()):
         solver = interpreted.vector()
     else:
         from .solvers import vector as solver
+    if not solver.applies(params):
+        return None
     t0 = time.perf_counter()
     ranges = solver.input_ranges(scenario.INPUTS, params.gearbox.n_gears)
     status, reason, out, fallback = solver.solve_chunked(columns, n, params, horizon_s, ranges, copies)
@@ -646,7 +646,7 @@ def _solve_vector(columns, cols, n, *, horizon_s, params, copies=()):
             else:
                 res[k][fallback] = v
     res["error"] = messages
-    return {k: res[k] for k in _RESULT_ORDER}
+    return {k: res[k] for k in OUTPUT_COLUMNS}
 
 
 def solve_arrays(cols: dict, *, horizon_s: float, params: ParameterSet, messages=None, force_table=None,
@@ -684,12 +684,9 @@ def solve_arrays(cols: dict, *, horizon_s: float, params: ParameterSet, messages
     n = len(arrays[0])
     if _vector and messages is None and force_table is None:
         missing = {k: float(v) for k, v in scenario.defaults(params).items() if k not in cols}
-        from .solvers import interpreted
-
-        # vector.applies, read from the interpreted module: no numba to load for the question
-        columns = _vector_columns({**cols, **missing}, n) if interpreted.vector().applies(params) else None
-        if columns is not None:
-            return _solve_vector(columns, {**cols, **missing}, n, horizon_s=horizon_s, params=params, copies=copies)
+        res = _solve_vector({**cols, **missing}, n, horizon_s=horizon_s, params=params, copies=copies)
+        if res is not None:
+            return res
     for src, dst in copies:
         dst[...] = src
     cols = {k: (np.asarray(v, dtype=np.float64) if isinstance(v, np.ndarray) else np.full(n, float(v)))

@@ -55,7 +55,7 @@ from numba import njit
 
 from ..status import NEVER, NOT_WITHIN_HORIZON, SYNCED
 
-__all__ = ["solve_chunked", "input_ranges", "applies", "OUTPUTS", "CHUNK", "Constants"]
+__all__ = ["solve_chunked", "input_ranges", "applies", "constants", "OUTPUTS", "CHUNK"]
 
 _INF = math.inf
 _RPM = math.pi / 30.0
@@ -112,29 +112,25 @@ _T_TIE = 8.0 * 2.220446049250313e-16
 _G_TIE = 64.0 * 2.220446049250313e-16
 
 
-class Constants:
-    """The parameter set's scalars as one float array, in the order the passes read them."""
+def constants(params, horizon_s: float) -> np.ndarray:
+    """The parameter set's scalars as one float array, in the order ``_prepare`` reads them: c1, c0,
+    consistent (1 or 0), J_E, J_h, k2, k1, k0, sin(cone angle), generatrix half length, fork torque per
+    newton, area mode (0 none, 1 explicit, 2 from the geometry), the area or cone width, horizon."""
+    from ..physics import fork_torque
 
-    NAMES = ("c1", "c0", "consistent", "j_engine", "j_h", "k2", "k1", "k0", "sin_cone", "generatrix",
-             "fork_per_force", "area_mode", "area_value", "horizon")
-
-    @staticmethod
-    def of(params, horizon_s: float) -> np.ndarray:
-        from ..physics import fork_torque
-
-        veh, syn = params.vehicle, params.synchronizer
-        j_h, k2, k1, k0 = veh.hub_terms()
-        if syn.friction_area:
-            mode, value = 1.0, float(syn.friction_area)
-        elif syn.cone_width:
-            mode, value = 2.0, float(syn.cone_width)
-        else:
-            mode, value = 0.0, math.nan
-        return np.array([veh.engine_viscous_drag, veh.engine_coulomb_drag,
-                         1.0 if veh.engine_drag_reflection == "consistent" else 0.0, veh.engine_inertia,
-                         j_h, k2, k1, k0, float(np.sin(syn.cone_angle)), float(syn.generatrix_half_length),
-                         float(fork_torque(1.0, syn.mu_fork, syn.sleeve_radius)), mode, value, float(horizon_s)],
-                        dtype=np.float64)
+    veh, syn = params.vehicle, params.synchronizer
+    j_h, k2, k1, k0 = veh.hub_terms()
+    if syn.friction_area:
+        mode, value = 1.0, float(syn.friction_area)
+    elif syn.cone_width:
+        mode, value = 2.0, float(syn.cone_width)
+    else:
+        mode, value = 0.0, math.nan
+    return np.array([veh.engine_viscous_drag, veh.engine_coulomb_drag,
+                     1.0 if veh.engine_drag_reflection == "consistent" else 0.0, veh.engine_inertia,
+                     j_h, k2, k1, k0, float(np.sin(syn.cone_angle)), float(syn.generatrix_half_length),
+                     float(fork_torque(1.0, syn.mu_fork, syn.sleeve_radius)), mode, value, float(horizon_s)],
+                    dtype=np.float64)
 
 
 def applies(params) -> bool:
@@ -770,7 +766,7 @@ def solve_chunked(columns, n, params, horizon_s, ranges, copies=()):
     of its input columns).
     """
     columns = [c if np.ndim(c) else float(c) for c in columns]       # a number: shared by every row
-    k = Constants.of(params, horizon_s)
+    k = constants(params, horizon_s)
     ratios = np.ascontiguousarray(params.gearbox.ratios, dtype=np.float64)
     out = np.empty((len(OUTPUTS), n + _PAD))[:, :n]
     status = np.empty(n, dtype=np.int8)
