@@ -115,7 +115,8 @@ def test_status_vocabulary_is_defined_once():
 
 def test_two_inertia_model_declares_itself(model):
     assert model.state_names == ("dw_gear", "dw_hub", "cone_friction_energy", "fork_loss_energy",
-                                 "engine_drag_energy", "car_drag_energy")
+                                 "engine_drag_energy", "car_drag_energy", "ring_heating", "cone_heating",
+                                 "ring_heat_to_oil", "cone_heat_to_oil")
     u = model.units()
     assert u["dw_gear"] == "rad/s" and u["cone_friction_energy"] == "J" and u["sync_torque"] == "N m"
     assert u["gear_inertia"] == "kg m^2" and u["mu_cone"] == "-" and u["cone_power"] == "W"
@@ -281,7 +282,8 @@ def test_specific_power_is_dissipated_energy_over_area_and_time(model):
     np.testing.assert_allclose(sp[ok], run.final["energy_dissipated"][ok] / (area[ok] * run.t_sync[ok]), rtol=1e-15)
     assert np.all(np.isnan(sp[~ok]))
     assert set(run.energies) == {"cone_friction_energy", "fork_loss_energy", "engine_drag_energy", "car_drag_energy",
-                                 "engine_kinetic_change", "car_kinetic_change", "energy_dissipated"}
+                                 "engine_kinetic_change", "car_kinetic_change", "energy_dissipated",
+                                 "ring_heat_to_oil", "cone_heat_to_oil"}
 
 
 def test_invalid_rows_and_zero_gap(model):
@@ -342,10 +344,10 @@ def test_friction_law_scaled_mu_is_the_closed_form_with_scaled_sync_torque(scale
 
 def test_speed_dependent_law_has_no_closed_form_outlook():
     @njit
-    def linear(v, normal_force, q):
+    def linear(v, pressure, temperature, q):
         return q[0] + q[1] * v
 
-    law = FrictionLaw("linear_in_speed", linear, (Parameter("mu_cone", "-"), Parameter("mu_slope", "s/rad")))
+    law = FrictionLaw("linear_in_speed", linear, (Parameter("mu_cone", "-"), Parameter("mu_slope", "s/m")))
     m = TwoInertiaConePhase(friction=law)
     assert m.outlook is None and m.parameter_names[-2:] == ("mu_cone", "mu_slope")
     with pytest.raises(InputError, match="no parameter 'mu_slop'"):
@@ -470,7 +472,7 @@ def test_invalid_models_give_clear_errors():
     with pytest.raises(ModelError, match="rhs and events .* or modes, not both"):
         Model("m", s, (), modes=(Mode("a", _rhs1),), rhs=_rhs1)
     with pytest.raises(ModelError, match="friction law 'bad'"):
-        FrictionLaw("bad", lambda v, n, q: 0.1)
+        FrictionLaw("bad", lambda v, p, t, q: 0.1)
     assert issubclass(ModelError, InputError)
 
 

@@ -168,7 +168,8 @@ def _as_column(name, value, n, default):
 def simulate_shift(shift_from=None, shift_to=None, *, engine_rpm=None, delta_rpm=None, fork_force_n=None,
                    force_rise_ms=None, mu_cone=None, cone_diameter_mm=None, n_cones=None, horizon_s=10.0,
                    params=None,
-                   traces=True, n_points=400, solver="auto", material=None):
+                   traces=True, n_points=400, solver="auto", material=None, friction_law=None,
+                   friction_parameters=None):
     """Simulate one shift (thesis Eqs. 1-2, Appendix C) and say what happened.
 
     Parameters
@@ -211,6 +212,16 @@ def simulate_shift(shift_from=None, shift_to=None, *, engine_rpm=None, delta_rpm
         The ring's friction material (:func:`synchrosim.params.load_material`): its sliding
         coefficient is ``mu_cone`` unless that is given, and its lining sets the heat's split and the
         surface temperature of :meth:`ShiftResult.cone_loads` (``inputs["material"]``).
+    friction_law : str, FrictionSpec, FrictionLaw or callable, optional
+        The cone's friction law (:mod:`synchrosim.params.friction_laws`): a built-in law's name
+        (``constant``, ``stribeck``, ``log_speed``, ``fitted``), ``"package.module:name"`` of your own, a
+        :class:`synchrosim.models.FrictionLaw`, or a function of (sliding speed [m/s], cone pressure [Pa],
+        ring temperature [degC]) -> mu. Default: the parameter set's ``[friction]`` section, else the
+        thesis's constant mu_cone. A law that is not constant runs on the batched event solver (no
+        closed form), with the ring's temperature in the state; a constant one changes nothing.
+    friction_parameters : dict, optional
+        The named law's coefficients (numbers in SI, or "number unit" texts such as ``"0.5 m/s"``),
+        e.g. ``{"mu_static": 0.13, "stribeck_speed": 0.5}``; ``mu_cone`` stays the scenario's.
     solver : {"auto", "closed_form", "batched", "ode"}
         ``auto`` uses the exact closed form for a step to a constant force,
         the batched event solver (:mod:`synchrosim.solvers.batched`: compiled
@@ -275,13 +286,44 @@ def simulate_shift(shift_from=None, shift_to=None, *, engine_rpm=None, delta_rpm
     # the friction area follows the scenario's geometry (A = n_cones pi D_m b_w) unless the set gives one
     area = params.synchronizer.area(values["n_cones"], float(si["cone_diameter"][0]))
     rise_s = float(si["force_rise_s"][0])
+    from .law_shift import friction_dict, resolve_friction
+
+    law = resolve_friction(friction_law, friction_parameters, params)
+    if law is not None:
+        if constant_force is None and not breakpoints:
+            raise InputError("a friction law that is not constant runs on the batched event solver, which takes "
+                             "a constant fork force, a ramp or a table, and fork_force_n is a function of time: "
+                             "give it as a table")
+        if solver not in ("auto", "batched"):
+            raise InputError(f"solver = {solver!r}: a friction law that is not constant has no closed form and "
+                             f"runs on the batched event solver: use solver = 'batched' or 'auto'")
+        solver = "batched"
     kind, tt, ff = _shift_solver(solver, constant_force, force_fn, breakpoints, values["fork_force_n"], rise_s)
+    if law is not None:
+        kind = "law"
     from .solvers.profiles import profile_of
 
     profile = profile_of(values["fork_force_n"], values["force_rise_ms"],
                          None if tt is None or constant_force is not None else _table_of(tt, ff),
                          function=constant_force is None and not breakpoints)
-    if kind == "batched":
+    mu_trace = stick = None
+    if kind == "law":
+        from .cone_loads import thermal_for
+        from .law_shift import law_shift
+        from .status import REASON_TEXT
+
+        c = shift_coefficients(params, si["shift_from"], si["shift_to"], si["engine_speed"],
+                               si["speed_deficit"], si["mu_cone"], si["cone_diameter"], si["n_cones"])
+        one = law_shift(law, params, si, thermal_for(mat), tt, ff, horizon_s, traces, n_points)
+        status, reason = one["status"], REASON_TEXT[one["reason_code"]]
+        t_sync = one["t_sync"] if status == "synced" else None
+        time, wg, wh = one.get("time"), one.get("omega_gear"), one.get("omega_hub")
+        ff, mu_trace = one.get("fork_force"), one.get("mu_cone")
+        if status == "synced":
+            stick = {"hold_torque_nm": abs(one["hold_torque_nm"]), "static_torque_nm": one["static_torque_nm"],
+                     "holds": bool(abs(one["hold_torque_nm"]) <= one["static_torque_nm"])}
+        solver_name = "batched"
+    elif kind == "batched":
         from .solvers.profiles import simulate_one
 
         c = shift_coefficients(params, si["shift_from"], si["shift_to"], si["engine_speed"],
@@ -362,7 +404,10 @@ def simulate_shift(shift_from=None, shift_to=None, *, engine_rpm=None, delta_rpm
                        solver=solver_name, time=time, omega_gear=wg, omega_hub=wh, fork_force=ff,
                        friction_area_mm2=None if area is None else float(area) * 1e6,
                        friction_area_source=params.synchronizer.friction_area_source,
-                       force_profile=profile, material=mat)
+                       force_profile=profile, material=mat,
+                       friction=friction_dict(law) if (law is not None or friction_law is not None
+                                                      or getattr(params, "friction", None) is not None) else None,
+                       mu_trace=mu_trace, stick=stick)
 
 
 def _force_range() -> str:

@@ -57,7 +57,8 @@ def thermal_for(material=None, thermal=None) -> dict:
 
 def friction_power(result) -> tuple:
     """(force [N], power [W]) at a shift's trace points: the fork force and the cone friction power
-    tau_s |w_g - w_h|, tau_s by Eqs. 3-4 at that force with the shift's mu, cone diameter and cones."""
+    tau_s |w_g - w_h|, tau_s by Eqs. 3-4 at that force with the shift's mu (the friction law's at each
+    point when it is not constant), cone diameter and cones."""
     from .physics import synchronization_torque_per_force
 
     if result.time is None:
@@ -69,8 +70,10 @@ def friction_power(result) -> tuple:
              else np.asarray(result.fork_force, dtype=float))
     n_cones = int(inp.get("n_cones", syn.n_cones))
     radius = float(inp.get("cone_diameter_mm", syn.cone_diameter * 1e3)) * 1e-3 / 2.0
-    per_force = float(synchronization_torque_per_force(inp["mu_cone"], radius, syn.cone_angle, n_cones,
-                                                       syn.generatrix_half_length))
+    # the law's mu at each point, else the scenario's (the same operations as always: the same bits)
+    mu = float(inp["mu_cone"]) if result.mu_trace is None else np.asarray(result.mu_trace, dtype=float)
+    per_force = synchronization_torque_per_force(mu, radius, syn.cone_angle, n_cones, syn.generatrix_half_length)
+    per_force = float(per_force) if result.mu_trace is None else np.asarray(per_force, dtype=float)
     return force, per_force * force * np.abs(np.asarray(result.omega_gear) - np.asarray(result.omega_hub))
 
 

@@ -122,6 +122,15 @@ class ShiftResult:
     force_profile: Optional[dict] = field(default=None, repr=False)
     #: The ring's friction material (a Material), when one was given.
     material: object = field(default=None, repr=False, compare=False)
+    #: The cone's friction law, {"law": name, coefficients in the file's units}, when one was named
+    #: (None: the thesis's constant mu_cone).
+    friction: Optional[dict] = None
+    #: mu at the trace points, under a friction law that is not constant (else mu_cone throughout). [-]
+    mu_trace: Optional[np.ndarray] = field(default=None, repr=False)
+    #: The stick phase at sync, under a friction law that is not constant: the torque the cone must carry
+    #: to keep the speeds together (``hold_torque_nm``), what it carries at rest (``static_torque_nm``,
+    #: the law's mu at zero sliding speed) and whether it ``holds``.
+    stick: Optional[dict] = None
 
     @property
     def synced(self) -> bool:
@@ -203,6 +212,11 @@ class ShiftResult:
             "friction_area_mm2": num(self.friction_area_mm2),
             "friction_area_source": self.friction_area_source,
             "force_profile": self.force_profile,
+            "friction_law": self.friction or {"law": "constant"},
+            **({"mu_cone_start": num(self.mu_trace[0]), "mu_cone_end": num(self.mu_trace[-1])}
+               if self.mu_trace is not None else {}),
+            **({"stick_" + k: (v if isinstance(v, bool) else num(v)) for k, v in self.stick.items()}
+               if self.stick else {}),
             **{k: num(v) for k, v in self.cone_loads().items()},
         }
 
@@ -255,6 +269,15 @@ class ShiftResult:
         if self.engine_below_idle:
             when = "before sync" if self.synced else "before the end of the run"
             lines.append(f"  {'':<34}engine below idle ({self.engine_idle_rpm:.0f} rpm) {when}")
+        if self.friction is not None and self.friction.get("law") != "constant":
+            lines.append(f"  {'friction law':<34}{self.friction['law']:>14}")
+        if self.mu_trace is not None:
+            row("mu at start / at end", None, "")
+            lines[-1] = f"  {'mu at start / at end':<34}{self.mu_trace[0]:>14.4f} / {self.mu_trace[-1]:.4f}"
+        if self.stick:
+            row("cone torque to hold at sync", self.stick["hold_torque_nm"], "N*m", "{:.4g}")
+            row("cone torque at rest (static mu)", self.stick["static_torque_nm"], "N*m", "{:.4g}")
+            lines.append(f"  {'':<34}{'the cone holds the speeds together' if self.stick['holds'] else 'the cone slips again: the static torque is too small'}")
         row("energy dissipated (Eq. 20)", e.energy_dissipated, "J")
         row("  cone friction", e.cone_friction_energy, "J")
         row("  fork loss", e.fork_loss_energy, "J")

@@ -78,6 +78,36 @@ def _add_run_options(p, horizon=True):
     p.add_argument("--params", metavar="FILE", help="parameter file (TOML) or built-in set name")
 
 
+def _add_friction_options(p):
+    p.add_argument("--friction-law", metavar="LAW",
+                   help="the cone's friction law: constant (the thesis's, default), stribeck, log_speed, fitted "
+                        "(docs/friction.md), or package.module:name of your own; default the parameter file's "
+                        "[friction] section")
+    p.add_argument("--law-param", action="append", default=[], metavar="NAME=VALUE",
+                   help="a coefficient of the friction law with its unit, e.g. mu_static=0.13, "
+                        "stribeck_speed='0.5 m/s', pressure_slope='-0.002 1/MPa', temperature_slope='-0.002 1/K' "
+                        "(repeat for more)")
+
+
+def _friction_args(args) -> dict:
+    """``friction_law`` and ``friction_parameters`` from --friction-law and --law-param (units required)."""
+    from ..errors import InputError
+
+    values = {}
+    for item in args.law_param:
+        name, sep, value = item.partition("=")
+        if not sep or not name.strip() or not value.strip():
+            raise InputError(f"--law-param {item!r}: give NAME=VALUE, e.g. stribeck_speed='0.5 m/s'")
+        values[name.strip()] = value.strip()
+    if values and args.friction_law is None:
+        raise InputError("--law-param needs --friction-law (e.g. --friction-law stribeck)")
+    if args.friction_law is None:
+        return {}
+    from ..params.friction_laws import friction_spec
+
+    return {"friction_law": friction_spec(args.friction_law, require_units=True, **values)}
+
+
 def build_parser() -> argparse.ArgumentParser:
     from .. import __version__
 
@@ -98,6 +128,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--material", metavar="NAME|FILE",
                    help="the ring's friction material (brass, molybdenum, carbon, sintered, or a TOML file): its "
                         "sliding coefficient unless --mu is given, and its lining for the temperatures")
+    _add_friction_options(p)
     p.set_defaults(func=_cmd_shift)
 
     p = sub.add_parser("batch", help="solve a CSV of shifts (a step, a ramp or a shared force table)",
@@ -239,7 +270,8 @@ def _cmd_shift(args) -> int:
     force = _read_force_table(args.force_table) if args.force_table else args.fork_force_n
     given = {**scenario.cli_values(args), "fork_force_n": force}
     # traces: the plot, and the cone loads and temperatures of the output
-    result = simulate_shift(**given, horizon_s=args.horizon, params=args.params, traces=True, material=args.material)
+    result = simulate_shift(**given, horizon_s=args.horizon, params=args.params, traces=True, material=args.material,
+                            **_friction_args(args))
     from ..analyses.design_checks import scenario_warnings
     from ..params import plausibility_warnings
 

@@ -14,9 +14,10 @@ from __future__ import annotations
 
 from .base import Event, FrictionLaw, Mode, Model, ModelError, Output, Parameter, State, check_njit
 from .examples import bouncing_ball
-from .friction import constant_friction, scaled_constant_friction
+from .friction import constant_friction, fit_friction_law, general_friction, law_for, scaled_constant_friction, user_law
 from .two_inertia import TwoInertiaConePhase, two_inertia_cone_phase
 
 __all__ = ["Model", "State", "Parameter", "Output", "Event", "Mode", "FrictionLaw", "ModelError", "check_njit",
            "TwoInertiaConePhase", "two_inertia_cone_phase", "constant_friction", "scaled_constant_friction",
+           "general_friction", "law_for", "user_law", "fit_friction_law",
            "bouncing_ball"]

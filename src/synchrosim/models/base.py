@@ -53,7 +53,7 @@ class ModelError(InputError):
     """A model declaration is invalid (names the model, the item and what is wrong)."""
 
 
-def _is_njit(fn) -> bool:
+def is_njit(fn) -> bool:
     from numba.core import config
     from numba.core.dispatcher import Dispatcher
 
@@ -64,7 +64,7 @@ def _is_njit(fn) -> bool:
 
 def check_njit(fn, n_args: int, what: str, arg_names: str):
     """Raise ModelError unless ``fn`` is a numba @njit function taking ``n_args`` arguments."""
-    if not _is_njit(fn):
+    if not is_njit(fn):
         kind = "None" if fn is None else type(fn).__name__
         raise ModelError(f"{what} must be a numba @njit function {arg_names}, got {kind}; "
                          f"decorate it with @numba.njit")
@@ -177,12 +177,12 @@ class Mode:
 
 @dataclass(frozen=True)
 class FrictionLaw:
-    """A friction law mu(sliding_speed [rad/s], normal_force [N], q) -> mu [-].
+    """A friction law mu(sliding_speed [m/s], pressure [Pa], temperature [degC], q) -> mu [-].
 
-    ``q`` is the law's slice of the parameter array, its columns ``parameters``.
-    ``constant`` declares that mu does not depend on the sliding speed or the
-    normal force (then exact constant-force results apply, e.g. the closed
-    form's later-vs-never decision).
+    The sliding speed is at the mean cone radius, the pressure the cone's mean normal pressure
+    F / (sin alpha_c pi D_m b), the temperature the ring's bulk temperature. ``q`` is the law's slice of
+    the parameter array, its columns ``parameters``. ``constant`` declares that mu depends on none of
+    them (then exact constant-force results apply, e.g. the closed form's later-vs-never decision).
     """
 
     name: str
@@ -192,7 +192,7 @@ class FrictionLaw:
 
     def __post_init__(self):
         _check_name(self.name, "friction law")
-        check_njit(self.fn, 3, f"friction law {self.name!r}", "mu(sliding_speed, normal_force, q)")
+        check_njit(self.fn, 4, f"friction law {self.name!r}", "mu(sliding_speed, pressure, temperature, q)")
         for q in self.parameters:
             if not isinstance(q, Parameter):
                 raise ModelError(f"friction law {self.name!r}: parameters must be Parameter objects, got {q!r}")

@@ -1044,7 +1044,8 @@ class Engagement(Model):
         ti = two_inertia_cone_phase()
         P2 = ti.scenario_parameters(params, shift_from, shift_to, engine_speed, speed_deficit, mu_cone, cone_diameter,
                                     n_cones)
-        cols = {name: P2[:, k] for k, name in enumerate(ti.parameter_names)}
+        own = set(self.parameter_names)
+        cols = {name: P2[:, k] for k, name in enumerate(ti.parameter_names) if name in own}
         from ..physics import index_torque
 
         rs = syn.sleeve_radius

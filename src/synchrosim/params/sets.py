@@ -178,6 +178,9 @@ class ParameterSet:
     scenario: Scenario
     design: Design
     source: dict = field(default_factory=dict, compare=False)
+    #: The cone's friction law from the file's [friction] section
+    #: (:class:`synchrosim.params.friction_laws.FrictionSpec`), or None: the constant mu_cone.
+    friction: Optional[object] = None
 
     def replace(self, **sections) -> "ParameterSet":
         """Validated copy with keys changed (SI values), e.g. ``replace(synchronizer={"mu_cone": 0.12})``.
@@ -186,6 +189,13 @@ class ParameterSet:
         changed section is validated as a parameter file would be.
         """
         changes = {}
+        if "friction" in sections:
+            from .friction_laws import FrictionSpec, friction_spec, parse_friction_section
+
+            value = sections.pop("friction")
+            changes["friction"] = (None if value is None else value if isinstance(value, FrictionSpec)
+                                   else parse_friction_section(value) if isinstance(value, dict)
+                                   else friction_spec(value))
         for key, value in sections.items():
             if key not in schema.SECTIONS:
                 raise ParameterError(f"unknown section '{key}': {nearest_key(key, schema.SECTIONS)}")
@@ -456,7 +466,7 @@ def _merged_raw(source, sections: dict, depth=0, relative_to=None) -> tuple:
     name, raw, folder = _resolve(source, relative_to)
     if not isinstance(raw, dict):
         raise ParameterError(f"parameter set '{name}' must be a TOML table")
-    allowed = set(sections) | {"source", "base"}
+    allowed = set(sections) | {"source", "base", "friction"}
     for key in raw:
         if key not in allowed:
             raise ParameterError(f"unknown section '{key}' in parameter set '{name}': "
@@ -504,9 +514,18 @@ def _load(source) -> ParameterSet:
               for sec, fields in schema.SECTIONS.items()}
     ps = ParameterSet(name=name, vehicle=Vehicle(**parsed["vehicle"]), gearbox=Gearbox(**parsed["gearbox"]),
                       synchronizer=_build_synchronizer(parsed["synchronizer"]),
-                      scenario=Scenario(**parsed["scenario"]), design=Design(**parsed["design"]), source=info)
+                      scenario=Scenario(**parsed["scenario"]), design=Design(**parsed["design"]), source=info,
+                      friction=_friction(raw.get("friction")))
     _validate_set(ps)
     return ps
+
+
+def _friction(raw):
+    if raw is None:
+        return None
+    from .friction_laws import parse_friction_section
+
+    return parse_friction_section(raw)
 
 
 def _validate_set(ps: "ParameterSet") -> None:
