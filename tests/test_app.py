@@ -175,11 +175,20 @@ def test_reset_button_restores_the_parameter_set():
 def test_inputs_have_units():
     at = app()
     labels = [w.label for kind in ("slider", "number_input", "selectbox") for w in getattr(at, kind)]
-    assert len(labels) == len(logic.ALL_INPUTS)
+    # every input, and the choice of the friction law (a name, the one input without a unit)
+    assert len(labels) == len(logic.ALL_INPUTS) + 1 and labels.count("Friction law") == 1
     for label in labels:
-        assert label.endswith("]") and "[" in label, label
+        assert label == "Friction law" or label.endswith("]") and "[" in label, label
     for m in at.metric:
         assert "[" in m.label and m.label.endswith("]"), m.label
+    for law in ("stribeck", "log_speed", "fitted"):        # each law's coefficients, and its results
+        at.selectbox(key="in_friction_law").set_value(law).run()
+        coefficients = [w.label for w in at.number_input if w.key.startswith("in_law_")]
+        assert len(coefficients) == len(synchrosim.params.friction_laws.BUILTIN_LAWS[law]), law
+        for label in coefficients:
+            assert label.endswith("]") and "[" in label, label
+        for m in at.metric:
+            assert "[" in m.label and m.label.endswith("]"), m.label
 
 
 # --------------------------------------------------------------------------- downloads
@@ -584,3 +593,137 @@ def test_engagement_page_runs_the_monte_carlo():
     assert list(table["percentile [%]"]) == [0, 5, 50, 95, 100]
     assert table["t_engaged [ms]"].iloc[2] == pytest.approx(mc["t_engaged_s"]["50"] * 1e3, rel=1e-12)
     assert len(at.get("image")) == 3
+
+
+# --------------------------------------------------------------------------- friction laws (Shift page)
+
+from synchrosim.params.friction_laws import BUILTIN_LAWS  # noqa: E402
+
+STRIBECK = {"mu_static": 0.13, "stribeck_speed": 0.5}        # SI: [-], [m/s]
+
+
+def _law_values(law, **coefficients):
+    """The Shift page's values of the thesis case (Fig. 5-4) under ``law``; coefficients in display units."""
+    ps = synchrosim.load_params()
+    return {**logic.input_defaults(ps), "friction_law": law, **{f"law_{k}": v for k, v in coefficients.items()}}
+
+
+def _library(**kw):
+    return synchrosim.simulate_shift(1, 2, engine_rpm=9000, delta_rpm=500, fork_force_n=1500, **kw)
+
+
+def test_run_shift_with_a_friction_law_is_simulate_shifts():
+    ps = synchrosim.load_params()
+    out = logic.run_shift(ps, _law_values("stribeck", **STRIBECK))
+    assert out.error is None, out.error
+    r = _library(friction_law="stribeck", friction_parameters=STRIBECK)
+    assert out.result.t_sync == r.t_sync and out.result.friction == r.friction
+    assert out.result.t_sync != _library(traces=False).t_sync     # the law reached the solver (33.649 ms constant)
+    assert out.result.stick == r.stick and out.result.mu_trace[-1] == pytest.approx(0.13, abs=1e-4)  # at rest
+    # display units to SI: a pressure slope of -0.02 1/MPa is -2e-8 1/Pa; temperatures stay degC
+    shown = dict(pressure_slope=-0.02, reference_pressure=3.0, temperature_slope=-0.001, reference_temperature=60.0)
+    si = dict(pressure_slope=-0.02e-6, reference_pressure=3.0e6, temperature_slope=-0.001, reference_temperature=60.0)
+    out = logic.run_shift(ps, _law_values("fitted", **shown))
+    r = _library(friction_law="fitted", friction_parameters=si)
+    assert out.error is None and out.result.t_sync == pytest.approx(r.t_sync, rel=1e-12)
+    assert out.result.t_sync != _library(traces=False).t_sync
+    # the constant law is the thesis's, and overrides a law of the parameter set
+    own = ps.replace(friction={"law": "stribeck", "mu_static": 0.13, "stribeck_speed": "0.5 m/s"})
+    assert logic.law_defaults(own) == {**logic.law_defaults(ps), "friction_law": "stribeck", "law_mu_static": 0.13,
+                                       "law_stribeck_speed": 0.5}
+    assert logic.run_shift(own, logic.input_defaults(own)).result.t_sync == pytest.approx(
+        _library(friction_law="stribeck", friction_parameters=STRIBECK).t_sync, rel=1e-12)
+    values = {**logic.input_defaults(own), "friction_law": "constant"}
+    assert f"{logic.run_shift(own, values).result.t_sync * 1e3:.3f}" == "33.649"     # thesis Fig. 5-4
+
+
+def test_a_refused_coefficient_shows_the_librarys_message():
+    out = logic.run_shift(synchrosim.load_params(), _law_values("log_speed", speed_log_slope=3.0))
+    assert out.result is None
+    assert "friction.speed_log_slope = 3" in out.error and "[-1, 1]" in out.error
+
+
+def test_mu_frame_is_the_mu_trace_in_ms():
+    ps = synchrosim.load_params()
+    r = logic.run_shift(ps, _law_values("stribeck", **STRIBECK)).result
+    frame = logic.mu_frame(r)
+    assert list(frame.columns) == ["time [ms]", "μ [-]"]
+    assert frame["time [ms]"].tolist() == pytest.approx((r.time * 1e3).tolist(), rel=1e-15)
+    assert frame["μ [-]"].tolist() == r.mu_trace.tolist()
+    assert frame["μ [-]"].iloc[0] == pytest.approx(r.to_dict()["mu_cone_start"], rel=1e-15)
+    assert logic.mu_frame(logic.run_shift(ps, logic.input_defaults(ps)).result) is None    # constant: no trace
+
+
+def test_scenario_json_carries_the_friction_law():
+    ps = synchrosim.load_params()
+    out = logic.run_shift(ps, _law_values("stribeck", **STRIBECK))
+    doc = json.loads(logic.scenario_json(out))
+    assert doc["friction"] == {"law": "stribeck", "mu_static": 0.13, "stribeck_speed_m_s": 0.5}
+    assert doc["friction"] == doc["result"]["friction_law"]          # the library's names and units
+    sc = logic.scenario_from_json("s.json", json.dumps(doc).encode())
+    assert (sc.values["friction_law"], sc.values["law_mu_static"], sc.values["law_stribeck_speed"]) == \
+        ("stribeck", 0.13, 0.5)
+    again = logic.run_shift(ps, {**logic.input_defaults(ps), **sc.values})
+    assert again.result.t_sync == out.result.t_sync
+    # the fitted law's coefficients in their display units; mu_static null: mu_cone
+    values = _law_values("fitted", pressure_slope=-0.02, reference_pressure=3.0, reference_temperature=60.0)
+    doc = json.loads(logic.scenario_json(logic.run_shift(ps, values)))
+    assert doc["friction"]["pressure_slope_per_mpa"] == -0.02 and doc["friction"]["reference_temperature_c"] == 60.0
+    assert doc["friction"]["mu_static"] is None
+    sc = logic.scenario_from_json("s.json", json.dumps(doc).encode())
+    assert {k: v for k, v in sc.values.items() if k.startswith("law_") or k == "friction_law"} == \
+        {k: values[k] for k in ["friction_law"] + [f"law_{n}" for n in BUILTIN_LAWS["fitted"]]}
+    # a file of the constant law, and one from before the laws (the set's law, constant here)
+    doc = json.loads(logic.scenario_json(logic.run_shift(ps, logic.input_defaults(ps))))
+    assert doc["friction"] == {"law": "constant"}
+    assert logic.scenario_from_json("s.json", json.dumps(doc).encode()).values["friction_law"] == "constant"
+    del doc["friction"]
+    assert "friction_law" not in logic.scenario_from_json("s.json", json.dumps(doc).encode()).values
+
+
+@pytest.mark.parametrize("friction, message", [
+    ({"law": "stribeck", "stribeck_speed_m_s": 0.0}, "friction.stribeck_speed = 0 m/s is outside the allowed range"),
+    ({"law": "stribeck", "pressure_slope_per_mpa": 0.1}, "friction pressure_slope_per_mpa is not a coefficient of "
+                                                         "the law 'stribeck'"),
+    ({"law": "stribeck", "mu_static": "high"}, "friction mu_static = 'high' is not a number"),
+    ({"law": "stribek"}, "friction.law = 'stribek' is neither a built-in law"),
+    ({"law": "my_laws:mu", "mu_static": 0.1}, "friction law 'my_laws:mu' is not built in"),
+    ({"law": ""}, "\"friction\" must hold a \"law\""),
+])
+def test_a_bad_friction_law_in_a_scenario_file_says_why(friction, message):
+    ps = synchrosim.load_params()
+    doc = json.loads(logic.scenario_json(logic.run_shift(ps, logic.input_defaults(ps))))
+    doc["friction"] = friction
+    with pytest.raises(InputError) as e:
+        logic.scenario_from_json("s.json", json.dumps(doc).encode())
+    assert "scenario file 's.json'" in str(e.value) and message in str(e.value), str(e.value)
+
+
+def test_shift_page_friction_law():
+    at = app()
+    assert not [m for m in at.metric if m.label.startswith("μ")]         # the constant law: none
+    at.selectbox(key="in_friction_law").set_value("stribeck").run()
+    # mu_static shows mu_cone until set: the law is then the constant one, solved as the thesis's
+    assert at.number_input(key="in_law_mu_static").value == 0.1
+    assert at.number_input(key="in_law_stribeck_speed").label == "Stribeck speed [m/s]"
+    assert metric(at, "Sync time") == "33.649"
+    assert any("with these coefficients μ is the constant μ_cone" in c.value for c in at.caption)
+    at.number_input(key="in_law_mu_static").set_value(0.13).run()
+    at.number_input(key="in_law_stribeck_speed").set_value(0.5).run()
+    assert not at.exception
+    r = _library(friction_law="stribeck", friction_parameters=STRIBECK)
+    assert metric(at, "Sync time") == ms(r)
+    assert metric(at, "μ at start") == f"{r.mu_trace[0]:.4f}" and metric(at, "μ at end") == f"{r.mu_trace[-1]:.4f}"
+    assert metric(at, "Torque to hold at sync") == f"{r.stick['hold_torque_nm']:.1f}"
+    assert metric(at, "Static torque at sync") == f"{r.stick['static_torque_nm']:.1f}"
+    assert metric(at, "Stick at sync") == ("holds" if r.stick["holds"] else "slips")
+    assert "Friction coefficient over the shift" in [e.label for e in at.expander]
+    # a coefficient outside its range is not applied, and the page says so
+    at.number_input(key="in_law_stribeck_speed").set_value(0.0).run()
+    assert at.number_input(key="in_law_stribeck_speed").value == 0.5
+    assert any("Stribeck speed [m/s] = 0 was not applied" in plain(e.value) for e in at.error)
+    assert metric(at, "Sync time") == ms(r)
+    # Reset goes back to the set's law, the constant one
+    at.button(key="reset_inputs").click().run()
+    assert at.selectbox(key="in_friction_law").value == "constant" and metric(at, "Sync time") == "33.649"
+    assert not [m for m in at.metric if m.label.startswith("μ")]

@@ -100,7 +100,44 @@ def _real(name, value, unit="") -> float:
     return float(value)
 
 
-def _solve_columns(si: dict, horizon_s: float, params: ParameterSet, invalid: np.ndarray, table=None):
+def _solve_law_columns(law, c, safe, horizon_s, params, invalid, table):
+    """Validated SI columns under a friction law that is not constant (the batched event solver on the
+    two-inertia model): the raw result columns of :func:`_solve_columns`."""
+    from .law_shift import solve_law_rows
+    from .status import INVALID, INVALID_INPUT
+
+    n = invalid.size
+    force = np.asarray(safe["fork_force"], dtype=float)
+    if table is not None:
+        tables, scale = (table.times, table.forces), (force if table.scaled else 1.0)
+    else:                                   # a step is a constant table, a ramp two points
+        rise = np.asarray(safe.get("force_rise_s", np.zeros(n)), dtype=float)
+        ramp = rise > 0.0
+        times = np.column_stack([np.zeros(n), np.where(ramp, rise, 1.0)])
+        forces = np.column_stack([np.where(ramp, 0.0, force), force])
+        tables, scale = (times, forces), 1.0
+    run = solve_law_rows(law, params, safe, tables, horizon_s, scale=scale, trace_times=np.zeros(1))
+    f = run.final
+    raw = {"status": run.status_code.astype(np.int8), "reason": run.reason_code.astype(np.int8),
+           "t_sync": run.t_sync, "t_end": run.t_end, "omega_gear_end": f["omega_gear"],
+           "omega_hub_end": f["omega_hub"], "ring_temperature_end": f["ring_temperature"].copy(),
+           "cone_power_start": np.abs(run.traces["cone_power"][:, 0])}
+    for k in ("engine_kinetic_change", "engine_drag_energy", "car_kinetic_change", "car_drag_energy",
+              "cone_friction_energy", "fork_loss_energy"):
+        raw[k] = f[k]
+    # under constant force the gear side's speed moves one way: its lowest is at the start or the end
+    raw["omega_gear_min"] = np.minimum(f["omega_gear"], c.omega_gear0)
+    if invalid.any():
+        raw["status"][invalid] = INVALID
+        raw["reason"][invalid] = INVALID_INPUT
+        for k in raw:
+            if isinstance(raw[k], np.ndarray) and raw[k].dtype.kind == "f":
+                raw[k][invalid] = np.nan
+    raw["solver"] = "batched"
+    return raw
+
+
+def _solve_columns(si: dict, horizon_s: float, params: ParameterSet, invalid: np.ndarray, table=None, law=None):
     """Solve validated SI columns (keyed by the schema's SI names) under their force profile.
 
     A step (force_rise_s 0 in every row, no table) runs the exact closed form
@@ -115,6 +152,8 @@ def _solve_columns(si: dict, horizon_s: float, params: ParameterSet, invalid: np
     safe = {k: np.where(invalid, d[k], v) if invalid.any() else v for k, v in si.items()}
     c = shift_coefficients(params, safe["shift_from"], safe["shift_to"], safe["engine_speed"],
                            safe["speed_deficit"], safe["mu_cone"], safe["cone_diameter"], safe["n_cones"])
+    if law is not None:
+        return c, _solve_law_columns(law, c, safe, horizon_s, params, invalid, table)
     raw = solve_rows(c, safe["fork_force"], horizon_s, rise_time=safe.get("force_rise_s"), table=table,
                      invalid=invalid)
     return c, raw
@@ -286,7 +325,7 @@ def simulate_shift(shift_from=None, shift_to=None, *, engine_rpm=None, delta_rpm
     # the friction area follows the scenario's geometry (A = n_cones pi D_m b_w) unless the set gives one
     area = params.synchronizer.area(values["n_cones"], float(si["cone_diameter"][0]))
     rise_s = float(si["force_rise_s"][0])
-    from .law_shift import friction_dict, resolve_friction
+    from .law_shift import reported_friction, resolve_friction
 
     law = resolve_friction(friction_law, friction_parameters, params)
     if law is not None:
@@ -405,8 +444,7 @@ def simulate_shift(shift_from=None, shift_to=None, *, engine_rpm=None, delta_rpm
                        friction_area_mm2=None if area is None else float(area) * 1e6,
                        friction_area_source=params.synchronizer.friction_area_source,
                        force_profile=profile, material=mat,
-                       friction=friction_dict(law) if (law is not None or friction_law is not None
-                                                      or getattr(params, "friction", None) is not None) else None,
+                       friction=reported_friction(friction_law, friction_parameters, params, law),
                        mu_trace=mu_trace, stick=stick)
 
 
@@ -706,7 +744,7 @@ def _solve_vector(cols, n, *, horizon_s, params, copies=()):
 
 
 def solve_arrays(cols: dict, *, horizon_s: float, params: ParameterSet, messages=None, force_table=None,
-                 copies=(), _vector=True) -> dict:
+                 copies=(), _vector=True, friction=None) -> dict:
     """Solve numeric scenario columns; return result arrays keyed like :data:`OUTPUT_COLUMNS`.
 
     ``cols`` maps names of :data:`INPUT_COLUMNS` to float arrays of one length
@@ -723,7 +761,8 @@ def solve_arrays(cols: dict, *, horizon_s: float, params: ParameterSet, messages
     :func:`solve_batch`) gives every row the same fork-force table; a row
     whose ``force_rise_ms`` is not 0, or whose scaled table exceeds
     :data:`MAX_FORK_FORCE_N`, is invalid. Rows with ``force_rise_ms`` > 0 run
-    the batched event solver, the others the closed form.
+    the batched event solver, the others the closed form. ``friction``, a law that is not constant
+    (:func:`synchrosim.law_shift.resolve_friction`), runs every row on the batched event solver.
 
     ``copies`` are pairs (source, destination) of arrays of the batch's length:
     each source is copied into its destination during the solve (on the
@@ -738,7 +777,7 @@ def solve_arrays(cols: dict, *, horizon_s: float, params: ParameterSet, messages
     if not arrays:
         raise InputError("solve_arrays needs at least one column given as an array (the number of rows)")
     n = len(arrays[0])
-    if _vector and messages is None and force_table is None:
+    if _vector and messages is None and force_table is None and friction is None:
         missing = {k: float(v) for k, v in scenario.defaults(params).items() if k not in cols}
         res = _solve_vector({**cols, **missing}, n, horizon_s=horizon_s, params=params, copies=copies)
         if res is not None:
@@ -747,7 +786,8 @@ def solve_arrays(cols: dict, *, horizon_s: float, params: ParameterSet, messages
         dst[...] = src
     cols = {k: (np.asarray(v, dtype=np.float64) if isinstance(v, np.ndarray) else np.full(n, float(v)))
             for k, v in cols.items()}
-    if n > CHUNK_ROWS and all(isinstance(v, np.ndarray) and v.shape == (n,) for v in cols.values()):
+    if n > CHUNK_ROWS and friction is None and all(isinstance(v, np.ndarray) and v.shape == (n,)
+                                                   for v in cols.values()):
         return _solve_chunks(cols, n, horizon_s=horizon_s, params=params, messages=messages,
                              force_table=force_table)
     missing = [k for k in INPUT_COLUMNS if k not in cols]
@@ -760,7 +800,7 @@ def solve_arrays(cols: dict, *, horizon_s: float, params: ParameterSet, messages
     if force_table is not None:
         invalid = _check_rows_with_table(cols, force_table, messages, invalid)
     si = scenario.to_si(cols)                  # the one conversion to SI
-    c, raw = _solve_columns(si, horizon_s, params, invalid, table=force_table)
+    c, raw = _solve_columns(si, horizon_s, params, invalid, table=force_table, law=friction)
     t_sync = raw["t_sync"]
     # per row: A = n_cones pi D_m b_w from the row's geometry, or the set's explicit friction_area
     area = params.synchronizer.area(si["n_cones"], si["cone_diameter"])
@@ -805,6 +845,9 @@ def solve_arrays(cols: dict, *, horizon_s: float, params: ParameterSet, messages
         "engine_rpm_min": rpm_min,
         "error": messages,
     }
+    if friction is not None:           # for the cone loads (solve_batch's loads=True)
+        res["_cone_power_start"] = raw["cone_power_start"]
+        res["_ring_temperature_end"] = raw["ring_temperature_end"]
     for k, v in res.items():           # -0.0 -> 0.0: no negative zeros in a sweep or batch result
         if fused is not None:
             break                      # cleared by the compiled pass
@@ -919,7 +962,7 @@ def _engagement_batch(cases, data, n, horizon_s, params, force_table, design):
 
 
 def solve_batch(cases, *, horizon_s=None, params=None, force_table=None, force_table_scale=None, model="cone",
-                design=None):
+                design=None, friction_law=None, friction_parameters=None, loads=False, material=None):
     """Solve many shifts at once; one output row per case.
 
     Parameters
@@ -956,6 +999,16 @@ def solve_batch(cases, *, horizon_s=None, params=None, force_table=None, force_t
         phases 1-6 (:func:`synchrosim.engagement.solve_engagement_batch`: the columns of
         :data:`synchrosim.engagement.BATCH_COLUMNS`; an optional input column ``dog_angle_deg`` [deg];
         ``design`` as :func:`synchrosim.simulate_engagement` takes it; no force table).
+    friction_law, friction_parameters
+        The cone's friction law, as :func:`simulate_shift` takes them (default the parameter set's
+        ``[friction]`` section, else the constant mu_cone). A law that is not constant runs every row on
+        the batched event solver; ``mu_cone`` stays each row's coefficient at the references.
+    loads : bool
+        Add the cone loads and temperatures, :data:`synchrosim.cone_loads.LOAD_KEYS`, per row
+        (:func:`synchrosim.cone_loads.batch_loads`: exact pressure and energy per area, the peak power
+        and the temperatures of a step; NaN where they are not known, e.g. a ramp's peak power).
+    material : str, path or Material, optional
+        The ring's friction material for ``loads`` (its lining sets the heat's split and the flash).
 
     Returns
     -------
@@ -992,7 +1045,12 @@ def solve_batch(cases, *, horizon_s=None, params=None, force_table=None, force_t
         return _engagement_batch(cases, data, n, horizon_s, params, force_table, design)
     if design is not None:
         raise InputError("design is the whole engagement's: give model = 'engagement' with it")
-    clash = [k for k in data if k in OUTPUT_COLUMNS]
+    from .law_shift import resolve_friction
+
+    law = resolve_friction(friction_law, friction_parameters, params)
+    from .cone_loads import LOAD_KEYS
+
+    clash = [k for k in data if k in OUTPUT_COLUMNS or (loads and k in LOAD_KEYS)]
     if clash:
         raise InputError(f"cases have column(s) {', '.join(clash)}, which the results would overwrite; "
                          f"rename them")
@@ -1022,7 +1080,7 @@ def solve_batch(cases, *, horizon_s=None, params=None, force_table=None, force_t
             cols[name] = float(d[name])
     if not plain and messages is not None and not (messages != "").any():
         messages = None             # text that was all numbers (a CSV file): the fast path as for arrays
-    if messages is not None or table is not None:
+    if messages is not None or table is not None or law is not None or loads:
         cols = {k: (np.full(n, v) if isinstance(v, float) else v) for k, v in cols.items()}
     frame_keys = dict(zip(data, cases.columns)) if isinstance(cases, pd.DataFrame) else {}
     # the copies of the input columns in the result, made during the solve
@@ -1032,8 +1090,18 @@ def solve_batch(cases, *, horizon_s=None, params=None, force_table=None, force_t
     keys = [k for k, v in data.items() if k not in frame_keys and v.ndim == 1]
     copied = dict(zip(keys, pool.take_columns(n, [data[k].dtype for k in keys])))
     results = solve_arrays(cols, horizon_s=horizon_s, params=params, messages=messages, force_table=table,
-                           copies=[(data[k], v) for k, v in copied.items()])
+                           copies=[(data[k], v) for k, v in copied.items()], friction=law)
     messages = results["error"]
+    extra = {k: results.pop(k) for k in [k for k in results if k.startswith("_")]}
+    if loads:
+        from .cone_loads import batch_loads
+
+        load_cols = batch_loads(cols, results, params, table=table, material=material,
+                                power_start=extra.get("_cone_power_start"),
+                                ring_temperature_end=extra.get("_ring_temperature_end"))
+    elif material is not None:
+        raise InputError("material sets the heat of the cone loads: give loads=True (on the command line "
+                         "--cone-loads) with it")
     del cols                        # the float inputs are done with: free them before the frame is built
     out = {}
     for k, v in data.items():
@@ -1047,6 +1115,8 @@ def solve_batch(cases, *, horizon_s=None, params=None, force_table=None, force_t
     out["status"] = pd.Categorical.from_codes(results.pop("status"), categories=list(CONE_STATUS_NAMES))
     out["reason"] = pd.Categorical.from_codes(results.pop("reason"), categories=list(REASON_TEXT))
     out.update(results)             # solve_arrays has cleared negative zeros
+    if loads:
+        out.update(load_cols)
     # keep the messages as Python objects: converting a million empty strings to a string array costs more
     # than the solve of a tenth of them
     out["error"] = pd.Series(messages, dtype=object, copy=False)

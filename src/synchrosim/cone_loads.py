@@ -131,3 +131,94 @@ def shift_loads(result, thermal=None) -> dict:
         "ring_temperature_end_c": float(tr["ring_bulk_temperature_c"][-1]),
         "peak_surface_temperature_c": float(np.max(tr["ring_surface_temperature_c"])),
     }
+
+
+def batch_loads(cols, results, params, *, table=None, material=None, power_start=None,
+                ring_temperature_end=None) -> dict:
+    """The cone loads of every row of a batch (:data:`LOAD_KEYS`), from its inputs ``cols`` (the
+    scenario's columns in their display units, arrays of the batch's length) and its ``results``
+    (:func:`synchrosim.api.solve_arrays`'s columns), without traces:
+
+    - ``max_cone_pressure_mpa``: F_max / (sin alpha_c A / n_cones), F_max the row's force (a table's
+      largest, scaled) — exact;
+    - ``friction_energy_per_area_j_mm2``: the cone friction energy over A — exact;
+    - ``peak_friction_power_w_mm2``: a step's power at t = 0 (the gap closes monotonically under a
+      constant torque, so that is its peak; under a friction law, the power at t = 0 the solver gives,
+      a lower bound if mu rises as the speeds meet); NaN for a ramp or a table, whose peak lies inside
+      the run;
+    - ``ring_temperature_end_c``: under a friction law the solver's bulk temperature (exact); otherwise
+      the ring node (:func:`synchrosim.physics.heat.node_step`) under the straight-line power with the
+      step's start value and the run's exact energy;
+    - ``peak_surface_temperature_c``: that straight line's bulk temperature plus its flash temperature at
+      the flash's peak (Duhamel's integral of a linear flux in closed form; the peak of the sum lies
+      slightly later). NaN for a ramp or a table.
+
+    Rows that are invalid or not synced get the values their run supports (NaN where none)."""
+    from .model import shift_coefficients
+    from .physics.heat import node_step
+    from .status import INVALID
+    from .physics.thermal import flash_temperature_constant_flux
+    from . import scenario
+
+    si = scenario.to_si({k: np.asarray(v, dtype=float) for k, v in cols.items()})
+    n = len(results["t_sync_s"])
+    syn = params.synchronizer
+    n_cones = np.asarray(si["n_cones"], dtype=float)
+    area = syn.area(si["n_cones"], si["cone_diameter"])
+    nan = np.full(n, np.nan)
+    if area is None:
+        out = {k: nan.copy() for k in LOAD_KEYS}
+        return out
+    area = np.broadcast_to(np.asarray(area, dtype=float), (n,))
+    force = np.asarray(si["fork_force"], dtype=float)
+    rise = np.asarray(si.get("force_rise_s", np.zeros(n)), dtype=float)
+    if table is not None:
+        fmax = float(np.max(table.forces)) * (force if table.scaled else 1.0)
+        step = np.zeros(n, dtype=bool)
+    else:
+        fmax = force
+        step = rise == 0.0
+    fmax = np.broadcast_to(np.asarray(fmax, dtype=float), (n,))
+    pressure = fmax / (np.sin(syn.cone_angle) * area / n_cones)
+    energy = np.asarray(results["cone_friction_energy_j"], dtype=float)
+    t_end = np.asarray(results["t_end_s"], dtype=float)
+    th = thermal_for(material)
+    eta = ring_share_of(th)
+    if power_start is None:
+        ok = np.isfinite(energy)
+        safe = {k: np.where(ok, v, 1.0) if k in ("engine_speed", "speed_deficit", "cone_diameter") else
+                np.where(ok, v, v[ok][0] if ok.any() else v) for k, v in si.items()}
+        c = shift_coefficients(params, safe["shift_from"], safe["shift_to"], safe["engine_speed"],
+                               safe["speed_deficit"], safe["mu_cone"], safe["cone_diameter"], safe["n_cones"])
+        power_start = np.abs(np.asarray(c.sync_torque_per_force, dtype=float) * force * np.asarray(c.gap0))
+    p0 = np.where(step, np.asarray(power_start, dtype=float), np.nan)
+    with np.errstate(all="ignore"):
+        # the straight line from p0 with the run's energy: p1 = 2 E / t - p0
+        p1 = np.where(t_end > 0, 2.0 * energy / t_end - p0, 0.0)
+        bulk_end = node_step(0.0, t_end, p0, p1, eta, th["ring_capacity"], th["ring_cooling"])
+        # the flash of the linear flux q(t) = q0 + (q1 - q0) t / T: (2 / e sqrt(pi)) sqrt(t) (q0 + (2/3)(q1 - q0) t / T)
+        q0, q1 = eta * p0 / area, eta * p1 / area
+        b = (2.0 / 3.0) * (q1 - q0) / np.where(t_end > 0, t_end, np.nan)
+        t_star = np.where(b < 0, np.minimum(-q0 / (3.0 * b), t_end), t_end)
+        flash = flash_temperature_constant_flux(q0 + b * t_star, t_star, th["ring_conductivity"], th["ring_density"],
+                                                th["ring_specific_heat"])
+        p_star = p0 + (p1 - p0) * t_star / np.where(t_end > 0, t_end, np.nan)
+        bulk_star = node_step(0.0, t_star, p0, p_star, eta, th["ring_capacity"], th["ring_cooling"])
+    oil = th["oil_temperature"]
+    ring_end = oil + bulk_end
+    if ring_temperature_end is not None:
+        ring_end = np.asarray(ring_temperature_end, dtype=float)
+    else:
+        # a ramp or a table: the bulk takes the energy whatever its history (cooling over the run ignored)
+        ring_end = np.where(step, ring_end, oil + eta * energy / th["ring_capacity"])
+    bad = np.asarray(results["status"]) == INVALID
+    if bad.any():
+        pressure, energy, p0, ring_end, flash = (np.where(bad, np.nan, x) for x in (pressure, energy, p0, ring_end,
+                                                                                     flash))
+    return {
+        "max_cone_pressure_mpa": pressure / 1e6,
+        "friction_energy_per_area_j_mm2": energy / (area * 1e6),
+        "peak_friction_power_w_mm2": p0 / (area * 1e6),
+        "ring_temperature_end_c": ring_end,
+        "peak_surface_temperature_c": np.where(step, oil + bulk_star + flash, np.nan),
+    }

@@ -14,7 +14,7 @@ import numpy as np
 
 from .errors import InputError
 
-__all__ = ["resolve_friction", "solve_law_rows", "law_shift", "friction_dict"]
+__all__ = ["resolve_friction", "solve_law_rows", "law_shift", "friction_dict", "reported_friction"]
 
 
 def resolve_friction(friction_law=None, friction_parameters=None, params=None):
@@ -44,6 +44,19 @@ def resolve_friction(friction_law=None, friction_parameters=None, params=None):
         return friction_law
     raise InputError(f"friction_law = {friction_law!r}: give a built-in law's name, \"module:name\", a "
                      f"synchrosim.models.FrictionLaw or a function of (v [m/s], p [Pa], T [degC])")
+
+
+def reported_friction(friction_law, friction_parameters, params, law):
+    """What a result says of its law: None when none was named (the thesis's constant mu_cone), else
+    :func:`friction_dict` of the law as named (a constant one too)."""
+    if law is not None:
+        return friction_dict(law)
+    named = friction_law if friction_law is not None else getattr(params, "friction", None)
+    if named is None:
+        return None
+    from .params.friction_laws import friction_spec
+
+    return friction_dict(friction_spec(named, **dict(friction_parameters or {})))
 
 
 def friction_dict(law) -> dict:

@@ -26,13 +26,16 @@ from .. import scenario
 from ..errors import InputError, ParameterError, SynchrosimError
 from ..params import ParameterSet, builtin_sets, load_params, load_params_text, schema
 from ..params.units import factor as _factor, from_si
+from ..params.friction_laws import BUILTIN_LAWS as _BUILTIN_LAWS, LAW_DEFAULTS as _LAW_DEFAULTS, \
+    LAW_FIELDS as _LAW_FIELDS
 
 __all__ = [
     "InputSpec", "SCENARIO_INPUTS", "SYNCHRONIZER_INPUTS", "ALL_INPUTS", "input_defaults", "input_specs",
     "params_for", "ShiftOutcome", "run_shift", "shift_checks", "shift_figure_png", "shift_force_trace",
     "force_profile_text", "scenario_json", "ForceTableUpload", "load_uploaded_force_table",
     "MAX_FORCE_TABLE_UPLOAD_BYTES",
-    "scenario_csv", "traces_csv", "CHECK_LABELS", "checks_frame", "checks_matrix", "run_checks",
+    "scenario_csv", "traces_csv", "FRICTION_LAWS", "FRICTION_LAW_TEXT", "LAW_INPUTS", "law_inputs",
+    "law_defaults", "friction_law_options", "friction_arguments", "mu_frame", "friction_text", "stick_text", "CHECK_LABELS", "checks_frame", "checks_matrix", "run_checks",
     "SweepDim", "sweepable", "sweep_label", "output_label", "SWEEP_OUTPUTS", "MAX_SWEEP_POINTS",
     "MAX_SWEEP_COUNT", "sweep_points", "run_sweep", "sweep_base", "sweep_figure_png", "sweep_csv", "sweep_summary",
     "MAX_PARAM_UPLOAD_BYTES", "load_uploaded_params", "shift_param_sets", "fmt",
@@ -161,6 +164,179 @@ ALL_INPUTS = SCENARIO_INPUTS + SYNCHRONIZER_INPUTS
 _SPEC = {s.name: s for s in ALL_INPUTS}
 
 
+# --------------------------------------------------------------------------- friction law inputs
+
+#: The friction laws the Shift page offers (:data:`synchrosim.params.friction_laws.BUILTIN_LAWS`).
+FRICTION_LAWS = tuple(_BUILTIN_LAWS)
+
+#: Each law in one line (mu of the sliding speed v, the cone pressure p and the ring temperature T).
+FRICTION_LAW_TEXT = {
+    "constant": "μ = μ_cone whatever the speed: the thesis's (Eq. 4, Table 3).",
+    "stribeck": "μ = μ_cone + (μ_static − μ_cone) exp(−(v/v_s)²): rises to μ_static as the sliding speed v "
+                "falls to 0.",
+    "log_speed": "μ = μ_cone + a ln(max(v, v_floor)/v_ref): logarithmic in the sliding speed v.",
+    "fitted": "μ = μ_cone + (μ_static − μ_cone) exp(−(v/v_s)²) + a ln(max(v, v_floor)/v_ref) + c_p (p − p_ref) "
+              "+ c_T (T − T_ref): every term, in the sliding speed v, the cone pressure p and the ring "
+              "temperature T.",
+}
+
+_LAW_LABELS = {"mu_static": "Static friction coefficient", "stribeck_speed": "Stribeck speed",
+               "speed_log_slope": "Speed log slope", "reference_speed": "Reference speed",
+               "speed_floor": "Speed floor", "pressure_slope": "Pressure slope",
+               "reference_pressure": "Reference pressure", "temperature_slope": "Temperature slope",
+               "reference_temperature": "Reference temperature"}
+_LAW_STEPS = {"mu_static": 0.005, "stribeck_speed": 0.05, "speed_log_slope": 0.001, "reference_speed": 0.1,
+              "speed_floor": 0.005, "pressure_slope": 0.001, "reference_pressure": 0.5,
+              "temperature_slope": 0.0005, "reference_temperature": 5.0}
+
+
+def _law_unit(display_unit: str) -> str:
+    """A coefficient's unit as the page writes it: '-' for none, °C for degC."""
+    return {"": "-", "degC": "°C"}.get(display_unit, pretty_units(display_unit))
+
+
+def _law_field(key: str) -> InputSpec:
+    from ..errors import describe_range
+
+    f = _LAW_FIELDS[key]
+    unit = _law_unit(f.display_unit)
+    rng = describe_range(f.lo, f.hi, f.lo_open, f.hi_open, "" if unit == "-" else unit)
+    extra = " It starts at μ_cone (no rise at rest) until you set it." if key == "mu_static" else ""
+    doc = "μ_static, the " + f.doc.split(";")[0] if key == "mu_static" else f.doc.replace("mu", "μ")
+    return InputSpec(f"law_{key}", _LAW_LABELS[key], unit, "number", lo=f.lo, hi=f.hi, step=_LAW_STEPS[key],
+                     help=f"{doc}. Allowed range {rng}.{extra}", section="friction",
+                     si_unit=f.si_unit, lo_open=f.lo_open, hi_open=f.hi_open)
+
+
+#: Every coefficient of the built-in laws, in display units (key ``law_<name>`` in the page's values).
+LAW_INPUTS = {k: _law_field(k) for k in _LAW_FIELDS}
+
+
+def law_inputs(law: str) -> tuple:
+    """The coefficient inputs of ``law`` (none for ``constant`` or a law of the user's own)."""
+    return tuple(LAW_INPUTS[k] for k in _BUILTIN_LAWS.get(law, ()))
+
+
+def _law_display(key: str, si_value):
+    f = _LAW_FIELDS[key]
+    if si_value is None:
+        return None
+    if f.si_unit in ("", "degC"):
+        return _round(float(si_value))
+    return _round(float(si_value) / _factor(f.display_unit, f.si_unit))
+
+
+def _law_si(key: str, value) -> float:
+    """A coefficient typed in display units, in SI (temperatures stay degC)."""
+    f = _LAW_FIELDS[key]
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise InputError(f"friction.{key} = {value!r} is not a number")
+    if f.si_unit in ("", "degC"):
+        return float(value)
+    return float(value) * _factor(f.display_unit, f.si_unit)
+
+
+def law_defaults(params: ParameterSet) -> dict:
+    """The friction law inputs at the parameter set's values (its ``[friction]`` section, else the constant
+    law), coefficients in display units; ``law_mu_static`` None: μ_static is μ_cone."""
+    spec = getattr(params, "friction", None)
+    law = "constant" if spec is None else spec.law
+    values = {**_LAW_DEFAULTS, **(spec.values if spec is not None and spec.builtin else {})}
+    return {"friction_law": law, **{f"law_{k}": _law_display(k, values.get(k)) for k in _LAW_FIELDS}}
+
+
+def friction_law_options(params: ParameterSet) -> list:
+    """The laws to choose from: the built-in ones, and the parameter set's own law if it names one."""
+    spec = getattr(params, "friction", None)
+    return list(FRICTION_LAWS) + ([spec.law] if spec is not None and not spec.builtin else [])
+
+
+def friction_arguments(params: ParameterSet, values: dict) -> dict:
+    """``friction_law`` and ``friction_parameters`` (SI, temperatures in degC) of
+    :func:`synchrosim.simulate_shift` for the page's values; {} without a law in them (the set's own).
+
+    >>> from synchrosim import load_params
+    >>> friction_arguments(load_params(), {"friction_law": "stribeck", "law_mu_static": 0.13,
+    ...                                    "law_stribeck_speed": 0.5, "law_pressure_slope": -0.002})
+    {'friction_law': 'stribeck', 'friction_parameters': {'mu_static': 0.13, 'stribeck_speed': 0.5}}
+    """
+    law = values.get("friction_law")
+    spec = getattr(params, "friction", None)
+    if law is None:
+        return {}
+    if law == "constant":          # the thesis's; it replaces a law of the parameter set
+        return {} if spec is None else {"friction_law": "constant"}
+    if law in _BUILTIN_LAWS:
+        coef = {k: _law_si(k, values[f"law_{k}"]) for k in _BUILTIN_LAWS[law]
+                if values.get(f"law_{k}") is not None}
+        return {"friction_law": law, "friction_parameters": coef}
+    if spec is not None and spec.law == law:
+        return {"friction_law": spec}
+    raise InputError(f"friction law = {law!r}: choose one of {', '.join(friction_law_options(params))}")
+
+
+def _law_key(key: str) -> str:
+    """A coefficient's key in the scenario file, with its unit (as ``FrictionSpec.to_dict`` names it)."""
+    f = _LAW_FIELDS[key]
+    if f.si_unit == "degC":
+        return key + "_c"
+    u = f.display_unit
+    return key + ("_" + u.replace("1/", "per_").replace("/", "_").lower() if u else "")
+
+
+def _friction_with_units(values: dict) -> Optional[dict]:
+    """The law and its coefficients (display units, the units in the keys) for the scenario file."""
+    law = values.get("friction_law")
+    if law is None:
+        return None
+    return {"law": law, **{_law_key(k): values.get(f"law_{k}") for k in _BUILTIN_LAWS.get(law, ())}}
+
+
+def _friction_from_json(filename: str, raw) -> dict:
+    """The page's law values from a scenario file's ``friction`` object (checked by the library)."""
+    where = f"scenario file '{filename}'"
+    if not isinstance(raw, dict) or not isinstance(raw.get("law"), str) or not raw["law"].strip():
+        raise InputError(f"{where}: \"friction\" must hold a \"law\" ({', '.join(FRICTION_LAWS)}) and its "
+                         f"coefficients")
+    law = raw["law"].strip()
+    out = {"friction_law": law}
+    from ..params.friction_laws import friction_spec
+
+    if law not in _BUILTIN_LAWS:       # the parameter set's own law, its coefficients in its file
+        try:
+            friction_spec(law)
+        except SynchrosimError as e:
+            raise InputError(f"{where}: {e}") from None
+        if len(raw) > 1:
+            raise InputError(f"{where}: friction law {law!r} is not built in; its coefficients come from the "
+                             f"parameter set's [friction] section, not from the scenario")
+        return out
+    keys = {_law_key(k): k for k in _BUILTIN_LAWS[law]}
+    unknown = sorted(set(raw) - set(keys) - {"law"})
+    if unknown:
+        takes = ", ".join(keys) if keys else "no coefficients"
+        raise InputError(f"{where}: friction {unknown[0]} is not a coefficient of the law {law!r} (it takes "
+                         f"{takes})")
+    si = {}
+    for key, name in keys.items():
+        v = raw.get(key)
+        if v is None:
+            if name != "mu_static" and key in raw:
+                raise InputError(f"{where}: friction {key} = null; give a number")
+            if name == "mu_static":        # null or left out: mu_static is mu_cone
+                out["law_mu_static"] = None
+            continue                           # left out: the parameter set's value
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(float(v)):
+            raise InputError(f"{where}: friction {key} = {v!r} is not a number")
+        out[f"law_{name}"] = float(v)
+        si[name] = _law_si(name, float(v))
+    try:
+        friction_spec(law, **si)
+    except SynchrosimError as e:
+        raise InputError(f"{where}: {e}") from None
+    return out
+
+
 def input_specs(params: ParameterSet, values: Optional[dict] = None) -> dict:
     """The input specifications with slider ranges widened to hold the set's (and given) values."""
     d = input_defaults(params)
@@ -191,6 +367,7 @@ def input_defaults(params: ParameterSet) -> dict:
         else:
             f = schema.SYNCHRONIZER[s.name]
             d[s.name] = _round(from_si(float(v), f.si_unit, f.display_unit) if f.display_unit else float(v))
+    d.update(law_defaults(params))
     return d
 
 
@@ -293,6 +470,9 @@ def run_shift(params: ParameterSet, values: dict, n_points: int = 400,
     ``fork_force_n=force_table.mapping()``, and the design checks run at the
     force the table ends on and holds (the one that engages the sleeve), as
     ``synchrosim shift --force-table`` does.
+
+    ``values["friction_law"]`` and the ``law_*`` coefficients (display units, :data:`LAW_INPUTS`) choose
+    the cone's friction law (:func:`friction_arguments`); without them the parameter set's applies.
     """
     from ..api import simulate_shift
 
@@ -307,7 +487,8 @@ def run_shift(params: ParameterSet, values: dict, n_points: int = 400,
         p = params_for(params, values)
         result = simulate_shift(int(values["shift_from"]), int(values["shift_to"]), engine_rpm=values["engine_rpm"],
                                 delta_rpm=values["delta_rpm"], **force,
-                                horizon_s=values.get("horizon_s", 10.0), params=p, n_points=n_points)
+                                horizon_s=values.get("horizon_s", 10.0), params=p, n_points=n_points,
+                                **friction_arguments(p, values))
     except SynchrosimError as e:
         return ShiftOutcome(error=str(e), values=dict(values), parameter_set=name, force_table=force_table)
     try:
@@ -503,10 +684,14 @@ def scenario_json(outcome: ShiftOutcome, parameter_file: Optional[tuple] = None)
 
     ``parameter_file`` is ``(file name, TOML text)`` of an uploaded parameter
     set: it goes into the file, so that :func:`scenario_from_json` restores
-    the set too (a built-in set is restored by its name).
+    the set too (a built-in set is restored by its name). The cone's friction law goes into ``friction``:
+    ``{"law": "stribeck", "mu_static": 0.13, "stribeck_speed_m_s": 0.5}`` (``mu_static`` null: μ_cone).
     """
     doc = {"synchrosim_scenario": 1, "parameter_set": outcome.parameter_set,
            "inputs": _inputs_with_units(outcome.values)}
+    friction = _friction_with_units(outcome.values)
+    if friction is not None:        # the law and its coefficients, in the units of the keys
+        doc["friction"] = friction
     if parameter_file is not None:
         doc["parameter_file"] = {"name": str(parameter_file[0]), "toml": str(parameter_file[1])}
     if outcome.force_table is not None:       # it replaces the inputs fork_force_n and force_rise_ms
@@ -620,6 +805,8 @@ def scenario_from_json(filename: str, data: bytes) -> Scenario:
             ft = force_table_from_columns(ft["name"], ft["time_s"], ft["force_n"])
         except InputError as e:
             raise InputError(f"scenario file '{filename}': {e}") from None
+    if doc.get("friction") is not None:
+        values.update(_friction_from_json(filename, doc["friction"]))
     return Scenario(values=values, parameter_set=name, parameter_file=pf, missing=tuple(missing), force_table=ft)
 
 
@@ -660,6 +847,50 @@ def temperature_frame(result):
         return None
     return pd.DataFrame({"time [ms]": tr["time_s"] * 1e3, "ring bulk [°C]": tr["ring_bulk_temperature_c"],
                          "ring surface [°C]": tr["ring_surface_temperature_c"]})
+
+
+def mu_frame(result):
+    """The cone's friction coefficient against time [ms] for the Shift page's chart (a DataFrame), or None
+    without a friction law that varies (``ShiftResult.mu_trace``) or without traces."""
+    import pandas as pd
+
+    if result.time is None or getattr(result, "mu_trace", None) is None:
+        return None
+    return pd.DataFrame({"time [ms]": np.asarray(result.time, dtype=float) * 1e3,
+                         "μ [-]": np.asarray(result.mu_trace, dtype=float)})
+
+
+def friction_text(friction) -> str:
+    """The law a shift was solved with (``ShiftResult.friction``) in words, coefficients with their units.
+
+    >>> friction_text({"law": "stribeck", "mu_static": 0.13, "stribeck_speed_m_s": 0.5})
+    'Friction law stribeck: static friction coefficient 0.13, Stribeck speed 0.5 m/s'
+    """
+    friction = dict(friction or {"law": "constant"})
+    law = friction.pop("law")
+    names = {_law_key(k): k for k in _LAW_FIELDS}
+    parts = []
+    for key, v in friction.items():
+        spec = LAW_INPUTS.get(names[key]) if key in names else None
+        if spec is None:
+            parts.append(f"{key} {v:g}" if isinstance(v, (int, float)) else f"{key} {v}")
+            continue
+        label = spec.label if spec.label.startswith("Stribeck") else spec.label.lower()
+        parts.append(f"{label} {v:g}" + ("" if spec.unit == "-" else f" {spec.unit}"))
+    return f"Friction law {law}" + (": " + ", ".join(parts) if parts else "")
+
+
+def stick_text(stick) -> str:
+    """The stick check at sync in words (``ShiftResult.stick``).
+
+    >>> stick_text({"hold_torque_nm": 164.9, "static_torque_nm": 215.7, "holds": True})
+    'holds: 164.9 N·m needed to hold the speeds together, 215.7 N·m at rest'
+    """
+    if not stick:
+        return ""
+    word = "holds" if stick["holds"] else "slips"
+    return (f"{word}: {stick['hold_torque_nm']:.4g} N·m needed to hold the speeds together, "
+            f"{stick['static_torque_nm']:.4g} N·m at rest")
 
 
 def _thermal_of(result):

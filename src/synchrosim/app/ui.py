@@ -155,6 +155,22 @@ def _apply_values(values: dict) -> None:
         if spec.widget == "slider" and v is not None:
             v = int(v) if spec.integer else float(v)
         _set_input(f"in_{spec.name}", v)
+    for key, v in _law_widget_values(values).items():
+        _set_input(key, v)
+
+
+def _law_widget_values(values: dict) -> dict:
+    """What the friction law's fields show: the law and its coefficients (display units); a static
+    coefficient that is not set shows μ_cone (the library's value for it)."""
+    out = {"in_friction_law": values.get("friction_law", "constant")}
+    for spec in logic.LAW_INPUTS.values():
+        v = values.get(spec.name)
+        out[f"in_{spec.name}"] = values.get("mu_cone") if v is None and spec.name == "law_mu_static" else v
+    return out
+
+
+def _law_of(values: dict) -> str:
+    return values.get("friction_law") or "constant"
 
 
 _MD_SPECIAL = re.compile(r"([\\`*_{}\[\]()#+\-.!|<>~:$])")
@@ -354,6 +370,9 @@ def _shift_inputs() -> dict:
         key = f"in_{spec.name}"
         if key in ss and ss[key] != values.get(spec.name):
             _set_input(key, values.get(spec.name))
+    for key, want in _law_widget_values(values).items():     # the same for the friction law's fields
+        if key in ss and ss[key] != want:
+            _set_input(key, want)
     specs = logic.input_specs(ps, values)
     n, ratios = ps.gearbox.n_gears, ps.gearbox.ratios
     sb = st.sidebar
@@ -373,6 +392,7 @@ def _shift_inputs() -> dict:
         st.markdown("**Synchronizer**")
         for name in ("mu_cone", "cone_diameter", "n_cones"):
             _input(specs[name], values[name], n)
+        _law_inputs(values, n)
         with st.expander("More synchronizer parameters"):
             for spec in logic.SYNCHRONIZER_INPUTS[3:]:
                 _input(specs[spec.name], values[spec.name], n)
@@ -388,6 +408,25 @@ def _shift_inputs() -> dict:
         if msg:
             (st.error if msg[0] == "error" else st.success)(_msg(msg[1]))
     return dict(st.session_state["values"])
+
+
+def _law_inputs(values: dict, n_gears: int) -> None:
+    """The cone's friction law and, for the chosen one, its coefficients (display units in the labels)."""
+    options = logic.friction_law_options(_ps())
+    law = _law_of(values)
+    if law not in options:          # named by a scenario file: the run says why it cannot be used
+        options.append(law)
+    st.selectbox("Friction law", options, index=options.index(law), key="in_friction_law", on_change=_store,
+                 args=("friction_law", "in_friction_law"),
+                 help="The cone's friction law μ(v, p, T) of the sliding speed v, the cone pressure p and the ring "
+                      "temperature T (`synchrosim.simulate_shift(friction_law=...)`). constant is the thesis's; "
+                      "a law that is not constant is solved by the batched event solver (the first such shift "
+                      "loads its compiled model).")
+    text = logic.FRICTION_LAW_TEXT.get(law, "The parameter set's own law, with the coefficients of its file.")
+    st.caption(_md(text))
+    for spec in logic.law_inputs(law):
+        v = values.get(spec.name)
+        _input(spec, values.get("mu_cone") if v is None and spec.name == "law_mu_static" else v, n_gears)
 
 
 def _load_scenario() -> None:
@@ -423,6 +462,7 @@ def _load_scenario() -> None:
     ss["force_table"] = sc.force_table           # a scenario without a table: a constant force
     note = f"; not in the file, left at the set's values: {', '.join(sc.missing)}" if sc.missing else ""
     note += f"; fork force from its table '{sc.force_table.name}'" if sc.force_table is not None else ""
+    note += f"; friction law {_law_of(values)}" if _law_of(values) != "constant" else ""
     ss["scenario_msg"] = ("success", f"Scenario '{up.name}' restored with the parameter set '{ps.name}'{note}.")
 
 
@@ -453,9 +493,14 @@ def shift_page() -> None:
     ps = _ps()
     items = _items(values)
     table = _force_table()
-    out = _shift(ps, items, table)
+    if _law_of(values) == "constant":
+        out = _shift(ps, items, table)
+    else:       # the first law of a process loads its compiled model (seconds on a cold cache)
+        with st.spinner("Solving the shift under the friction law…"):
+            out = _shift(ps, items, table)
     st.subheader("Shift")
-    _page_caption(_shift_title(values, table))
+    law = _law_of(values)
+    _page_caption(_shift_title(values, table) + (f", friction law {_md(law)}" if law != "constant" else ""))
     _rejections("in_")
     if out.error:
         st.error(f"Cannot simulate this shift: {_msg(out.error)}", icon=":material/error:")
@@ -501,6 +546,7 @@ def shift_page() -> None:
              "Bulk plus the flash temperature of the ring's surface under its share of the friction flux.")]
     for c, (label, value, fmt, why) in zip(st.columns(6), heat):
         c.metric(label, logic.fmt(value, fmt), help=why)
+    _friction_results(r, values)
     _check_strip(out)
     png = _shift_png(ps, items, table)
     if png is not None:
@@ -512,14 +558,57 @@ def shift_page() -> None:
                        help="Every input and the result; load it again in the sidebar (Load a scenario).")
     d2.download_button("Scenario CSV", logic.scenario_csv(out), f"{stem}.csv", "text/csv", key="dl_csv",
                        icon=":material/download:", on_click="ignore", disabled=table is not None,
-                       help="One row in the format of `synchrosim batch`, with the result." if table is None else
+                       help=("One row in the format of `synchrosim batch`, with the result." +
+                             ("" if law == "constant" else f" A batch row has no friction law: solve it with "
+                                                           f"`synchrosim batch --friction-law {law}` and its "
+                                                           f"`--law-param`s.")) if table is None else
                        "A batch row has no force table: with a table, use the Scenario JSON, or "
                        "`synchrosim batch --force-table`.")
     d3.download_button("Speed traces CSV", logic.traces_csv(r), f"{stem}_traces.csv", "text/csv", key="dl_traces",
                        icon=":material/download:", on_click="ignore")
     _temperature_chart(r)
+    _mu_chart(r)
     with st.expander("Result as text"):
         st.code(logic.pretty_units(r.summary()), language=None)
+
+
+def _friction_results(r, values: dict) -> None:
+    """Under a friction law that is not constant: μ at the start and the end, and the stick check at sync."""
+    law = (r.friction or {}).get("law", "constant")
+    if r.mu_trace is None:
+        if _law_of(values) != "constant":
+            st.caption(f"Friction law {_md(law)}: with these coefficients μ is the constant μ_cone = "
+                       f"{values['mu_cone']:g} whatever the speed, so the shift is the thesis's (closed form).")
+        return
+    st.caption(_msg(logic.friction_text(r.friction)) + ". The design checks use the constant μ_cone = "
+               f"{values['mu_cone']:g}.")
+    stick = r.stick
+    no_sync = "The speeds did not meet: there is no stick phase to check."
+    cells = [
+        ("μ at start [-]", logic.fmt(float(r.mu_trace[0]), "{:.4f}"),
+         "The cone's friction coefficient at t = 0, at the speed difference the shift starts with."),
+        ("μ at end [-]", logic.fmt(float(r.mu_trace[-1]), "{:.4f}"),
+         "The coefficient at the end of the run (at sync: the sliding speed is 0)."),
+        ("Torque to hold at sync [N·m]", logic.fmt(None if not stick else stick["hold_torque_nm"], "{:.1f}"),
+         "The cone torque that keeps gear and hub turning together once the speeds meet." if stick else no_sync),
+        ("Static torque at sync [N·m]", logic.fmt(None if not stick else stick["static_torque_nm"], "{:.1f}"),
+         "The most the cone carries at rest: μ(0, p, T) times the lever and the fork force." if stick else no_sync),
+        ("Stick at sync [-]", "—" if not stick else ("holds" if stick["holds"] else "slips"),
+         logic.stick_text(stick) if stick else no_sync),
+    ]
+    for c, (label, value, why) in zip(st.columns(6), cells):
+        c.metric(label, value, help=why)
+
+
+def _mu_chart(r) -> None:
+    """The cone's friction coefficient over the shift (``ShiftResult.mu_trace``), under a law that varies."""
+    frame = logic.mu_frame(r)
+    if frame is None:
+        return
+    with st.expander("Friction coefficient over the shift"):
+        st.caption("μ of the friction law at each moment's sliding speed, cone pressure and ring temperature "
+                   "(`ShiftResult.mu_trace`).")
+        st.line_chart(frame, x="time [ms]", y="μ [-]", height=260)
 
 
 def _temperature_chart(r) -> None:
@@ -592,6 +681,9 @@ def sweep_page() -> None:
     if _force_table() is not None:
         st.info(f"The Shift page's force table ({_md(_force_table().name)}) is not used here: the sweep takes the "
                 f"fork force {values['fork_force_n']:g} N and rise time of its sliders.", icon=":material/info:")
+    if _law_of(values) != "constant":
+        st.info(f"The Shift page's friction law ({_md(_law_of(values))}) is not used here: the sweep solves the "
+                f"constant μ_cone.", icon=":material/info:")
     for problem in problems:
         st.error(f"Nothing to sweep: {_msg(problem)}", icon=":material/block:")
     if over:
@@ -903,6 +995,9 @@ def engagement_page() -> None:
                "unblocking, free fly, dog engagement and mesh, with the Shift page's scenario and the parameter "
                "set's synchronizer.")
     _rejections(("in_", "eg_"))
+    if _law_of(values) != "constant":
+        st.info(f"The friction law of the sidebar ({_md(_law_of(values))}) is the Shift page's: the engagement "
+                f"model takes the constant μ_cone.", icon=":material/info:")
     out = _engagement(ps, items, float(dog), table)
     if out["error"]:
         st.error(f"Cannot simulate this engagement: {_msg(out['error'])}", icon=":material/error:")

@@ -146,6 +146,13 @@ def build_parser() -> argparse.ArgumentParser:
                    help="cone: the thesis's cone phase (default); engagement: the whole engagement, phases 1-6 "
                         "(an optional column dog_angle_deg [deg]; use --horizon 1 or so)")
     p.add_argument("--design", metavar="FILE", help="with --model engagement: a TOML file with a [design] table")
+    _add_friction_options(p)
+    p.add_argument("--cone-loads", action="store_true",
+                   help="add the cone loads and temperatures per row: max_cone_pressure_mpa, "
+                        "friction_energy_per_area_j_mm2, peak_friction_power_w_mm2, ring_temperature_end_c, "
+                        "peak_surface_temperature_c (docs/heat.md)")
+    p.add_argument("--material", metavar="NAME|FILE", help="with --cone-loads: the ring's friction material, whose "
+                                                          "lining sets the heat's split and the flash temperature")
     p.set_defaults(func=_cmd_batch, horizon=None)     # --horizon: 10 s for the cone phase, 1 s for engagements
 
     p = sub.add_parser("sweep", help="solve a grid of shifts over any inputs",
@@ -315,8 +322,13 @@ def _cmd_batch(args) -> int:
         from ..errors import InputError
 
         raise InputError("--design is the whole engagement's: give --model engagement with it")
+    extra = _friction_args(args)
+    if (extra or args.cone_loads or args.material) and args.model != "cone":
+        raise InputError("--friction-law, --cone-loads and --material are the cone phase's: use --model cone")
+    if args.material and not args.cone_loads:
+        raise InputError("--material sets the heat of the cone loads: give --cone-loads with it")
     out = solve_batch(cases, horizon_s=args.horizon, params=args.params, force_table=table, model=args.model,
-                      design=args.design)
+                      design=args.design, loads=args.cone_loads, material=args.material, **extra)
     atomic_to_csv(out, args.output)
     if args.model == "cone":
         STATUS_NAMES = CONE_STATUS_NAMES         # noqa: N806 - the cone phase's four

@@ -170,9 +170,11 @@ def fit_friction_law(v, pressure, temperature, mu, *, reference_speed=1.0, speed
     vv, pp, tt, mm = arrays
     A = np.column_stack([np.ones(n), np.log(np.maximum(vv, speed_floor) / reference_speed),
                          pp - reference_pressure, tt - reference_temperature])
-    if np.linalg.matrix_rank(A) < 4:
+    scale = np.max(np.abs(A), axis=0)            # columns of one size (pressures are ~1e7 Pa)
+    if np.any(scale == 0) or np.linalg.matrix_rank(A / np.where(scale == 0, 1.0, scale)) < 4:
         raise InputError("fit_friction_law: the points do not vary in each of v, p and T (the fit is singular)")
-    coef, *_ = np.linalg.lstsq(A, mm, rcond=None)
+    coef, *_ = np.linalg.lstsq(A / scale, mm, rcond=None)
+    coef = coef / scale
     spec = friction_spec("fitted", speed_log_slope=float(coef[1]), reference_speed=reference_speed,
                          speed_floor=speed_floor, pressure_slope=float(coef[2]),
                          reference_pressure=reference_pressure, temperature_slope=float(coef[3]),
