@@ -522,6 +522,54 @@ def test_a_force_table_upload_is_solved_and_a_bad_one_says_why(page, tmp_path, s
     watch.assert_clean()
 
 
+def test_a_friction_law_is_solved_shown_and_saved(page, tmp_path, server):
+    """The Stribeck law with mu_static 0.13: the page shows simulate_shift's t_sync under it, mu at start and
+    end, the stick check and the chart of mu; its Scenario JSON, loaded in a new session, brings the law back."""
+    from playwright.sync_api import expect
+
+    import synchrosim
+
+    pg, watch = page
+    assert metric(pg, "Sync time") == "33.649"
+    law = pg.locator('[data-testid="stSidebar"] [data-testid="stSelectbox"]').filter(has_text="Friction law")
+    law.get_by_role("button", name="Open").click()          # the selectbox's list of laws
+    pg.get_by_role("option", name="stribeck", exact=True).click()
+    settle(pg)
+    mu_static = sidebar_number(pg, "Static friction coefficient [-]")
+    expect(mu_static).to_have_value("0.1")                    # mu_cone until set
+    assert sidebar_number(pg, "Stribeck speed [m/s]").is_visible()
+    type_number(pg, mu_static, "0.13")
+    r = synchrosim.simulate_shift(1, 2, engine_rpm=9000, delta_rpm=500, fork_force_n=1500, friction_law="stribeck",
+                                  friction_parameters={"mu_static": 0.13})
+    shown = f"{r.t_sync * 1e3:.3f}"
+    assert shown != "33.649"
+    pg.locator('[data-testid="stMetricValue"]').filter(has_text=shown).wait_for()
+    settle(pg)
+    assert metric(pg, "Sync time") == shown
+    assert metric(pg, "μ at start") == f"{r.mu_trace[0]:.4f}" and metric(pg, "μ at end") == f"{r.mu_trace[-1]:.4f}"
+    assert metric(pg, "Torque to hold at sync") == f"{r.stick['hold_torque_nm']:.1f}"
+    assert metric(pg, "Stick at sync") == ("holds" if r.stick["holds"] else "slips")
+    pg.get_by_text("Friction coefficient over the shift").click()
+    pg.get_by_text("μ of the friction law at each moment's sliding speed").wait_for()
+    pg.locator('[data-testid="stMain"] [data-testid="stExpander"]').filter(
+        has_text="Friction coefficient over the shift").locator('[data-testid="stVegaLiteChart"]').wait_for()
+    screenshot(pg, "shift_friction_law")
+    with pg.expect_download() as info:
+        pg.get_by_role("button", name="Scenario JSON", exact=True).click()
+    path = tmp_path / "scenario.json"
+    info.value.save_as(path)
+    pg.goto(server, wait_until="networkidle")          # a new session starts from the set's constant law
+    settle(pg)
+    assert metric(pg, "Sync time") == "33.649"
+    sidebar_upload(pg, "Scenario file").set_input_files(str(path))
+    pg.get_by_text("Scenario 'scenario.json' restored").wait_for()
+    pg.locator('[data-testid="stMetricValue"]').filter(has_text=shown).wait_for()
+    settle(pg)
+    expect(law.get_by_role("combobox")).to_have_value("stribeck")
+    expect(sidebar_number(pg, "Static friction coefficient [-]")).to_have_value("0.13")
+    watch.assert_clean()
+
+
 class _RigAPI:
     """The rig functions from their modules (imported from their modules)."""
 
