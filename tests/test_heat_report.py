@@ -20,7 +20,8 @@ def test_heat_section_items_files_and_numbers(tmp_path):
     ps = load_params()
     summary = {}
     items = heat_step(ps, tmp_path, summary)
-    assert [it.key for it in items] == ["heat_shifts", "heat_duty_cycle", "heat_mu_of_temperature"]
+    assert [it.key for it in items] == ["heat_shifts", "heat_duty_cycle", "heat_mu_of_temperature",
+                                        "heat_friction_laws"]
     for it in items:
         assert it.title.startswith("Friction and heat: ")
         assert (tmp_path / it.figure).stat().st_size > 10_000
@@ -40,6 +41,13 @@ def test_heat_section_items_files_and_numbers(tmp_path):
     hot = summary["heat_mu_of_temperature"]
     assert hot["t_sync_2_1_first_last_s"][1] > hot["t_sync_2_1_first_last_s"][0]
     assert hot["peak_ring_c"]["gear 1"] > duty["peak_ring_temperature_c"]["gear 1"]
+    # the friction law: the report's numbers are simulate_shift's under the same law; mu rising toward
+    # rest shortens the shift
+    fl = summary["heat_friction_laws"]
+    law = simulate_shift(1, 2, engine_rpm=9000, delta_rpm=500, fork_force_n=1500, friction_law="stribeck",
+                         friction_parameters=fl["stribeck"])
+    assert fl["t_sync_stribeck_s"] == law.t_sync and fl["stick"] == law.stick
+    assert fl["t_sync_stribeck_s"] < fl["t_sync_constant_s"] == pytest.approx(0.0336495, rel=1e-6)
 
 
 def test_heat_cases_are_the_case_studys_shifts():

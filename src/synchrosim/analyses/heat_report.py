@@ -139,7 +139,62 @@ def _duty_items(ps, out, summary, pd, plt) -> list:
         figure=f2, table_html=html_table(["synchronizer", "peak ring [degC]", "peak cone [degC]",
                                           "final ring [degC]"], drows), data=[ddata]))
     items.append(_mu_of_temperature(ps, out, summary, duty, pd, plt))
+    items.append(_friction_laws(ps, out, summary, pd, plt))
     return items
+
+
+#: The friction-law example: a Stribeck-like rise from mu_cone to mu_static as the speeds meet (values for
+#: illustration, marked as such: a ring's measured law replaces them).
+STRIBECK_EXAMPLE = {"mu_static": 0.13, "stribeck_speed": 0.5}
+
+
+def _friction_laws(ps, out, summary, pd, plt):
+    """Fig. 5-4's shift under the thesis's constant mu and under a Stribeck-like law: mu, the gap and the
+    friction power over time, the stick check at sync."""
+    from ..api import simulate_shift
+
+    base = simulate_shift(**FIG54, params=ps, n_points=600)
+    law = simulate_shift(**FIG54, params=ps, n_points=600, friction_law="stribeck",
+                         friction_parameters=STRIBECK_EXAMPLE)
+    lb, ll = base.cone_loads(), law.cone_loads()
+    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(10, 4))
+    for r, label, style in ((base, f"constant mu = {base.inputs['mu_cone']:g}", "-"),
+                            (law, "Stribeck: 0.10 -> 0.13 at rest, v_s = 0.5 m/s (assumed)", "--")):
+        mu = r.mu_trace if r.mu_trace is not None else [r.inputs["mu_cone"]] * len(r.time)
+        ax1.plot(r.time * 1e3, mu, style, label=label)
+        ax2.plot(r.time * 1e3, r.omega_gear - r.omega_hub, style, label=label)
+    ax1.set_xlabel("time [ms]")
+    ax1.set_ylabel("cone friction coefficient mu [-]")
+    ax2.set_xlabel("time [ms]")
+    ax2.set_ylabel("speed gap w_g - w_h [rad/s]")
+    ax1.legend(fontsize=8)
+    fig.tight_layout()
+    f = save_figure(fig, out, "heat_friction_laws")
+    rows = [(name, f"{r.t_sync * 1e3:.3f}", f"{r.energies.cone_friction_energy:.2f}",
+             f"{lo['peak_friction_power_w_mm2']:.3f}", f"{lo['peak_surface_temperature_c']:.2f}",
+             "-" if r.stick is None else f"{r.stick['hold_torque_nm']:.1f} / {r.stick['static_torque_nm']:.1f}")
+            for name, r, lo in (("constant mu", base, lb), ("Stribeck", law, ll))]
+    head = ["law", "t_sync [ms]", "cone friction [J]", "peak power [W/mm^2]", "peak surface [degC]",
+            "hold / static torque at sync [N*m]"]
+    data = write_csv(pd.DataFrame({"time_s": law.time, "mu_stribeck": law.mu_trace,
+                                   "gap_stribeck_rad_s": law.omega_gear - law.omega_hub}), out,
+                     "heat_friction_laws")
+    summary["heat_friction_laws"] = {"t_sync_constant_s": base.t_sync, "t_sync_stribeck_s": law.t_sync,
+                                     "stribeck": STRIBECK_EXAMPLE, "stick": law.stick}
+    return Item(
+        "heat_friction_laws", "Friction and heat: a friction law against the constant mu",
+        "Fig. 5-4's shift (1->2, 9000 rpm, 500 rpm deficit, 1500 N) under the thesis's constant mu = 0.10 and "
+        f"under the built-in Stribeck-like law mu = 0.10 + (0.13 - 0.10) exp(-(v / 0.5 m/s)^2), v the sliding "
+        "speed at the mean cone radius (coefficients for illustration, docs/friction.md). The law has no "
+        "closed form: the batched event solver runs it, with the ring's temperature in the state.",
+        "The thesis takes mu = 0.10 constant (Table 3).",
+        f"t_sync {base.t_sync * 1e3:.3f} ms with constant mu, {law.t_sync * 1e3:.3f} ms with the law; at sync the "
+        f"cone must carry {law.stick['hold_torque_nm']:.1f} N*m to keep the speeds together and carries "
+        f"{law.stick['static_torque_nm']:.1f} N*m at rest: it "
+        + ("holds." if law.stick["holds"] else "slips again."),
+        "A coefficient that rises as the speeds meet shortens the end of the shift, where the gap is small; "
+        "the static coefficient decides whether the cone holds the speeds together until the sleeve passes.",
+        figure=f, table_html=html_table(head, rows), data=[data])
 
 
 def _mu_of_temperature(ps, out, summary, constant, pd, plt):
