@@ -113,8 +113,12 @@ def _solve_law_columns(law, c, safe, horizon_s, params, invalid, table):
     else:                                   # a step is a constant table, a ramp two points
         rise = np.asarray(safe.get("force_rise_s", np.zeros(n)), dtype=float)
         ramp = rise > 0.0
-        times = np.column_stack([np.zeros(n), np.where(ramp, rise, 1.0)])
-        forces = np.column_stack([np.where(ramp, 0.0, force), force])
+        if ramp.any():       # a step's second point at the horizon, where its run ends anyway
+            end = horizon_s if np.isfinite(horizon_s) else 1e300
+            times = np.column_stack([np.zeros(n), np.where(ramp, rise, end)])
+            forces = np.column_stack([np.where(ramp, 0.0, force), force])
+        else:                # steps only: one point a row, as simulate_shift solves one (the same steps)
+            times, forces = np.zeros((n, 1)), force.reshape(-1, 1)
         tables, scale = (times, forces), 1.0
     run = solve_law_rows(law, params, safe, tables, horizon_s, scale=scale, trace_times=np.zeros(1))
     f = run.final
