@@ -651,6 +651,11 @@ def test_mu_frame_is_the_mu_trace_in_ms():
     assert frame["time [ms]"].tolist() == pytest.approx((r.time * 1e3).tolist(), rel=1e-15)
     assert frame["μ [-]"].tolist() == r.mu_trace.tolist()
     assert frame["μ [-]"].iloc[0] == pytest.approx(r.to_dict()["mu_cone_start"], rel=1e-15)
+    import pandas as pd
+
+    traces = pd.read_csv(io.StringIO(logic.traces_csv(r)))          # the download has mu too
+    assert list(traces.columns) == ["time_s", "omega_gear_rad_s", "omega_hub_rad_s", "fork_force_n", "mu_cone"]
+    assert traces["mu_cone"].tolist() == pytest.approx(r.mu_trace.tolist(), rel=1e-15)
     assert logic.mu_frame(logic.run_shift(ps, logic.input_defaults(ps)).result) is None    # constant: no trace
 
 
@@ -723,7 +728,40 @@ def test_shift_page_friction_law():
     assert at.number_input(key="in_law_stribeck_speed").value == 0.5
     assert any("Stribeck speed [m/s] = 0 was not applied" in plain(e.value) for e in at.error)
     assert metric(at, "Sync time") == ms(r)
+    # mu_static left unset follows the mu_cone slider
+    at.selectbox(key="in_friction_law").set_value("log_speed").run()
+    at.selectbox(key="in_friction_law").set_value("stribeck").run()
+    assert at.number_input(key="in_law_mu_static").value == 0.13                 # the value set stays
+    at.button(key="reset_inputs").click().run()
+    at.selectbox(key="in_friction_law").set_value("stribeck").run()
+    at.slider(key="in_mu_cone").set_value(0.09).run()
+    assert at.number_input(key="in_law_mu_static").value == 0.09
+    # a law the library refuses shows its message as the page's error (here: named by a scenario file)
+    at.session_state["values"]["friction_law"] = "my_laws:mu"
+    at.run()
+    assert any(plain(e.value).startswith("Cannot simulate this shift: friction law = 'my_laws:mu'") for e in at.error)
     # Reset goes back to the set's law, the constant one
     at.button(key="reset_inputs").click().run()
     assert at.selectbox(key="in_friction_law").value == "constant" and metric(at, "Sync time") == "33.649"
     assert not [m for m in at.metric if m.label.startswith("μ")]
+
+
+def test_the_engagement_takes_the_law_and_the_sweep_says_it_does_not():
+    from synchrosim.engagement import simulate_engagement
+
+    at = app("engagement")
+    r0 = metric(at, "Engaged at t_engaged")
+    at.selectbox(key="in_friction_law").set_value("stribeck").run()     # the sidebar's scenario is the Shift page's
+    at.number_input(key="in_law_mu_static").set_value(0.13).run()
+    assert not at.exception and not at.error
+    dog = logic.engagement_dog_angle_default()
+    r = simulate_engagement(1, 2, dog_angle_deg=dog, engine_rpm=9000, delta_rpm=500, fork_force_n=1500,
+                            friction_law="stribeck", friction_parameters={"mu_static": 0.13})
+    assert metric(at, "Sync time") == f"{r.t_sync_s:.5f}" and metric(at, "Engaged at t_engaged") == \
+        f"{r.t_engaged_s:.5f}" != r0
+    out = logic.engagement_summary(synchrosim.load_params(), _law_values("stribeck", mu_static=0.13), dog)
+    assert json.loads(out["json"])["friction_law"] == r.to_dict()["friction_law"]
+    at = app("sweep")
+    at.session_state["values"]["friction_law"] = "stribeck"
+    at.run()
+    assert any("friction law (stribeck) is not used here" in plain(i.value) for i in at.info)

@@ -532,8 +532,9 @@ def test_a_friction_law_is_solved_shown_and_saved(page, tmp_path, server):
     pg, watch = page
     assert metric(pg, "Sync time") == "33.649"
     law = pg.locator('[data-testid="stSidebar"] [data-testid="stSelectbox"]').filter(has_text="Friction law")
-    law.get_by_role("button", name="Open").click()          # the selectbox's list of laws
-    pg.wait_for_timeout(1500); pg.screenshot(path="/tmp/dbg_open.png"); print("OPTIONS", pg.locator("[role=option]").count(), law.get_by_role("button", name="Open").get_attribute("aria-expanded"))
+    law.scroll_into_view_if_needed()                         # a scroll closes the list of laws
+    painted(pg)
+    law.get_by_role("button", name="Open").click()
     pg.get_by_role("option", name="stribeck", exact=True).click()
     settle(pg)
     mu_static = sidebar_number(pg, "Static friction coefficient [-]")

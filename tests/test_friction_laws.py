@@ -330,3 +330,59 @@ def test_fit_friction_law_recovers_its_coefficients():
     assert spec.values["temperature_slope"] == pytest.approx(-0.0015, abs=1e-12)
     with pytest.raises(InputError, match="singular"):
         fit_friction_law(v, p, np.full(40, 80.0), mu)
+
+
+# --------------------------------------------------------------------------- the whole engagement
+
+def test_engagement_blocking_phase_under_a_law_is_the_cone_phase():
+    """With a massless start (no travel, no detent, the ring indexed) the blocking phase is the cone phase
+    from t = 0 (tests/test_engagement.py's case for constant mu): under the Stribeck law too, t_sync
+    equals simulate_shift's under the same law to 1e-9, and differs from the constant law's."""
+    from synchrosim.params.phase_sets import load_engagement_design
+
+    design = {"free_travel": 0.0, "detent_peak_force": 0.0,
+              "ring_angle0": load_engagement_design()["ring_clearance"]}
+    for gears, rpm, force in (((1, 2), 9000, 1500), ((2, 1), 4000, 3000)):
+        kw = dict(engine_rpm=rpm, delta_rpm=500, fork_force_n=force, friction_law="stribeck",
+                  friction_parameters=STRIBECK)
+        e = ss.simulate_engagement(*gears, traces=False, design=design, horizon_s=5.0, **kw)
+        s = ss.simulate_shift(*gears, traces=False, **kw)
+        assert e.t_sync_s == pytest.approx(s.t_sync, rel=1e-9, abs=0)
+        assert e.to_dict()["friction_law"]["law"] == "stribeck"
+        plain = ss.simulate_engagement(*gears, traces=False, design=design, horizon_s=5.0, engine_rpm=rpm,
+                                       delta_rpm=500, fork_force_n=force)
+        assert abs(plain.t_sync_s / e.t_sync_s - 1.0) > 1e-3
+    with pytest.raises(InputError, match="built-in friction laws"):
+        ss.simulate_engagement(1, 2, friction_law=lambda v, p, T: 0.1)
+    cases = {"shift_from": [1, 2], "shift_to": [2, 1], "engine_rpm": [9000, 4000], "delta_rpm": [500, 500],
+             "fork_force_n": [1500, 3000]}
+    df = ss.solve_batch(cases, model="engagement", friction_law="stribeck", friction_parameters=STRIBECK)
+    for i in range(2):
+        one = ss.simulate_engagement(cases["shift_from"][i], cases["shift_to"][i], traces=False,
+                                     engine_rpm=cases["engine_rpm"][i], delta_rpm=500,
+                                     fork_force_n=cases["fork_force_n"][i], friction_law="stribeck",
+                                     friction_parameters=STRIBECK)
+        assert df["status"][i] == one.status and df["t_sync_s"][i] == pytest.approx(one.t_sync_s, rel=1e-9)
+
+
+def test_users_law_mistakes_are_clear(tmp_path, monkeypatch):
+    (tmp_path / "bad_laws.py").write_text(
+        "import math\nfrom numba import njit\nfrom synchrosim.models import FrictionLaw, Parameter\n"
+        "@njit\ndef _mu(v, p, T, q):\n    return q[0] + q[1] * (T - 80.0)\n"
+        "law = FrictionLaw('hot', _mu, (Parameter('mu_cone', '-'), Parameter('fade', '1/K')))\n"
+        "def negative(v, p, T):\n    return -0.1\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    with pytest.raises(InputError, match="takes mu_cone from the scenario"):
+        ss.simulate_shift(1, 2, **FIG54, friction_law="bad_laws:law", friction_parameters={"mu_cone": 0.12})
+    with pytest.raises(InputError, match="mu = -0.1 .* must be a finite number >= 0"):
+        ss.simulate_shift(1, 2, **FIG54, friction_law="bad_laws:negative")
+    with pytest.raises(InputError, match="numba can compile"):
+        ss.simulate_shift(1, 2, **FIG54, friction_law="os:getcwd")
+    # a parameter of a user's law may carry its unit; a number is in the law's own unit
+    a = ss.simulate_shift(1, 2, **FIG54, friction_law="bad_laws:law", friction_parameters={"fade": "-0.01 1/K"})
+    b = ss.simulate_shift(1, 2, **FIG54, friction_law="bad_laws:law", friction_parameters={"fade": -0.01})
+    assert a.t_sync == b.t_sync and a.t_sync > ss.simulate_shift(1, 2, **FIG54).t_sync
+    no_width = load_params().replace(synchronizer={"cone_width": None, "friction_area": 0.00725})
+    with pytest.raises(InputError, match="synchronizer.cone_width"):
+        ss.simulate_shift(1, 2, **FIG54, params=no_width, friction_law="fitted",
+                          friction_parameters={"pressure_slope": -1e-9})

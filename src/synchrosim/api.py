@@ -935,7 +935,7 @@ def force_table_from(value, scale=None):
     return ForceTable(times, forces, scale)
 
 
-def _engagement_batch(cases, data, n, horizon_s, params, force_table, design):
+def _engagement_batch(cases, data, n, horizon_s, params, force_table, design, friction):
     """solve_batch(model="engagement"): the inputs (copies), then the engagement's result columns."""
     import pandas as pd
 
@@ -952,7 +952,8 @@ def _engagement_batch(cases, data, n, horizon_s, params, force_table, design):
     # text cells read as numbers, a message for each that is not one (as for the cone phase)
     nums = {k: (v if k not in INPUT_COLUMNS or np.asarray(v).dtype.kind in "fiu"
                 else _numeric(k, np.asarray(v), messages, params.gearbox.n_gears)) for k, v in data.items()}
-    res = solve_engagement_batch(nums, n, horizon_s=horizon_s, params=params, design=design, messages=messages)
+    res = solve_engagement_batch(nums, n, horizon_s=horizon_s, params=params, design=design, messages=messages,
+                                 **friction)
     out = {}
     frame_keys = dict(zip(data, cases.columns)) if isinstance(cases, pd.DataFrame) else {}
     for k, v in data.items():
@@ -1046,7 +1047,10 @@ def solve_batch(cases, *, horizon_s=None, params=None, force_table=None, force_t
     if model not in ("cone", "engagement"):
         raise InputError(f"model = {_show(model)}; choose one of: cone, engagement")
     if model == "engagement":
-        return _engagement_batch(cases, data, n, horizon_s, params, force_table, design)
+        if loads or material is not None:
+            raise InputError("loads and material are the cone phase's: give model = 'cone' with them")
+        return _engagement_batch(cases, data, n, horizon_s, params, force_table, design,
+                                 dict(friction_law=friction_law, friction_parameters=friction_parameters))
     if design is not None:
         raise InputError("design is the whole engagement's: give model = 'engagement' with it")
     from .law_shift import resolve_friction

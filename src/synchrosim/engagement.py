@@ -61,6 +61,9 @@ class EngagementResult:
     energy_residual_j: float
     traces: dict | None = field(default=None, repr=False)
     design_source: str = ""
+    #: The cone's friction law, {"law": name, coefficients in the file's units} (the constant mu_cone when
+    #: none was named).
+    friction: dict | None = None
 
     @property
     def engaged(self) -> bool:
@@ -71,7 +74,7 @@ class EngagementResult:
         keys = ("status", "reason", "inputs", "t_end_s", "t_sync_s", "t_engaged_s", "phases", "events",
                 "first_bump_n", "second_bump_n", "dog_impulse_n_s", "dog_impacts", "residual_slip_rpm",
                 "friction_energy_by_phase_j", "energies_j", "energy_residual_j", "design_source")
-        return {k: getattr(self, k) for k in keys}
+        return {**{k: getattr(self, k) for k in keys}, "friction_law": self.friction or {"law": "constant"}}
 
     def summary(self) -> str:
         def s(v, unit, fmt="{:.6g}"):
@@ -187,9 +190,30 @@ def _gap_rpm(state, p):
     return (p[E.G0] + state["dw_gear"] - state["dw_hub"]) / _RPM
 
 
+def law_overrides(friction_law, friction_parameters, params) -> tuple:
+    """(engagement model parameter overrides, the law as results report it) of a friction law: the
+    whole engagement's model takes the built-in laws (:mod:`synchrosim.params.friction_laws`); ``mu_cone``
+    stays the scenario's, and mu_static follows it unless given."""
+    from .law_shift import reported_friction, resolve_friction
+    from .params.friction_laws import FrictionSpec
+
+    law = resolve_friction(friction_law, friction_parameters, params)
+    shown = reported_friction(friction_law, friction_parameters, params, law)
+    if law is None:
+        return {}, shown
+    if not isinstance(law, FrictionSpec) or not law.builtin:
+        raise InputError("the whole engagement takes the built-in friction laws (constant, stribeck, log_speed, "
+                         "fitted); a law of your own runs in the cone phase (simulate_shift, synchrosim shift)")
+    over = {k: v for k, v in law.values.items() if k != "mu_static" or v is not None}
+    if params.synchronizer.cone_width is None and over.get("pressure_slope", 0.0) != 0.0:
+        raise InputError("the friction law's pressure_slope needs the cone's pressure, and the parameter set has "
+                         "no synchronizer.cone_width (give it, e.g. cone_width = \"9.15 mm\")")
+    return over, shown
+
+
 def _prepare(shift_from=None, shift_to=None, *, engine_rpm=None, delta_rpm=None, fork_force_n=None,
              force_rise_ms=None, mu_cone=None, cone_diameter_mm=None, n_cones=None, dog_angle_deg=None,
-             horizon_s=DEFAULT_HORIZON_S, params=None, design=None):
+             horizon_s=DEFAULT_HORIZON_S, params=None, design=None, friction_law=None, friction_parameters=None):
     """Validated inputs -> (model, parameter array (1 row), force for the solver, horizon, display values,
     design)."""
     from .models.engagement import engagement_model
@@ -221,6 +245,9 @@ def _prepare(shift_from=None, shift_to=None, *, engine_rpm=None, delta_rpm=None,
         over["dog_angle0"] = math.radians(check_scalar("dog_angle_deg", dog_angle_deg, lo=-360.0, hi=360.0,
                                                        unit="deg"))
     model = engagement_model()
+    law_over, shown = law_overrides(friction_law, friction_parameters, params)
+    over.update(law_over)
+    des = {**des, "_friction": shown}
     # the detent's hang-up test looks at the largest force of the profile (a ramp or a table rises later)
     over["fork_force_max"] = float(np.max(table[1])) if table is not None else float(held)
     P = model.scenario_parameters(params, si["shift_from"], si["shift_to"], si["engine_speed"], si["speed_deficit"],
@@ -239,8 +266,9 @@ def simulate_engagement(shift_from=None, shift_to=None, *, traces=True, n_points
 
     The scenario arguments (keywords) are those of :func:`synchrosim.simulate_shift` (display units:
     ``engine_rpm``, ``delta_rpm`` [rpm], ``fork_force_n`` [N], ``force_rise_ms`` [ms], ``mu_cone``,
-    ``cone_diameter_mm`` [mm], ``n_cones``, ``horizon_s`` [s], ``params``), with the parameter set's
-    defaults. ``fork_force_n``: a constant [N] (with ``force_rise_ms`` a ramp to it), a table
+    ``cone_diameter_mm`` [mm], ``n_cones``, ``horizon_s`` [s], ``params``, and ``friction_law`` /
+    ``friction_parameters``: a built-in friction law, default the parameter set's [friction] section),
+    with the parameter set's defaults. ``fork_force_n``: a constant [N] (with ``force_rise_ms`` a ramp to it), a table
     ``{"time_s": [...], "force_n": [...]}``, or a function of time [s] -> [N] (tabulated at
     :data:`FUNCTION_POINTS` points over the horizon, linear between them). ``dog_angle_deg``: the angle of the gear's dog gap to
     the sleeve's tooth at the start [deg] (default: the design's, 0). ``design``: the engagement's
@@ -319,7 +347,7 @@ def _result(model, run, trun, p, values, des, i=0) -> EngagementResult:
         first_bump_n=first, second_bump_n=second, dog_impulse_n_s=float(fin["dog_impulse"][i]),
         dog_impacts=impacts, residual_slip_rpm=slip, friction_energy_by_phase_j=by_phase, energies_j=energies,
         energy_residual_j=float(fin["energy_residual"][i]), traces=tr,
-        design_source=des.get("source", {}).get("citation", ""))
+        design_source=des.get("source", {}).get("citation", ""), friction=des.get("_friction"))
 
 
 def engagement_monte_carlo(shift_from=None, shift_to=None, *, samples=200, seed=0, **kwargs) -> dict:
@@ -365,7 +393,7 @@ BATCH_COLUMNS = ("status", "reason", "t_sync_s", "t_engaged_s", "t_end_s", "dog_
 
 
 def solve_engagement_batch(data: dict, n: int, *, horizon_s=DEFAULT_HORIZON_S, params=None, design=None,
-                           messages=None):
+                           messages=None, friction_law=None, friction_parameters=None):
     """Whole engagements of many scenarios in one call of the generic solver (both cores).
 
     ``data``: the columns of :func:`synchrosim.solve_batch` as real numbers (display units; missing
@@ -373,7 +401,8 @@ def solve_engagement_batch(data: dict, n: int, *, horizon_s=DEFAULT_HORIZON_S, p
     ``n`` rows; ``messages``: an object array of the rows' messages so far (a row with one is
     invalid), filled in place. Returns {column: array} of :data:`BATCH_COLUMNS` (``status`` and
     ``reason`` as names and sentences). A row with a bad value is ``invalid`` with its message in
-    ``error``; the others are solved.
+    ``error``; the others are solved. ``friction_law``, ``friction_parameters``: a built-in law, as
+    :func:`simulate_engagement` takes them.
     """
     from .models.engagement import engagement_model
     from .params import load_params
@@ -382,6 +411,7 @@ def solve_engagement_batch(data: dict, n: int, *, horizon_s=DEFAULT_HORIZON_S, p
 
     params = load_params(params)
     horizon_s = check_scalar("horizon_s", horizon_s, lo=0.0, lo_open=True, hi=100.0, unit="s")
+    law_over, _ = law_overrides(friction_law, friction_parameters, params)
     d = scenario.defaults(params)
     messages = scenario.empty_messages(n) if messages is None else messages
     cols = {}
@@ -422,7 +452,7 @@ def solve_engagement_batch(data: dict, n: int, *, horizon_s=DEFAULT_HORIZON_S, p
         P = model.scenario_parameters(params, si["shift_from"], si["shift_to"], si["engine_speed"],
                                       si["speed_deficit"], si["mu_cone"], si["cone_diameter"], si["n_cones"],
                                       design=des, dog_angle0=np.radians(angle[ok]),
-                                      fork_force_max=np.asarray(sub["fork_force_n"], dtype=float))
+                                      fork_force_max=np.asarray(sub["fork_force_n"], dtype=float), **law_over)
         m = int(ok.sum())
         rise = np.asarray(si["force_rise_s"], dtype=float)
         f = np.asarray(sub["fork_force_n"], dtype=float)

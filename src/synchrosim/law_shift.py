@@ -76,6 +76,9 @@ def _model_and_rows(law, params, si, thermal):
     from .models.two_inertia import two_inertia_cone_phase
 
     fl, values = law_for(law, si["mu_cone"])
+    if params.synchronizer.cone_width is None and (values.get("pressure_slope") or 0.0) != 0.0:
+        raise InputError("the friction law's pressure_slope needs the cone's pressure, and the parameter set has "
+                         "no synchronizer.cone_width (give it, e.g. cone_width = \"9.15 mm\")")
     model = two_inertia_cone_phase(fl)
     P = model.scenario_parameters(params, si["shift_from"], si["shift_to"], si["engine_speed"],
                                   si["speed_deficit"], si["mu_cone"], si["cone_diameter"], si["n_cones"],

@@ -150,8 +150,11 @@ class ShiftResult:
         ``fork_force_n``; empty without traces."""
         if self.time is None:
             return {}
-        return {"time_s": self.time, "omega_gear_rad_s": self.omega_gear, "omega_hub_rad_s": self.omega_hub,
-                "gap_rad_s": self.omega_gear - self.omega_hub, "fork_force_n": self.fork_force}
+        out = {"time_s": self.time, "omega_gear_rad_s": self.omega_gear, "omega_hub_rad_s": self.omega_hub,
+               "gap_rad_s": self.omega_gear - self.omega_hub, "fork_force_n": self.fork_force}
+        if self.mu_trace is not None:
+            out["mu_cone"] = self.mu_trace
+        return out
 
     @property
     def events(self) -> list:
@@ -232,17 +235,21 @@ class ShiftResult:
         return shift_loads(self, thermal if self.material is None else thermal_for(self.material, thermal))
 
     def to_pandas(self):
-        """Speed traces as a DataFrame: time_s, omega_gear_rad_s, omega_hub_rad_s, fork_force_n."""
+        """Speed traces as a DataFrame: time_s, omega_gear_rad_s, omega_hub_rad_s, fork_force_n (and mu_cone
+        [-] under a friction law that is not constant)."""
         import pandas as pd
 
         if self.time is None:
             raise ValueError("this result has no traces: simulate with traces=True")
-        return pd.DataFrame({
+        cols = {
             "time_s": self.time,
             "omega_gear_rad_s": self.omega_gear,
             "omega_hub_rad_s": self.omega_hub,
             "fork_force_n": self.fork_force,
-        })
+        }
+        if self.mu_trace is not None:           # under a friction law that is not constant
+            cols["mu_cone"] = self.mu_trace
+        return pd.DataFrame(cols)
 
     def summary(self) -> str:
         """A readable table of the result."""

@@ -35,7 +35,8 @@ __all__ = [
     "force_profile_text", "scenario_json", "ForceTableUpload", "load_uploaded_force_table",
     "MAX_FORCE_TABLE_UPLOAD_BYTES",
     "scenario_csv", "traces_csv", "FRICTION_LAWS", "FRICTION_LAW_TEXT", "LAW_INPUTS", "law_inputs",
-    "law_defaults", "friction_law_options", "friction_arguments", "mu_frame", "friction_text", "stick_text", "CHECK_LABELS", "checks_frame", "checks_matrix", "run_checks",
+    "law_defaults", "friction_law_options", "friction_arguments", "mu_frame", "friction_text", "stick_text",
+    "CHECK_LABELS", "checks_frame", "checks_matrix", "run_checks",
     "SweepDim", "sweepable", "sweep_label", "output_label", "SWEEP_OUTPUTS", "MAX_SWEEP_POINTS",
     "MAX_SWEEP_COUNT", "sweep_points", "run_sweep", "sweep_base", "sweep_figure_png", "sweep_csv", "sweep_summary",
     "MAX_PARAM_UPLOAD_BYTES", "load_uploaded_params", "shift_param_sets", "fmt",
@@ -175,9 +176,9 @@ FRICTION_LAW_TEXT = {
     "stribeck": "μ = μ_cone + (μ_static − μ_cone) exp(−(v/v_s)²): rises to μ_static as the sliding speed v "
                 "falls to 0.",
     "log_speed": "μ = μ_cone + a ln(max(v, v_floor)/v_ref): logarithmic in the sliding speed v.",
-    "fitted": "μ = μ_cone + (μ_static − μ_cone) exp(−(v/v_s)²) + a ln(max(v, v_floor)/v_ref) + c_p (p − p_ref) "
-              "+ c_T (T − T_ref): every term, in the sliding speed v, the cone pressure p and the ring "
-              "temperature T.",
+    "fitted": "μ = μ_cone + (μ_static − μ_cone) exp(−(v/v_s)²) + a ln(max(v, v_floor)/v_ref) "
+              "+ c_p (p − p_ref) + c_T (T − T_ref): every term, in the sliding speed v, the cone pressure p and "
+              "the ring temperature T.",
 }
 
 _LAW_LABELS = {"mu_static": "Static friction coefficient", "stribeck_speed": "Stribeck speed",
@@ -829,8 +830,12 @@ def scenario_csv(outcome: ShiftOutcome) -> str:
 
 
 def traces_csv(result) -> str:
-    """The speed traces (``ShiftResult.to_pandas``) as CSV."""
-    return result.to_pandas().to_csv(index=False)
+    """The speed traces (``ShiftResult.to_pandas``) as CSV; under a friction law that varies, with the
+    column ``mu_cone`` [-] (``ShiftResult.mu_trace``)."""
+    frame = result.to_pandas()
+    if getattr(result, "mu_trace", None) is not None and "mu_cone" not in frame and len(result.mu_trace) == len(frame):
+        frame["mu_cone"] = np.asarray(result.mu_trace, dtype=float)
+    return frame.to_csv(index=False)
 
 
 def temperature_frame(result):
@@ -1389,14 +1394,16 @@ def engagement_dog_angle_default() -> float:
 
 
 def _engagement_kwargs(params: ParameterSet, values: dict, force_table=None) -> dict:
-    """The Shift page's inputs as :func:`synchrosim.simulate_engagement`'s keywords (display units)."""
+    """The Shift page's inputs as :func:`synchrosim.simulate_engagement`'s keywords (display units), the
+    friction law included (:func:`friction_arguments`)."""
     if force_table is not None:
         force = {"fork_force_n": force_table.mapping()}
     else:
         force = {"fork_force_n": values["fork_force_n"], "force_rise_ms": values.get("force_rise_ms") or 0.0}
+    p = params_for(params, values)
     return dict(engine_rpm=values["engine_rpm"], delta_rpm=values["delta_rpm"], **force,
                 mu_cone=values["mu_cone"], cone_diameter_mm=values["cone_diameter"], n_cones=values["n_cones"],
-                horizon_s=values.get("horizon_s", 10.0), params=params_for(params, values))
+                horizon_s=values.get("horizon_s", 10.0), params=p, **friction_arguments(p, values))
 
 
 def engagement_summary(params: ParameterSet, values: dict, dog_angle_deg: float, force_table=None) -> dict:

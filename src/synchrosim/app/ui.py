@@ -990,14 +990,13 @@ def engagement_page() -> None:
     items = _items(values)
     table = _force_table()
     st.subheader("Engagement")
-    _page_caption(_shift_title(values, table) + f", dog angle {dog:g} deg")
+    law = _law_of(values)
+    _page_caption(_shift_title(values, table) + f", dog angle {dog:g} deg"
+                  + (f", friction law {_md(law)}" if law != "constant" else ""))
     st.caption("The whole engagement as one hybrid model (`synchrosim.simulate_engagement`): travel, blocking, "
                "unblocking, free fly, dog engagement and mesh, with the Shift page's scenario and the parameter "
                "set's synchronizer.")
     _rejections(("in_", "eg_"))
-    if _law_of(values) != "constant":
-        st.info(f"The friction law of the sidebar ({_md(_law_of(values))}) is the Shift page's: the engagement "
-                f"model takes the constant μ_cone.", icon=":material/info:")
     out = _engagement(ps, items, float(dog), table)
     if out["error"]:
         st.error(f"Cannot simulate this engagement: {_msg(out['error'])}", icon=":material/error:")

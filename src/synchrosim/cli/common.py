@@ -11,7 +11,7 @@ import argparse
 import json
 import sys
 
-__all__ = ["EXIT_USAGE", "Parser", "emit_result"]
+__all__ = ["EXIT_USAGE", "Parser", "emit_result", "add_friction_options", "friction_args"]
 
 #: Exit code of a user's mistake (a one-line message, no traceback).
 EXIT_USAGE = 2
@@ -43,3 +43,33 @@ def emit_result(result, args, notes=(), json_extra=None) -> None:
         print(note)
     if args.plot:
         print(f"plot written to {args.plot}")
+
+
+def add_friction_options(p):
+    p.add_argument("--friction-law", metavar="LAW",
+                   help="the cone's friction law: constant (the thesis's, default), stribeck, log_speed, fitted "
+                        "(docs/friction.md), or package.module:name of your own; default the parameter file's "
+                        "[friction] section")
+    p.add_argument("--law-param", action="append", default=[], metavar="NAME=VALUE",
+                   help="a coefficient of the friction law with its unit, e.g. mu_static=0.13, "
+                        "stribeck_speed='0.5 m/s', pressure_slope='-0.002 1/MPa', temperature_slope='-0.002 1/K' "
+                        "(repeat for more)")
+
+
+def friction_args(args) -> dict:
+    """``friction_law`` and ``friction_parameters`` from --friction-law and --law-param (units required)."""
+    from ..errors import InputError
+
+    values = {}
+    for item in args.law_param:
+        name, sep, value = item.partition("=")
+        if not sep or not name.strip() or not value.strip():
+            raise InputError(f"--law-param {item!r}: give NAME=VALUE, e.g. stribeck_speed='0.5 m/s'")
+        values[name.strip()] = value.strip()
+    if values and args.friction_law is None:
+        raise InputError("--law-param needs --friction-law (e.g. --friction-law stribeck)")
+    if args.friction_law is None:
+        return {}
+    from ..params.friction_laws import friction_spec
+
+    return {"friction_law": friction_spec(args.friction_law, require_units=True, **values)}

@@ -59,6 +59,9 @@ def _add_engage_parser(sub) -> None:
     p.add_argument("--json", action="store_true", help="print the result as JSON")
     p.add_argument("--plot", metavar="DIR", help="write force_travel.png and engagement.png into DIR "
                    "(with --samples: monte_carlo.png)")
+    from .common import add_friction_options
+
+    add_friction_options(p)
     p.set_defaults(func=_cmd_engage)
 
 
@@ -82,7 +85,9 @@ def _cmd_engage(args) -> int:
         design = {**load_engagement_design(design), **act}
         if design["actuator_stiffness"] > 0.0 and not design["actuator_speed"] > 0.0:
             raise InputError("--actuator-speed must be > 0 m/s with a position actuator (--actuator-stiffness > 0)")
-    kw = dict(given, horizon_s=args.horizon, params=args.params, design=design)
+    from .common import friction_args
+
+    kw = dict(given, horizon_s=args.horizon, params=args.params, design=design, **friction_args(args))
     if args.plot and os.path.exists(args.plot) and not os.path.isdir(args.plot):
         raise InputError(f"--plot {args.plot}: names a file; give a directory for the engagement's plots")
     if args.samples is not None:

@@ -15,7 +15,7 @@ from .. import scenario
 
 __all__ = ["main", "build_parser"]
 
-from .common import EXIT_USAGE, emit_result
+from .common import EXIT_USAGE, add_friction_options, emit_result, friction_args
 from .common import Parser as _Parser
 
 
@@ -78,36 +78,6 @@ def _add_run_options(p, horizon=True):
     p.add_argument("--params", metavar="FILE", help="parameter file (TOML) or built-in set name")
 
 
-def _add_friction_options(p):
-    p.add_argument("--friction-law", metavar="LAW",
-                   help="the cone's friction law: constant (the thesis's, default), stribeck, log_speed, fitted "
-                        "(docs/friction.md), or package.module:name of your own; default the parameter file's "
-                        "[friction] section")
-    p.add_argument("--law-param", action="append", default=[], metavar="NAME=VALUE",
-                   help="a coefficient of the friction law with its unit, e.g. mu_static=0.13, "
-                        "stribeck_speed='0.5 m/s', pressure_slope='-0.002 1/MPa', temperature_slope='-0.002 1/K' "
-                        "(repeat for more)")
-
-
-def _friction_args(args) -> dict:
-    """``friction_law`` and ``friction_parameters`` from --friction-law and --law-param (units required)."""
-    from ..errors import InputError
-
-    values = {}
-    for item in args.law_param:
-        name, sep, value = item.partition("=")
-        if not sep or not name.strip() or not value.strip():
-            raise InputError(f"--law-param {item!r}: give NAME=VALUE, e.g. stribeck_speed='0.5 m/s'")
-        values[name.strip()] = value.strip()
-    if values and args.friction_law is None:
-        raise InputError("--law-param needs --friction-law (e.g. --friction-law stribeck)")
-    if args.friction_law is None:
-        return {}
-    from ..params.friction_laws import friction_spec
-
-    return {"friction_law": friction_spec(args.friction_law, require_units=True, **values)}
-
-
 def build_parser() -> argparse.ArgumentParser:
     from .. import __version__
 
@@ -128,7 +98,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--material", metavar="NAME|FILE",
                    help="the ring's friction material (brass, molybdenum, carbon, sintered, or a TOML file): its "
                         "sliding coefficient unless --mu is given, and its lining for the temperatures")
-    _add_friction_options(p)
+    add_friction_options(p)
     p.set_defaults(func=_cmd_shift)
 
     p = sub.add_parser("batch", help="solve a CSV of shifts (a step, a ramp or a shared force table)",
@@ -146,7 +116,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="cone: the thesis's cone phase (default); engagement: the whole engagement, phases 1-6 "
                         "(an optional column dog_angle_deg [deg]; use --horizon 1 or so)")
     p.add_argument("--design", metavar="FILE", help="with --model engagement: a TOML file with a [design] table")
-    _add_friction_options(p)
+    add_friction_options(p)
     p.add_argument("--cone-loads", action="store_true",
                    help="add the cone loads and temperatures per row: max_cone_pressure_mpa, "
                         "friction_energy_per_area_j_mm2, peak_friction_power_w_mm2, ring_temperature_end_c, "
@@ -278,7 +248,7 @@ def _cmd_shift(args) -> int:
     given = {**scenario.cli_values(args), "fork_force_n": force}
     # traces: the plot, and the cone loads and temperatures of the output
     result = simulate_shift(**given, horizon_s=args.horizon, params=args.params, traces=True, material=args.material,
-                            **_friction_args(args))
+                            **friction_args(args))
     from ..analyses.design_checks import scenario_warnings
     from ..params import plausibility_warnings
 
@@ -322,9 +292,9 @@ def _cmd_batch(args) -> int:
         from ..errors import InputError
 
         raise InputError("--design is the whole engagement's: give --model engagement with it")
-    extra = _friction_args(args)
-    if (extra or args.cone_loads or args.material) and args.model != "cone":
-        raise InputError("--friction-law, --cone-loads and --material are the cone phase's: use --model cone")
+    extra = friction_args(args)
+    if (args.cone_loads or args.material) and args.model != "cone":
+        raise InputError("--cone-loads and --material are the cone phase's: use --model cone")
     if args.material and not args.cone_loads:
         raise InputError("--material sets the heat of the cone loads: give --cone-loads with it")
     out = solve_batch(cases, horizon_s=args.horizon, params=args.params, force_table=table, model=args.model,

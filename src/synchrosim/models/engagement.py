@@ -42,6 +42,12 @@ v_a, limited to [0, the given force].
    (a plastic impact: the residual slip's energy is lost).
 6. ``engaging``: the sleeve travels ``end_travel`` to its end stop: ``engaged`` (``end_stop_reached``).
 
+The cone's friction coefficient is one of the built-in friction laws (:func:`synchrosim.models.friction.
+mu_terms`: constant by default, the thesis's) of the sliding speed at the mean cone radius, the cone's
+pressure under the force pressing it (the detent's in phase 1, the fork's in phase 2) and the ring's
+temperature, held at its start value over the engagement (tens of milliseconds: the bulk warms by a
+few kelvin at most; the cone phase's model carries the temperatures).
+
 A run still going at the horizon is ``not_engaged_within_horizon``. The state ``phase`` (1-6) and
 ``contact`` (+1 upper flank, -1 lower, 0 none) let the outputs name the phase's torques and forces.
 Energies: the fork's axial work, the cone heat, the fork loss, the two drags' energies, the axial loss,
@@ -56,8 +62,10 @@ import math
 import numpy as np
 from numba import njit
 
+from ..params.friction_laws import GENERAL_ORDER, LAW_DEFAULTS, LAW_FIELDS
 from .base import Event, Mode, Model, Output, Parameter, State
 from .dogs import MAX_BOUNCES, flank_frame_sc, flank_impact, slide_accel
+from .friction import mu_terms
 from .two_inertia import BASE_PARAMETERS
 
 __all__ = ["Engagement", "engagement_model", "ENGAGEMENT_PARAMETERS", "PHASE_NAMES"]
@@ -102,16 +110,23 @@ ENGAGEMENT_PARAMETERS = BASE_PARAMETERS + (
      Parameter("dog_chamfer_cos", "-", "cos of dog_chamfer_angle", derived=True),
      Parameter("dog_apex", "m", "sleeve travel at which the tooth's tip is at the dog chamfers' apex", derived=True),
      Parameter("chamfer_cos", "-", "cos(beta_s) of the ring chamfer", derived=True),
-     Parameter("chamfer_sin", "-", "sin(beta_s) of the ring chamfer", derived=True))
+     Parameter("chamfer_sin", "-", "sin(beta_s) of the ring chamfer", derived=True)) \
+  + tuple(Parameter(k, LAW_FIELDS[k].si_unit or "-", "friction law: " + LAW_FIELDS[k].doc) for k in GENERAL_ORDER) \
+  + (Parameter("sliding_radius", "m", "mean cone radius R_m: sliding speed = |w_g - w_h| R_m"),
+     Parameter("pressure_per_force", "1/m^2", "cone normal pressure per newton pressing it, "
+                                              "1 / (sin alpha_c pi D_m b) (NaN: the cone width is unknown)"),
+     Parameter("ring_temperature", "degC", "ring temperature the friction law sees (held over the engagement)"))
 #: Points of a detent force table at most.
 DETENT_TABLE_MAX = 8
 (G0, WH0, SGN, JG, AG, BG, JH, K2, K1, K0, LEVER, FPF, NPF, AREA, MU, MS, LOSS, DPK, DW, RC, R0, ITPF, TANB, RS,
  MUS, FREE, DEPTH, FLY, RD, HALF, THETA, PMESH, REST, VSLIDE, MUD, PSI0, ENDT, KACT, VACT, ZACT, DTN, FMAX) = \
-    range(len(ENGAGEMENT_PARAMETERS) - 22)
+    range(len(ENGAGEMENT_PARAMETERS) - 34)   # less the detent table (16), the derived (6), the law's (12)
 DTX = FMAX + 1            # the detent table's travels [m], then its forces [N]
 DTF = FMAX + 9
 # derived (computed from the others by _derive before every solve)
 DTAN, DSIN, DCOS, APEX, CB, SB = range(DTF + 8, DTF + 14)
+# the friction law's coefficients after mu_cone (synchrosim.params.friction_laws.GENERAL_ORDER), the contact
+(LMS, LVS, LA, LVR, LVF, LCP, LPR, LCT, LTR, SRAD, PPFC, TRING) = range(SB + 1, SB + 13)
 
 #: Absolute tolerance of the energy states [J]: far below the energy balance's 1e-9 of a shift's joules;
 #: it keeps the error control from chasing the relative accuracy of energies that start at 0.
@@ -158,6 +173,14 @@ def _fork(t, y, p, force):
         return force
     c = 2.0 * p[ZACT] * math.sqrt(k * p[MS])
     return min(force, max(k * (p[VACT] * t - y[X]) + c * (p[VACT] - y[V]), 0.0))
+
+
+@njit
+def _mu(p, gap, pressing):
+    """The cone's friction coefficient (the built-in laws, synchrosim.models.friction.mu_terms) at the speed
+    gap [rad/s] with ``pressing`` [N] on the cone, at the ring temperature of the run. [-]"""
+    return mu_terms(p[MU], p[LMS], p[LVS], p[LA], p[LVR], p[LVF], p[LCP], p[LPR], p[LCT], p[LTR],
+                    abs(gap) * p[SRAD], p[PPFC] * pressing, p[TRING])
 
 
 @njit
@@ -296,7 +319,7 @@ def _presync(y, p, fd):
         return 0.0
     wg, wh, gap = _speeds(y, p)
     # the cone torque at the detent's force, closing the gap (regularized within 1e-3 rad/s of zero)
-    return p[LEVER] * p[MU] * fd * math.tanh(p[SGN] * gap / 1e-3)
+    return p[LEVER] * _mu(p, gap, fd) * fd * math.tanh(p[SGN] * gap / 1e-3)
 
 
 @njit
@@ -365,7 +388,7 @@ def _copy(y, y_new):
 @njit
 def _blocking(t, y, p, force, dydt):
     force = _fork(t, y, p, force)
-    _common(y, p, force, dydt, p[LEVER] * p[MU] * force, 0.0, 0.0)
+    _common(y, p, force, dydt, p[LEVER] * _mu(p, p[G0] + (y[DG] - y[DH]), force) * force, 0.0, 0.0)
     dydt[X] = 0.0
     dydt[V] = 0.0
 
@@ -383,8 +406,9 @@ def _r_sync(t, y, p, force, y_new):
 
 @njit
 def _g_blocking_lost(t, y, p, force):
-    """Eq. 6's margin per newton of fork force: cone torque less index torque (<= 0: blocking fails)."""
-    return abs(p[LEVER]) * p[MU] - p[ITPF]
+    """Eq. 6's margin per newton of fork force: cone torque less index torque (<= 0: blocking fails), at the
+    friction law's mu of the moment."""
+    return abs(p[LEVER]) * _mu(p, p[G0] + (y[DG] - y[DH]), _fork(t, y, p, force)) - p[ITPF]
 
 
 # ------------------------------------------------------------------ phase 3: unblocking
@@ -796,10 +820,12 @@ def _initial(p, y):
 @njit
 def _valid(p):
     for k in range(p.shape[0]):
-        if k != AREA and not (p[k] == p[k] and abs(p[k]) != math.inf):
+        if k != AREA and k != PPFC and not (p[k] == p[k] and abs(p[k]) != math.inf):
             return False
     return (p[JG] > 0.0 and p[JH] > 0.0 and p[WH0] > 0.0 and p[WH0] + p[G0] > 0.0
             and (p[SGN] == 1.0 or p[SGN] == -1.0) and p[MU] > 0.0 and p[MS] > 0.0 and p[LOSS] >= 0.0
+            and p[LMS] >= 0.0 and p[SRAD] > 0.0 and (p[LMS] == p[MU] or p[LVS] > 0.0)
+            and (p[LA] == 0.0 or (p[LVR] > 0.0 and p[LVF] > 0.0))
             and p[DPK] >= 0.0 and p[DW] >= 0.0 and p[RC] >= 0.0 and abs(p[R0]) <= p[RC] and p[ITPF] > 0.0
             and p[TANB] > 0.0 and p[RS] > 0.0 and p[MUS] >= 0.0 and p[FREE] >= 0.0 and p[DEPTH] > 0.0
             and p[FLY] >= 0.0 and p[RD] > 0.0 and p[HALF] > 0.0 and 0.0 < p[THETA] < 0.5 * math.pi
@@ -851,7 +877,7 @@ def o_cone_torque(t, y, p, force):
     if y[PH] == 1.0:
         return _presync(y, p, _detent(y[X], p))
     if y[PH] == 2.0:
-        return p[LEVER] * p[MU] * force
+        return p[LEVER] * _mu(p, p[G0] + (y[DG] - y[DH]), force) * force
     return 0.0
 
 
@@ -1063,12 +1089,22 @@ class Engagement(Model):
             end_travel=d["end_travel"], actuator_stiffness=d["actuator_stiffness"],
             actuator_speed=d["actuator_speed"], actuator_damping_ratio=d["actuator_damping_ratio"])
         cols["fork_force_max"] = 0.0
+        # the friction law: the constant mu_cone unless overridden (mu_static follows mu_cone); the ring at
+        # the oil's temperature of the thermal file
+        for k in GENERAL_ORDER:
+            cols[k] = LAW_DEFAULTS[k]
+        cols["mu_static"] = cols["mu_cone"]
+        from ..params.phase_sets import load_thermal
+
+        cols["ring_temperature"] = load_thermal()["oil_temperature"]
         tx, tf = d.get("detent_table_travel"), d.get("detent_table_force")
         cols["detent_table_points"] = 0.0 if tx is None else float(len(tx))
         for k in range(DETENT_TABLE_MAX):
             cols[f"detent_x{k}"] = float(tx[k]) if tx is not None and k < len(tx) else 0.0
             cols[f"detent_f{k}"] = float(tf[k]) if tf is not None and k < len(tf) else 0.0
         for k, v in overrides.items():
+            if k == "mu_static" and v is None:
+                continue
             if k not in cols:
                 raise InputError(f"the engagement model has no parameter {k!r}; parameters: "
                                  f"{', '.join(self.parameter_names)}")

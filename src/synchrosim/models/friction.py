@@ -38,7 +38,7 @@ from ..errors import InputError
 from ..params.friction_laws import GENERAL_ORDER, LAW_FIELDS, FrictionSpec, friction_spec
 from .base import FrictionLaw, Parameter, is_njit
 
-__all__ = ["constant_friction", "scaled_constant_friction", "general_friction", "mu_general", "law_for",
+__all__ = ["constant_friction", "scaled_constant_friction", "general_friction", "mu_general", "mu_terms", "law_for",
            "user_law", "fit_friction_law"]
 
 
@@ -53,21 +53,29 @@ def _mu_scaled(sliding_speed, pressure, temperature, q):
 
 
 @njit(cache=True, error_model="numpy")
-def mu_general(v, pressure, temperature, q):
-    """The built-in laws' form (synchrosim.params.friction_laws): q = (mu_cone, mu_static, v_s [m/s], a,
-    v_ref [m/s], v_floor [m/s], c_p [1/Pa], p_ref [Pa], c_T [1/K], T_ref [degC]). A term whose slope is 0
-    is skipped (an unknown pressure, NaN, then does not matter). Clipped at 0. [-]"""
-    mu = q[0]
-    if q[1] != q[0]:
-        x = v / q[2]
-        mu += (q[1] - q[0]) * math.exp(-x * x)
-    if q[3] != 0.0:
-        mu += q[3] * math.log(max(v, q[5]) / q[4])
-    if q[6] != 0.0:
-        mu += q[6] * (pressure - q[7])
-    if q[8] != 0.0:
-        mu += q[8] * (temperature - q[9])
+def mu_terms(mu_cone, mu_static, v_s, a, v_ref, v_floor, c_p, p_ref, c_t, t_ref, v, pressure, temperature):
+    """The built-in laws' form (synchrosim.params.friction_laws) at sliding speed v [m/s], pressure [Pa]
+    and temperature [degC]: mu_cone + (mu_static - mu_cone) exp(-(v / v_s)^2) + a ln(max(v, v_floor) /
+    v_ref) + c_p (p - p_ref) + c_T (T - T_ref). A term whose slope is 0 is skipped (an unknown pressure,
+    NaN, then does not matter). Clipped at 0. [-]"""
+    mu = mu_cone
+    if mu_static != mu_cone:
+        x = v / v_s
+        mu += (mu_static - mu_cone) * math.exp(-x * x)
+    if a != 0.0:
+        mu += a * math.log(max(v, v_floor) / v_ref)
+    if c_p != 0.0:
+        mu += c_p * (pressure - p_ref)
+    if c_t != 0.0:
+        mu += c_t * (temperature - t_ref)
     return max(mu, 0.0)
+
+
+@njit(cache=True, error_model="numpy")
+def mu_general(v, pressure, temperature, q):
+    """:func:`mu_terms` with its coefficients from q = (mu_cone, mu_static, v_s [m/s], a, v_ref [m/s],
+    v_floor [m/s], c_p [1/Pa], p_ref [Pa], c_T [1/K], T_ref [degC]). [-]"""
+    return mu_terms(q[0], q[1], q[2], q[3], q[4], q[5], q[6], q[7], q[8], q[9], v, pressure, temperature)
 
 
 def _unit(key):
@@ -99,8 +107,17 @@ def user_law(fn, name=None) -> FrictionLaw:
     used."""
     if not callable(fn):
         raise InputError(f"friction_law = {fn!r} is not a function of (v [m/s], p [Pa], T [degC])")
-    jit = fn if is_njit(fn) else njit(fn)
     label = name or getattr(getattr(fn, "py_func", fn), "__name__", "user")
+    try:
+        jit = fn if is_njit(fn) else njit(fn)
+        value = float(jit(1.0, 5e6, 80.0))       # compiles it: a function numba cannot compile fails here
+    except Exception as exc:                       # numba's typing errors, a wrong number of arguments
+        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise InputError(f"friction law {label!r} must be a function of (v [m/s], p [Pa], T [degC]) returning "
+                         f"mu, in Python that numba can compile; it failed: {first}") from None
+    if not (math.isfinite(value) and value >= 0.0):
+        raise InputError(f"friction law {label!r} gives mu = {value:g} at v = 1 m/s, p = 5 MPa, T = 80 degC; "
+                         f"mu must be a finite number >= 0")
     label = label if label.isidentifier() else "user"
 
     @njit
@@ -143,12 +160,20 @@ def law_for(spec, mu_cone=None):
         obj = _import(key)
         law = obj if isinstance(obj, FrictionLaw) else user_law(obj, key.rpartition(":")[2].split(".")[-1])
         _USER[key] = law
-    names = {q.name for q in law.parameters}
-    unknown = sorted(set(spec.values) - names)
+    units = {q.name: q.unit for q in law.parameters if q.name != "mu_cone"}
+    if "mu_cone" in spec.values:
+        raise InputError(f"friction.mu_cone: the law {key!r} takes mu_cone from the scenario (mu_cone, on the "
+                         f"command line --mu), not among its parameters")
+    unknown = sorted(set(spec.values) - set(units))
     if unknown:
         raise InputError(f"friction.{unknown[0]}: law {key!r} has no such parameter; its parameters: "
-                         f"{', '.join(sorted(names)) or 'none'}")
-    return law, dict(spec.values)
+                         f"{', '.join(sorted(units)) or 'none'}")
+    from ..params.units import to_si
+
+    # a number is in the law's own unit; a "number unit" text is converted to it
+    values = {k: (to_si(v, "" if units[k] in ("-", "") else units[k], f"friction.{k}") if isinstance(v, str)
+                  else float(v)) for k, v in spec.values.items()}
+    return law, values
 
 
 def fit_friction_law(v, pressure, temperature, mu, *, reference_speed=1.0, speed_floor=0.01,

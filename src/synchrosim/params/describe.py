@@ -38,12 +38,14 @@ def describe(source=None) -> str:
                 "rig_low": lathe.configurations["low"], "rig_high": lathe.configurations["high"],
                 "synchronizer_1": lathe.synchronizers[1], "synchronizer_2": lathe.synchronizers[2]}
         sections = schema.LATHE_SECTIONS
+        friction = None
     else:
         ps = load_params(source)
         lines = [f"parameter set: {ps.name}"]
         lines += [f"{k}: {ps.source[k]}" for k in ("title", "citation") if k in ps.source]
         objs = {sec: getattr(ps, sec) for sec in schema.SECTIONS}
         sections = schema.SECTIONS
+        friction = ps.friction
     for section, fields in sections.items():
         obj = objs[section]
         lines.append(f"\n[{section}]")
@@ -53,6 +55,17 @@ def describe(source=None) -> str:
             if key == "friction_area" and value is None and hasattr(obj, "area") and obj.area() is not None:
                 shown = f"{obj.area() * 1e6:.6g} mm^2 (from the geometry)"
             lines.append(_row(key, shown, f.doc))
+    if friction is not None:
+        from .friction_laws import LAW_FIELDS
+
+        lines.append("\n[friction]")
+        lines.append(_row("law", friction.law, "the cone's friction law (docs/friction.md)"))
+        for k, v in friction.to_dict().items():
+            if k == "law":
+                continue
+            name = next((n for n in LAW_FIELDS if k == n or k.startswith(n + "_")), k)
+            lines.append(_row(k, f"{v:g}" if isinstance(v, float) else str(v),
+                              LAW_FIELDS[name].doc if name in LAW_FIELDS else "a parameter of the law"))
     return "\n".join(lines)
 
 

@@ -186,7 +186,7 @@ def friction_spec(law=None, *, require_units=False, **values) -> FrictionSpec:
             if unknown[0] in LAW_FIELDS:
                 hint += "; the law 'fitted' takes every coefficient"
             else:
-                hint = nearest_key(unknown[0], LAW_FIELDS) + "; " + hint
+                hint = f"no such coefficient ({nearest_key(unknown[0], LAW_FIELDS)}); " + hint
             raise ParameterError(f"friction.{unknown[0]}: {hint}")
         out = dict(LAW_DEFAULTS)
         for k, raw in values.items():
@@ -198,15 +198,15 @@ def friction_spec(law=None, *, require_units=False, **values) -> FrictionSpec:
 
         raise ParameterError(f"friction.law = {law!r} is neither a built-in law ({nearest_key(law, BUILTIN_LAWS)}) "
                              f"nor \"package.module:name\" of your own")
+    # a user's law declares its parameters' units: a "number unit" text is kept and converted when the law
+    # is loaded (synchrosim.models.friction.law_for); a number is in the law's own unit
     out = {}
     for k, raw in values.items():
         if raw is None:
             continue
-        try:
-            out[k] = to_si(raw, "", f"friction.{k}")
-        except ParameterError:
-            raise ParameterError(f"friction.{k} = {raw!r}: a parameter of your own law is a number in the law's "
-                                 f"own SI unit") from None
+        if isinstance(raw, bool) or not isinstance(raw, (int, float, str)):
+            raise ParameterError(f"friction.{k} = {raw!r} is not a number or a 'number unit' text")
+        out[k] = raw if isinstance(raw, str) else float(raw)
     return FrictionSpec(law, out)
 
 
