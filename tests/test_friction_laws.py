@@ -240,7 +240,7 @@ def test_a_users_function_and_a_module_law(tmp_path, monkeypatch):
     monkeypatch.syspath_prepend(str(tmp_path))
     mod = ss.simulate_shift(1, 2, **FIG54, friction_law="my_laws:law", friction_parameters={"mu_rest": 0.13})
     assert mod.t_sync == pytest.approx(ref.t_sync, rel=1e-12)
-    with pytest.raises(InputError, match="law 'my_laws:law' has no such parameter; its parameters: mu_cone, "
+    with pytest.raises(InputError, match="law 'my_laws:law' has no such parameter; its parameters: "
                                          "mu_rest"):
         ss.simulate_shift(1, 2, **FIG54, friction_law="my_laws:law", friction_parameters={"mu_rst": 0.13})
     with pytest.raises(InputError, match="module 'nowhere_xyz' cannot be imported"):

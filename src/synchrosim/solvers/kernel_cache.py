@@ -13,7 +13,8 @@ file, and a later process loads it in well under a second.
 
 The module's file name carries a hash of everything the kernel is made of:
 its own text (constants included), every source file of the packages of the
-model's functions (for synchrosim's models: all of synchrosim) and of the
+model's functions (for synchrosim's models: all of synchrosim but its explorer, command line and
+analyses, which no model calls) and of the
 solver, and the numba and Python versions. A change in any of
 them gives a new file, so a stale kernel is never loaded (numba itself checks
 only the file of the function it caches, not the functions it calls).
@@ -115,6 +116,10 @@ def _source(model, dispatch_source: str, constants: dict, body: str) -> str:
     return "\n".join(lines) + "\n"
 
 
+#: synchrosim's subpackages no compiled model calls into (left out of the kernels' hash).
+_NOT_IN_KERNELS = ("app", "cli", "analyses")
+
+
 def _digest(model, text: str, solver_files) -> str:
     import numba
 
@@ -125,7 +130,11 @@ def _digest(model, text: str, solver_files) -> str:
     # module's, a status code frozen in) changes the kernel too, and numba checks only its own file
     for mod in {_where(fn)[0].split(".")[0] for fn in model_functions(model).values()}:
         root = os.path.dirname(sys.modules[mod].__file__)
-        for folder, _dirs, names in os.walk(root):
+        for folder, dirs, names in os.walk(root):
+            if mod == "synchrosim" and folder == root:
+                # the explorer, the command line and the report's analyses are never called by a compiled
+                # model: an edit there keeps the kernels
+                dirs[:] = [d for d in dirs if d not in _NOT_IN_KERNELS]
             files |= {os.path.join(folder, n) for n in names if n.endswith(".py")}
     for f in sorted(files):
         with open(f, "rb") as fh:
