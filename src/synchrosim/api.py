@@ -212,7 +212,8 @@ def simulate_shift(shift_from=None, shift_to=None, *, engine_rpm=None, delta_rpm
                    force_rise_ms=None, mu_cone=None, cone_diameter_mm=None, n_cones=None, horizon_s=10.0,
                    params=None,
                    traces=True, n_points=400, solver="auto", material=None, friction_law=None,
-                   friction_parameters=None):
+                   friction_parameters=None, assist=None, assist_torque_nm=None, handover_rpm=None,
+                   assist_options=None):
     """Simulate one shift (thesis Eqs. 1-2, Appendix C) and say what happened.
 
     Parameters
@@ -265,6 +266,13 @@ def simulate_shift(shift_from=None, shift_to=None, *, engine_rpm=None, delta_rpm
     friction_parameters : dict, optional
         The named law's coefficients (numbers in SI, or "number unit" texts such as ``"0.5 m/s"``),
         e.g. ``{"mu_static": 0.13, "stribeck_speed": 0.5}``; ``mu_cone`` stays the scenario's.
+    assist : {None, "motor", "engine"}
+        A clutchless shift with speed control (:func:`synchrosim.assist.simulate_assisted_shift`): the
+        motor or the engine matches the speed until the residual ``handover_rpm`` [rpm], then the
+        synchronizer closes it. ``delta_rpm`` defaults then to the shift's whole engine speed change;
+        ``assist_torque_nm`` [N m, engine shaft] is the source's torque limit; ``assist_options`` a dict
+        of that function's other keywords (``controller``, ``assist_in_sync``, ``handover_time_ms``,
+        ``assist_file``). None (the default): the synchronizer alone, as the thesis.
     solver : {"auto", "closed_form", "batched", "ode"}
         ``auto`` uses the exact closed form for a step to a constant force,
         the batched event solver (:mod:`synchrosim.solvers.batched`: compiled
@@ -289,6 +297,10 @@ def simulate_shift(shift_from=None, shift_to=None, *, engine_rpm=None, delta_rpm
     params = load_params(params)
     horizon_s = check_scalar("horizon_s", _real("horizon_s", horizon_s, "s"), lo=0.0, lo_open=True, unit="s")
     n_points = int(check_scalar("n_points", _real("n_points", n_points), lo=2, hi=1_000_000, integer=True))
+    if assist is not None:
+        return _assisted(locals())
+    if assist_torque_nm is not None or handover_rpm is not None or assist_options:
+        raise InputError("assist_torque_nm, handover_rpm and assist_options go with assist = 'motor' or 'engine'")
     if not isinstance(solver, str) or solver not in SOLVERS:
         raise InputError(f"solver = {_show(solver)}; choose one of: {', '.join(SOLVERS)}")
     d = scenario.defaults(params)
@@ -450,6 +462,31 @@ def simulate_shift(shift_from=None, shift_to=None, *, engine_rpm=None, delta_rpm
                        force_profile=profile, material=mat,
                        friction=reported_friction(friction_law, friction_parameters, params, law),
                        mu_trace=mu_trace, stick=stick)
+
+
+def _assisted(a: dict):
+    """simulate_shift's arguments (``a``) for an assisted shift, to simulate_assisted_shift."""
+    from .assist import simulate_assisted_shift
+
+    for name, default in (("force_rise_ms", None), ("material", None), ("friction_law", None),
+                          ("friction_parameters", None)):
+        if a[name] is not default and not (name == "force_rise_ms" and a[name] == 0):
+            raise InputError(f"{name} does not go with assist (the assisted shift takes a constant fork force from "
+                             f"the handover and the constant mu_cone)")
+    if a["solver"] not in ("auto", "batched"):
+        raise InputError(f"solver = {_show(a['solver'])}: the assisted shift runs on the batched event solver")
+    f = a["fork_force_n"]
+    if f is not None and (callable(f) or not isinstance(f, (int, float, np.integer, np.floating))):
+        raise InputError("with assist, fork_force_n is a constant force [N] (it presses from the handover)")
+    opts = dict(a["assist_options"] or {})
+    allowed = {"controller", "assist_in_sync", "handover_time_ms", "assist_file"}
+    if set(opts) - allowed:
+        raise InputError(f"assist_options has {sorted(set(opts) - allowed)[0]!r}; allowed: {', '.join(sorted(allowed))}")
+    return simulate_assisted_shift(
+        a["shift_from"], a["shift_to"], assist=a["assist"], assist_torque_nm=a["assist_torque_nm"],
+        handover_rpm=a["handover_rpm"], engine_rpm=a["engine_rpm"], delta_rpm=a["delta_rpm"], fork_force_n=f,
+        mu_cone=a["mu_cone"], cone_diameter_mm=a["cone_diameter_mm"], n_cones=a["n_cones"],
+        horizon_s=a["horizon_s"], params=a["params"], traces=a["traces"], n_points=a["n_points"], **opts)
 
 
 def _force_range() -> str:

@@ -131,6 +131,12 @@ class ShiftResult:
     #: to keep the speeds together (``hold_torque_nm``), what it carries at rest (``static_torque_nm``,
     #: the law's mu at zero sliding speed) and whether it ``holds``.
     stick: Optional[dict] = None
+    #: A clutchless shift with speed control (:func:`synchrosim.assist.simulate_assisted_shift`): the source,
+    #: the timeline and the residual at the handover (:data:`synchrosim.assist.ASSIST_KEYS`); ``t_sync`` is
+    #: then the synchronizer's time, from the handover.
+    assist: Optional[dict] = None
+    #: The source's torque [N m, engine shaft] and the engine speed [rpm] at the trace points.
+    assist_traces: Optional[dict] = field(default=None, repr=False)
 
     @property
     def synced(self) -> bool:
@@ -221,6 +227,8 @@ class ShiftResult:
             **({"stick_" + k: (v if isinstance(v, bool) else num(v)) for k, v in self.stick.items()}
                if self.stick else {}),
             **{k: num(v) for k, v in self.cone_loads().items()},
+            **({k: (v if isinstance(v, (str, bool)) or v is None else num(v)) for k, v in self.assist.items()}
+               if self.assist else {}),
         }
 
     def cone_loads(self, thermal=None) -> dict:
@@ -285,6 +293,17 @@ class ShiftResult:
             row("cone torque to hold at sync", self.stick["hold_torque_nm"], "N*m", "{:.4g}")
             row("cone torque at rest (static mu)", self.stick["static_torque_nm"], "N*m", "{:.4g}")
             lines.append(f"  {'':<34}{'the cone holds the speeds together' if self.stick['holds'] else 'the cone slips again: the static torque is too small'}")
+        if self.assist:
+            a = self.assist
+            lines.append(f"  {'speed control':<34}{a['assist']:>14} {a['assist_torque_nm']:g} N m, {a['controller']}, "
+                         f"handover at {a['handover_rpm']:g} rpm")
+            row("torque ramp-down", a["t_ramp_down_s"] * 1e3, "ms")
+            row("speed matching", None if a["t_speed_match_s"] is None else a["t_speed_match_s"] * 1e3, "ms")
+            row("residual at handover", a["residual_rpm_at_handover"], "rpm", "{:.1f}")
+            row("torque ramp-up", a["t_ramp_up_s"] * 1e3, "ms")
+            row("whole shift", None if a["t_total_s"] is None else a["t_total_s"] * 1e3, "ms")
+            row("torque hole", a["torque_hole_nms"], "N*m*s", "{:.4g}")
+            row("source's work", a["assist_energy_j"], "J")
         row("energy dissipated (Eq. 20)", e.energy_dissipated, "J")
         row("  cone friction", e.cone_friction_energy, "J")
         row("  fork loss", e.fork_loss_energy, "J")

@@ -78,6 +78,38 @@ def _add_run_options(p, horizon=True):
     p.add_argument("--params", metavar="FILE", help="parameter file (TOML) or built-in set name")
 
 
+def _add_assist_options(p):
+    g = p.add_argument_group("clutchless shift with speed control (docs/assist.md)")
+    g.add_argument("--assist", choices=("motor", "engine"),
+                   help="the motor or the engine matches the speed first; the synchronizer closes the residual "
+                        "(--delta-rpm then defaults to the shift's whole engine speed change)")
+    g.add_argument("--assist-torque-nm", type=float, metavar="NM",
+                   help="the source's torque limit up to its base speed [N m, engine shaft] (default the assist file's)")
+    g.add_argument("--handover-rpm", type=float, metavar="RPM",
+                   help="the residual engine speed at which the synchronizer takes over [rpm] (default 100)")
+    g.add_argument("--handover-time-ms", type=float, metavar="MS", help="hand over at this time instead [ms]")
+    g.add_argument("--controller", choices=("pi", "time_optimal"), help="the speed controller (default pi)")
+    g.add_argument("--assist-in-sync", action="store_true",
+                   help="the source keeps acting during synchronization (default: it hands over at once)")
+    g.add_argument("--assist-file", metavar="FILE", help="TOML over the built-in speed-control values "
+                                                         "(params/data/phases/assist.toml)")
+
+
+def _assist_args(args) -> dict:
+    from ..errors import InputError
+
+    opts = {k: getattr(args, k) for k in ("controller", "handover_time_ms", "assist_file") if getattr(args, k) is not None}
+    if args.assist_in_sync:
+        opts["assist_in_sync"] = True
+    if args.assist is None:
+        given = [k for k in ("assist_torque_nm", "handover_rpm") if getattr(args, k) is not None] + list(opts)
+        if given:
+            raise InputError(f"--{given[0].replace('_', '-')} goes with --assist motor|engine")
+        return {}
+    return {"assist": args.assist, "assist_torque_nm": args.assist_torque_nm, "handover_rpm": args.handover_rpm,
+            "assist_options": opts}
+
+
 def build_parser() -> argparse.ArgumentParser:
     from .. import __version__
 
@@ -99,6 +131,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="the ring's friction material (brass, molybdenum, carbon, sintered, or a TOML file): its "
                         "sliding coefficient unless --mu is given, and its lining for the temperatures")
     add_friction_options(p)
+    _add_assist_options(p)
     p.set_defaults(func=_cmd_shift)
 
     p = sub.add_parser("batch", help="solve a CSV of shifts (a step, a ramp or a shared force table)",
@@ -248,7 +281,7 @@ def _cmd_shift(args) -> int:
     given = {**scenario.cli_values(args), "fork_force_n": force}
     # traces: the plot, and the cone loads and temperatures of the output
     result = simulate_shift(**given, horizon_s=args.horizon, params=args.params, traces=True, material=args.material,
-                            **friction_args(args))
+                            **friction_args(args), **_assist_args(args))
     from ..analyses.design_checks import scenario_warnings
     from ..params import plausibility_warnings
 

@@ -36,8 +36,8 @@ from ..errors import ParameterError
 from .schema import Field
 from .units import factor, to_si
 
-__all__ = ["FrictionSpec", "LAW_FIELDS", "BUILTIN_LAWS", "friction_spec", "parse_friction_section",
-           "GENERAL_ORDER"]
+__all__ = ["FrictionSpec", "LAW_FIELDS", "LAW_DEFAULTS", "BUILTIN_LAWS", "friction_spec",
+           "parse_friction_section", "GENERAL_ORDER"]
 
 #: The coefficients of the general form: SI unit, the unit files and messages use, meaning, range
 #: (in that unit), the default (SI; None: mu_static defaults to mu_cone).
