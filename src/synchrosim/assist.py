@@ -54,8 +54,8 @@ def assist_parameters(params, c, mu_cone, source, values, *, torque_max=None, ha
         raise InputError(f"controller = 'time_optimal' brakes the torque at its rate limit, and {source}.rate_limit "
                          f"= 0: give the {source}'s rate limit (N*m/s, e.g. 20000) in the assist file")
     r = np.asarray(c.ratio_to, dtype=float)
-    tmax = src["torque_max"] if torque_max is None else float(torque_max)
-    hand = ctrl["handover_rpm"] if handover_rpm is None else float(handover_rpm) * _RPM
+    tmax = src["torque_max"] if torque_max is None else np.asarray(torque_max, dtype=float)
+    hand = ctrl["handover_rpm"] if handover_rpm is None else np.asarray(handover_rpm, dtype=float) * _RPM
     keep = ctrl["assist_in_sync"] if assist_in_sync is None else bool(assist_in_sync)
     jg = np.asarray(c.gear_inertia, dtype=float)
     wc = 2.0 * math.pi * ctrl["bandwidth"]
@@ -73,8 +73,11 @@ def assist_parameters(params, c, mu_cone, source, values, *, torque_max=None, ha
         time_constant=src["time_constant"], rate_limit=src["rate_limit"] * r,
         controller=PI if kind == "pi" else TIME_OPTIMAL, kp=kp, ki=kp * wc / 4.0, sensor_lag=ctrl["sensor_lag"],
         handover_gap=hand / r, handover_time=handover_time, assist_in_sync=1.0 if keep else 0.0, engine_ratio=r)
-    return model, P, {"assist": source, "assist_torque_nm": tmax, "handover_rpm": hand / _RPM, "controller": kind,
-                      "assist_in_sync": keep}
+    def shown(x):
+        return float(x) if np.ndim(x) == 0 else x
+
+    return model, P, {"assist": source, "assist_torque_nm": shown(tmax), "handover_rpm": shown(hand / _RPM),
+                      "controller": kind, "assist_in_sync": keep}
 
 
 def simulate_assisted_shift(shift_from=None, shift_to=None, *, assist="motor", assist_torque_nm=None,

@@ -106,6 +106,14 @@ CHECK_MEANINGS = {
         "scope": "shift", "holds_when": "value < limit",
         "value_means": "peak bulk temperature of the shift's synchronizer ring over a duty cycle [degC]",
         "limit_means": "the friction material's maximum bulk temperature [degC] (--material)"},
+    "assisted_specific_power": {
+        "scope": "shift", "holds_when": "value < limit",
+        "value_means": "the synchronizer's E_dis / (A t_sync) after the speed control's handover [W/mm^2] (--assist)",
+        "limit_means": "design.specific_power_max [W/mm^2]; warns above the literature range"},
+    "shift_time": {
+        "scope": "shift", "holds_when": "value < limit",
+        "value_means": "the whole shift with speed control: ramp-down, speed matching, synchronization, ramp-up [s]",
+        "limit_means": "--max-shift-time-ms"},
     "specific_power": {
         "scope": "shift", "holds_when": "value < limit",
         "value_means": "E_dis / (A t_sync) of the shift [W/mm^2] (Eq. 20)",
@@ -332,7 +340,7 @@ def _api():
 
 
 def design_checks(params=None, *, fork_force_n=None, mu_cone=None, delta_rpm=None, shifts=None, simulate=False,
-                  material=None, duty_repeat=20, duty_interval_s=2.0):
+                  material=None, duty_repeat=20, duty_interval_s=2.0, assist=None):
     """Run every design check on every shift; return a list of :class:`Check`.
 
     Parameters
@@ -354,6 +362,11 @@ def design_checks(params=None, *, fork_force_n=None, mu_cone=None, delta_rpm=Non
         (:func:`material_checks`; those it gives no limit for are omitted).
     duty_repeat, duty_interval_s : int, float
         The duty cycle of the ``ring_temperature`` check (default 20 cycles, a shift every 2 s).
+    assist : dict, optional
+        The clutchless shift with speed control: ``source`` ("motor" | "engine") and optionally
+        ``assist_torque_nm``, ``handover_rpm``, ``assist_file``, ``max_shift_time_s``: add every shift with
+        the source matching its whole speed change first (:func:`synchrosim.analyses.assist_map.
+        assist_checks`: ``assisted_specific_power``, and ``shift_time`` with a maximum).
 
     Checks the parameter set has no data for are omitted (module docstring,
     :func:`unavailable_checks`). Raises :class:`InputError` for bad inputs and
@@ -462,6 +475,13 @@ def design_checks(params=None, *, fork_force_n=None, mu_cone=None, delta_rpm=Non
         checks += simulated_engagement_checks(params, shifts, starts, delta, force, mu)
     if material is not None:
         checks += material_checks(params, shifts, starts, delta, force, mu, material, duty_repeat, duty_interval_s)[0]
+    if assist is not None:
+        from .assist_map import assist_checks
+
+        opts = dict(assist)
+        source = opts.pop("source", "motor")
+        opts = {k: v for k, v in opts.items() if v is not None}
+        checks += assist_checks(params, shifts, starts, force, source, mu_cone=mu, **opts)
     return checks
 
 

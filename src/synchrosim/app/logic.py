@@ -36,6 +36,8 @@ __all__ = [
     "MAX_FORCE_TABLE_UPLOAD_BYTES",
     "scenario_csv", "traces_csv", "FRICTION_LAWS", "FRICTION_LAW_TEXT", "LAW_INPUTS", "law_inputs",
     "law_defaults", "friction_law_options", "friction_arguments", "mu_frame", "friction_text", "stick_text",
+    "ASSIST_SOURCES", "ASSIST_CONTROLLERS", "ASSIST_INPUTS", "assist_defaults", "assist_torque_default",
+    "assist_of", "assist_arguments", "full_speed_change", "assist_metrics", "assist_frame",
     "CHECK_LABELS", "checks_frame", "checks_matrix", "run_checks",
     "SweepDim", "sweepable", "sweep_label", "output_label", "SWEEP_OUTPUTS", "MAX_SWEEP_POINTS",
     "MAX_SWEEP_COUNT", "sweep_points", "run_sweep", "sweep_base", "sweep_figure_png", "sweep_csv", "sweep_summary",
@@ -338,6 +340,190 @@ def _friction_from_json(filename: str, raw) -> dict:
     return out
 
 
+# --------------------------------------------------------------------------- speed control (clutchless shift)
+
+#: The Shift page's choices of speed control before the synchronizer: none (the synchronizer alone, the
+#: thesis's) or a source on the engine shaft (:func:`synchrosim.assist.simulate_assisted_shift`).
+ASSIST_SOURCES = ("none", "motor", "engine")
+ASSIST_SOURCE_TEXT = {"none": "none: the synchronizer alone (the thesis's)",
+                      "motor": "motor: an electric machine on the crankshaft",
+                      "engine": "engine: the engine's own torque (it cannot brake beyond its drag)"}
+#: The speed controllers (:data:`synchrosim.params.assist_set.CONTROLLERS`).
+ASSIST_CONTROLLERS = ("pi", "time_optimal")
+ASSIST_CONTROLLER_TEXT = {"pi": "PI with anti-windup", "time_optimal": "time-optimal (needs a rate limit)"}
+
+#: The speed control's number inputs (display units), keys of the page's values.
+ASSIST_INPUTS = {
+    "assist_torque_nm": InputSpec("assist_torque_nm", "Source torque limit", "N·m", "number", lo=0.0, hi=1e5,
+                                  step=10.0, section="assist",
+                                  help="The source's torque limit up to its base speed, on the engine shaft "
+                                       "(`assist_torque_nm`); it starts at the assist file's value for the source "
+                                       "(params/data/phases/assist.toml, an assumption). Allowed range "
+                                       "[0, 100000] N·m."),
+    "assist_handover_rpm": InputSpec("assist_handover_rpm", "Handover residual", "rpm", "number", lo=0.0, hi=1e5,
+                                     step=10.0, lo_open=True, section="assist",
+                                     help="The engine-speed residual at which the synchronizer takes over from "
+                                          "the speed control (`handover_rpm`). Allowed range (0, 100000] rpm."),
+}
+
+
+def assist_torque_default(source: str) -> float:
+    """The source's torque limit of the built-in assist file [N·m, engine shaft] (``motor`` 200, ``engine`` 250)."""
+    from ..params.assist_set import load_assist
+
+    return _round(float(load_assist()[source]["torque_max"]))
+
+
+def assist_defaults() -> dict:
+    """The speed-control inputs at the built-in assist file's values: no speed control, and for a source
+    the file's handover residual [rpm], controller and whether the source keeps acting during
+    synchronization; ``assist_torque_nm`` None: the chosen source's limit (:func:`assist_torque_default`)."""
+    from ..params.assist_set import load_assist
+
+    ctrl = load_assist()["controller"]
+    return {"assist": "none", "assist_torque_nm": None, "assist_handover_rpm": _round(ctrl["handover_rpm"] / RPM),
+            "assist_controller": ctrl["kind"], "assist_in_sync": bool(ctrl["assist_in_sync"])}
+
+
+def assist_of(values: dict) -> str:
+    """The page's speed-control choice: "none", "motor" or "engine"."""
+    return values.get("assist") or "none"
+
+
+def assist_arguments(values: dict) -> dict:
+    """The keywords of :func:`synchrosim.simulate_shift` for the page's speed control ({} for none);
+    with a source, ``delta_rpm`` None: the shift's whole engine speed change.
+
+    >>> assist_arguments({"assist": "motor", "assist_torque_nm": 150.0, "assist_handover_rpm": 100.0,
+    ...                   "assist_controller": "pi", "assist_in_sync": False})
+    {'assist': 'motor', 'assist_torque_nm': 150.0, 'handover_rpm': 100.0, 'assist_options': {'controller': 'pi', \
+'assist_in_sync': False}, 'delta_rpm': None}
+    """
+    source = assist_of(values)
+    if source == "none":
+        return {}
+    if source not in ASSIST_SOURCES:
+        raise InputError(f"speed control = {source!r}; choose one of: {', '.join(ASSIST_SOURCES)}")
+    d = assist_defaults()
+    torque = values.get("assist_torque_nm")
+    return {"assist": source, "assist_torque_nm": assist_torque_default(source) if torque is None else torque,
+            "handover_rpm": values.get("assist_handover_rpm", d["assist_handover_rpm"]),
+            "assist_options": {"controller": values.get("assist_controller") or d["assist_controller"],
+                               "assist_in_sync": bool(values.get("assist_in_sync", d["assist_in_sync"]))},
+            "delta_rpm": None}
+
+
+def full_speed_change(params: ParameterSet, values: dict) -> Optional[float]:
+    """The shift's whole engine speed change |n_E (1 - r_to / r_from)| [rpm], what the speed control starts
+    from (:func:`synchrosim.assist.full_speed_change_rpm`); None for gears the set does not have."""
+    from ..assist import full_speed_change_rpm
+
+    a, b, n = values.get("shift_from"), values.get("shift_to"), params.gearbox.n_gears
+    try:
+        if not (1 <= int(a) <= n and 1 <= int(b) <= n and a != b) or not _positive(values.get("engine_rpm")):
+            return None
+        return float(full_speed_change_rpm(params, int(a), int(b), float(values["engine_rpm"])))
+    except (TypeError, ValueError):
+        return None
+
+
+def _assist_with_units(values: dict) -> dict:
+    """The speed control for the scenario file, with the library's names (``ShiftResult.to_dict``'s)."""
+    source = assist_of(values)
+    if source == "none":
+        return {"source": "none"}
+    d = assist_defaults()
+    return {"source": source, "assist_torque_nm": values.get("assist_torque_nm"),
+            "handover_rpm": values.get("assist_handover_rpm", d["assist_handover_rpm"]),
+            "controller": values.get("assist_controller") or d["assist_controller"],
+            "assist_in_sync": bool(values.get("assist_in_sync", d["assist_in_sync"]))}
+
+
+def _assist_from_json(filename: str, raw) -> dict:
+    """The page's speed-control values from a scenario file's ``assist`` object."""
+    where = f"scenario file '{filename}'"
+    keys = ("source", "assist_torque_nm", "handover_rpm", "controller", "assist_in_sync")
+    if not isinstance(raw, dict) or raw.get("source") not in ASSIST_SOURCES:
+        got = raw.get("source") if isinstance(raw, dict) else raw
+        raise InputError(f"{where}: \"assist\" must hold a \"source\" ({', '.join(ASSIST_SOURCES)}); it has "
+                         f"{got!r}")
+    unknown = sorted(set(raw) - set(keys))
+    if unknown:
+        raise InputError(f"{where}: assist {unknown[0]} is not a speed-control value (it takes "
+                         f"{', '.join(keys)})")
+    out = {**assist_defaults(), "assist": raw["source"]}
+    if raw["source"] == "none":
+        if len(raw) > 1:
+            raise InputError(f"{where}: assist source 'none' takes no other values")
+        return out
+    for key, name in (("assist_torque_nm", "assist_torque_nm"), ("handover_rpm", "assist_handover_rpm")):
+        if key not in raw:
+            continue
+        v = raw[key]
+        spec = ASSIST_INPUTS[name]
+        if v is None and key == "assist_torque_nm":          # null: the source's own limit
+            continue
+        if isinstance(v, bool) or not isinstance(v, (int, float)):
+            raise InputError(f"{where}: assist {key} = {v!r} is not a number")
+        problem = number_problem(v, lo=spec.lo, hi=spec.hi, lo_open=spec.lo_open, unit=spec.unit)
+        if problem:
+            raise InputError(f"{where}: assist {key} = {v!r} {spec.unit}: {problem}")
+        out[name] = float(v)
+    if "controller" in raw:
+        if raw["controller"] not in ASSIST_CONTROLLERS:
+            raise InputError(f"{where}: assist controller = {raw['controller']!r}; choose one of: "
+                             f"{', '.join(ASSIST_CONTROLLERS)}")
+        out["assist_controller"] = raw["controller"]
+    if "assist_in_sync" in raw:
+        if not isinstance(raw["assist_in_sync"], bool):
+            raise InputError(f"{where}: assist assist_in_sync = {raw['assist_in_sync']!r}: give true or false")
+        out["assist_in_sync"] = raw["assist_in_sync"]
+    return out
+
+
+def assist_metrics(result) -> tuple:
+    """The timeline of an assisted shift (``ShiftResult.assist``) as the page shows it: (label with unit,
+    text, help) tuples; () for a shift without speed control."""
+    a = getattr(result, "assist", None)
+    if not a:
+        return ()
+
+    def ms(key, spec):
+        return fmt(None if a.get(key) is None else a[key] * 1e3, spec)
+
+    return (
+        ("Speed matching [ms]", ms("t_speed_match_s", "{:.1f}"),
+         f"The {a['assist']} matches the speed, from the old gear's opening to the handover."),
+        ("Synchronizer time [ms]", ms("t_sync_s", "{:.3f}"),
+         "t_sync: the synchronizer closes the residual, from the handover to sync."),
+        ("Whole shift [ms]", ms("t_total_s", "{:.1f}"),
+         f"Torque ramp-down ({a['t_ramp_down_s'] * 1e3:g} ms), speed matching, synchronization and torque "
+         f"ramp-up ({a['t_ramp_up_s'] * 1e3:g} ms; the ramps are assumptions of the assist file)."),
+        ("Residual at handover [rpm]", fmt(a.get("residual_rpm_at_handover"), "{:.1f}"),
+         "The engine-speed difference the synchronizer takes over (the speed control hands over below "
+         f"{a['handover_rpm']:g} rpm; its sensor lags)."),
+        ("Torque hole [N·m·s]", fmt(a.get("torque_hole_nms"), "{:.3g}"),
+         f"The drive torque missing at the wheels over the shift: {a['drive_torque_nm']:g} N·m times the "
+         "interruption, the ramps counted half."),
+        ("Source's work [J]", fmt(a.get("assist_energy_j"), "{:.0f}"),
+         f"The {a['assist']}'s work on the engine shaft during the shift (negative: it braked)."),
+    )
+
+
+def assist_frame(result):
+    """The source's torque [N·m, engine shaft] and the engine speed [rpm] against time [ms]
+    (``ShiftResult.assist_traces``) for the Shift page's charts (a DataFrame), or None without speed
+    control or traces."""
+    import pandas as pd
+
+    tr = getattr(result, "assist_traces", None)
+    if result.time is None or not tr:
+        return None
+    return pd.DataFrame({"time [ms]": np.asarray(result.time, dtype=float) * 1e3,
+                         "source torque [N·m]": np.asarray(tr["assist_torque_nm"], dtype=float),
+                         "engine speed [rpm]": np.asarray(tr["engine_rpm"], dtype=float)})
+
+
 def input_specs(params: ParameterSet, values: Optional[dict] = None) -> dict:
     """The input specifications with slider ranges widened to hold the set's (and given) values."""
     d = input_defaults(params)
@@ -369,6 +555,7 @@ def input_defaults(params: ParameterSet) -> dict:
             f = schema.SYNCHRONIZER[s.name]
             d[s.name] = _round(from_si(float(v), f.si_unit, f.display_unit) if f.display_unit else float(v))
     d.update(law_defaults(params))
+    d.update(assist_defaults())
     return d
 
 
@@ -474,6 +661,10 @@ def run_shift(params: ParameterSet, values: dict, n_points: int = 400,
 
     ``values["friction_law"]`` and the ``law_*`` coefficients (display units, :data:`LAW_INPUTS`) choose
     the cone's friction law (:func:`friction_arguments`); without them the parameter set's applies.
+
+    ``values["assist"]`` "motor" or "engine" (:func:`assist_arguments`) adds the speed control before the
+    synchronizer: ``delta_rpm`` is then the shift's whole engine speed change (the page's deficit does not
+    apply), and the design checks run at the residual the synchronizer takes over at the handover.
     """
     from ..api import simulate_shift
 
@@ -485,13 +676,17 @@ def run_shift(params: ParameterSet, values: dict, n_points: int = 400,
         force = {"fork_force_n": values["fork_force_n"], "force_rise_ms": values.get("force_rise_ms", 0.0)}
         checked = values
     try:
+        assist = {"delta_rpm": values["delta_rpm"], **assist_arguments(values)}
         p = params_for(params, values)
         result = simulate_shift(int(values["shift_from"]), int(values["shift_to"]), engine_rpm=values["engine_rpm"],
-                                delta_rpm=values["delta_rpm"], **force,
-                                horizon_s=values.get("horizon_s", 10.0), params=p, n_points=n_points,
-                                **friction_arguments(p, values))
+                                **force, horizon_s=values.get("horizon_s", 10.0), params=p, n_points=n_points,
+                                **friction_arguments(p, values), **assist)
     except SynchrosimError as e:
         return ShiftOutcome(error=str(e), values=dict(values), parameter_set=name, force_table=force_table)
+    if result.assist:           # the synchronizer closes the residual at the handover
+        a = result.assist
+        residual = a.get("residual_rpm_at_handover")
+        checked = {**checked, "delta_rpm": residual if residual is not None else a["handover_rpm"]}
     try:
         checks = tuple(shift_checks(p, checked))
         check_error = None
@@ -617,10 +812,38 @@ def shift_figure_png(result, dpi: int = 110) -> bytes:
                         bottom=0.235 if force else 0.135)
     ax = fig.add_subplot()
     result.plot(ax=ax)
+    if getattr(result, "assist", None):
+        _assist_marks(ax, result)
     if force:
         _force_axis(ax, result)
     _pretty_figure(fig)
     return _png(fig, dpi)
+
+
+def _assist_marks(ax, result) -> None:
+    """An assisted shift's figure: ``ShiftResult.plot`` marks t_sync (the synchronizer's time, from the
+    handover) from t = 0; the marks go to the handover and to sync, and the title names the speed control."""
+    a = result.assist
+    t_h = a.get("t_speed_match_s")
+    for line in list(ax.lines)[2:]:           # the speeds are the first two lines; the rest is the t_sync mark
+        line.remove()
+    for text in list(ax.texts):
+        text.remove()
+    if t_h is not None:
+        ax.axvline(t_h * 1e3, color="tab:purple", lw=0.8, ls=":")
+        ax.annotate(f"handover, {a['residual_rpm_at_handover']:.1f} rpm left", (t_h * 1e3, ax.get_ylim()[1]),
+                    textcoords="offset points", xytext=(-4, -14), ha="right", fontsize=9, color="tab:purple")
+    if result.synced and t_h is not None:
+        t_end = (t_h + result.t_sync) * 1e3
+        ax.axvline(t_end, color="0.5", lw=0.8)
+        ax.annotate(f"sync at {t_end:.1f} ms (synchronizer {result.t_sync * 1e3:.2f} ms)",
+                    (t_end, result.omega_hub_end), textcoords="offset points", xytext=(-10, 12), ha="right",
+                    fontsize=9)
+    inp = result.inputs
+    kind = "Upshift" if inp["shift_to"] > inp["shift_from"] else "Downshift"
+    ax.set_title(f"{kind} {inp['shift_from']}\u2192{inp['shift_to']}: {inp['engine_rpm']:g} rpm, speed change "
+                 f"{inp['delta_rpm']:.0f} rpm matched by the {a['assist']} ({a['assist_torque_nm']:g} N m, "
+                 f"{a['controller']}), {inp['fork_force_n']:g} N from the handover  [{result.status}]", fontsize=10)
 
 
 def shift_force_trace(result):
@@ -641,6 +864,13 @@ def shift_force_trace(result):
         t_ms, f = [p[0] for p in pts], [p[1] for p in pts]
     if f and f[0] != 0.0:          # a step: the force jumps from 0 at t = 0
         t_ms, f = [t_ms[0]] + t_ms, [0.0] + f
+    a = getattr(result, "assist", None)
+    if a and a.get("t_speed_match_s") is not None and t_ms:    # speed control: the step at the handover
+        t_h, held = a["t_speed_match_s"] * 1e3, profile.get("fork_force_n", max(f))
+        before = [(t, x) for t, x in zip(t_ms, f) if t < t_h]
+        after = [(t, x) for t, x in zip(t_ms, f) if t > t_h]
+        pts = before + [(t_h, 0.0), (t_h, held)] + after
+        t_ms, f = [p[0] for p in pts], [p[1] for p in pts]
     return t_ms, f
 
 
@@ -686,7 +916,10 @@ def scenario_json(outcome: ShiftOutcome, parameter_file: Optional[tuple] = None)
     ``parameter_file`` is ``(file name, TOML text)`` of an uploaded parameter
     set: it goes into the file, so that :func:`scenario_from_json` restores
     the set too (a built-in set is restored by its name). The cone's friction law goes into ``friction``:
-    ``{"law": "stribeck", "mu_static": 0.13, "stribeck_speed_m_s": 0.5}`` (``mu_static`` null: μ_cone).
+    ``{"law": "stribeck", "mu_static": 0.13, "stribeck_speed_m_s": 0.5}`` (``mu_static`` null: μ_cone). The
+    speed control goes into ``assist``: ``{"source": "motor", "assist_torque_nm": 150.0, "handover_rpm": 100.0,
+    "controller": "pi", "assist_in_sync": false}`` (``assist_torque_nm`` null: the source's limit), or
+    ``{"source": "none"}``; with a source, the input ``delta_rpm`` does not apply (the whole speed change).
     """
     doc = {"synchrosim_scenario": 1, "parameter_set": outcome.parameter_set,
            "inputs": _inputs_with_units(outcome.values)}
@@ -695,6 +928,8 @@ def scenario_json(outcome: ShiftOutcome, parameter_file: Optional[tuple] = None)
         doc["friction"] = friction
     if parameter_file is not None:
         doc["parameter_file"] = {"name": str(parameter_file[0]), "toml": str(parameter_file[1])}
+    if "assist" in outcome.values:        # the speed control before the synchronizer
+        doc["assist"] = _assist_with_units(outcome.values)
     if outcome.force_table is not None:       # it replaces the inputs fork_force_n and force_rise_ms
         ft = outcome.force_table
         doc["force_table"] = {"name": ft.name, "time_s": list(ft.time_s), "force_n": list(ft.force_n)}
@@ -808,6 +1043,8 @@ def scenario_from_json(filename: str, data: bytes) -> Scenario:
             raise InputError(f"scenario file '{filename}': {e}") from None
     if doc.get("friction") is not None:
         values.update(_friction_from_json(filename, doc["friction"]))
+    if doc.get("assist") is not None:
+        values.update(_assist_from_json(filename, doc["assist"]))
     return Scenario(values=values, parameter_set=name, parameter_file=pf, missing=tuple(missing), force_table=ft)
 
 
@@ -831,10 +1068,15 @@ def scenario_csv(outcome: ShiftOutcome) -> str:
 
 def traces_csv(result) -> str:
     """The speed traces (``ShiftResult.to_pandas``) as CSV; under a friction law that varies, with the
-    column ``mu_cone`` [-] (``ShiftResult.mu_trace``)."""
+    column ``mu_cone`` [-] (``ShiftResult.mu_trace``); with speed control, the columns ``assist_torque_nm``
+    [N·m, engine shaft] and ``engine_rpm`` [rpm] (``ShiftResult.assist_traces``)."""
     frame = result.to_pandas()
     if getattr(result, "mu_trace", None) is not None and "mu_cone" not in frame and len(result.mu_trace) == len(frame):
         frame["mu_cone"] = np.asarray(result.mu_trace, dtype=float)
+    tr = getattr(result, "assist_traces", None)
+    if tr and all(len(tr[k]) == len(frame) for k in ("assist_torque_nm", "engine_rpm")):
+        frame["assist_torque_nm"] = np.asarray(tr["assist_torque_nm"], dtype=float)
+        frame["engine_rpm"] = np.asarray(tr["engine_rpm"], dtype=float)
     return frame.to_csv(index=False)
 
 

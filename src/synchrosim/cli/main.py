@@ -202,6 +202,15 @@ def build_parser() -> argparse.ArgumentParser:
                    help="duty cycles of the ring-temperature check, every gear up and back (default 20)")
     p.add_argument("--duty-interval-s", type=float, default=2.0, metavar="S",
                    help="time between the duty cycle's shifts [s] (default 2)")
+    g = p.add_argument_group("clutchless shift with speed control (docs/assist.md)")
+    g.add_argument("--assist", choices=("motor", "engine"),
+                   help="also check every shift with the source matching its whole speed change first: the "
+                        "synchronizer's specific power after the handover (check assisted_specific_power)")
+    g.add_argument("--assist-torque-nm", type=float, metavar="NM", help="the source's torque limit [N m, engine shaft]")
+    g.add_argument("--handover-rpm", type=float, metavar="RPM", help="the residual at the handover [rpm]")
+    g.add_argument("--max-shift-time-ms", type=float, metavar="MS",
+                   help="with --assist: check every whole shift's time against it (check shift_time)")
+    g.add_argument("--assist-file", metavar="FILE", help="TOML over the built-in speed-control values")
     p.set_defaults(func=_cmd_check)
 
     p = sub.add_parser("reproduce", help="regenerate the thesis's Section 5-6 results as a report",
@@ -233,6 +242,8 @@ def build_parser() -> argparse.ArgumentParser:
     add_engage_parsers(sub)
     from .duty import add_duty_parser  # duty cycles: the synchronizers' temperatures
     add_duty_parser(sub)
+    from .assist import add_assist_parser  # the clutchless shift with speed control
+    add_assist_parser(sub)
     return parser
 
 
@@ -443,9 +454,20 @@ def _cmd_check(args) -> int:
     from ..params.materials import material_and_mu
 
     mat, mu_given = material_and_mu(args.material, args.mu_cone)   # the checks run at the material's friction
+    from ..errors import InputError
+
+    given = [k for k in ("assist_torque_nm", "handover_rpm", "max_shift_time_ms", "assist_file")
+             if getattr(args, k) is not None]
+    if args.assist is None and given:
+        raise InputError(f"--{given[0].replace('_', '-')} goes with --assist motor|engine")
+    assist = None
+    if args.assist is not None:
+        assist = {"source": args.assist, "assist_torque_nm": args.assist_torque_nm,
+                  "handover_rpm": args.handover_rpm, "assist_file": args.assist_file,
+                  "max_shift_time_s": None if args.max_shift_time_ms is None else args.max_shift_time_ms * 1e-3}
     checks = design_checks(params, fork_force_n=args.fork_force_n, mu_cone=mu_given, delta_rpm=args.delta_rpm,
                            simulate=args.simulate, material=mat, duty_repeat=args.duty_repeat,
-                           duty_interval_s=args.duty_interval_s)
+                           duty_interval_s=args.duty_interval_s, assist=assist)
     force = params.scenario.fork_force if args.fork_force_n is None else args.fork_force_n
     mu = params.synchronizer.mu_cone if mu_given is None else mu_given
     from ..analyses.design_checks import CHECK_MEANINGS, check_conditions, checks_report, unavailable_checks

@@ -20,7 +20,8 @@ r_to w_g):
   closes);
 - modes: ``speed_match`` (no fork force, no cone torque) until the handover, when the sensed gap's
   magnitude falls to ``handover_gap`` (event ``handover``) or at ``handover_time`` (``handover_at_time``);
-  then ``sync``: the fork force F presses the cone (tau_s = lever mu F, tau_f = f F), and the source
+  then ``sync``: the fork force F presses the cone (tau_s = |lever| mu F, signed to close the gap the
+  handover left, which an overshoot of the speed control may have turned round; tau_f = f F), and the source
   either keeps its controller (``assist_in_sync`` 1) or hands over at once (0: torque and command 0);
   the run ends when the speeds meet (``sync``, status ``synced``), or with ``gear_stop`` /
   ``hub_stop`` as the cone phase's model.
@@ -156,8 +157,16 @@ def _speed_match(t, y, p, force, dydt):
 
 
 @njit
+def _sync_torque(y, p, force):
+    """The cone torque closing the gap the handover left (the speed control may have overshot: the gap's
+    sign is then the other one). [N m]"""
+    s = 1.0 if y[HG] > 0.0 else (-1.0 if y[HG] < 0.0 else 0.0)
+    return abs(p[LEVER]) * p[MU] * force * s
+
+
+@njit
 def _sync(t, y, p, force, dydt):
-    wg = _common(y, p, dydt, p[LEVER] * p[MU] * force, p[FPF] * force)
+    wg = _common(y, p, dydt, _sync_torque(y, p, force), p[FPF] * force)
     _source(y, p, wg, dydt, p[KEEP] == 1.0)
 
 
@@ -190,7 +199,9 @@ def _r_handover(t, y, p, force, y_new):
 
 @njit
 def _g_sync(t, y, p, force):
-    return p[SGN] * (p[G0] + (y[DG] - y[DH]))
+    """The gap, signed as the handover left it: it falls to 0 as the speeds meet."""
+    s = 1.0 if y[HG] > 0.0 else (-1.0 if y[HG] < 0.0 else 0.0)
+    return s * (p[G0] + (y[DG] - y[DH]))
 
 
 @njit

@@ -1,0 +1,148 @@
+"""The clutchless shift with speed control (issue 13): models/assist.py and assist.py against exact
+references: the closed form of the cone phase (no torque source), the kinetic energy of two inertias
+(drag-free), the linear loop's matrix exponential (the controller below its torque limit), the energy
+balance."""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from scipy.linalg import expm
+
+import synchrosim as ss
+from synchrosim.assist import assist_parameters, full_speed_change_rpm, simulate_assisted_shift
+from synchrosim.errors import InputError
+from synchrosim.model import RPM, shift_coefficients
+from synchrosim.params import load_params
+from synchrosim.params.assist_set import load_assist
+from synchrosim.solvers import generic
+
+
+def _coefficients(ps, a, b, rpm, delta):
+    syn = ps.synchronizer
+    return shift_coefficients(ps, np.array([a]), np.array([b]), np.array([rpm * RPM]), np.array([delta * RPM]),
+                              np.array([syn.mu_cone]), np.array([syn.cone_diameter]), np.array([syn.n_cones]))
+
+
+def _drag_free():
+    return load_params().replace(vehicle={"engine_coulomb_drag": 0.0, "engine_viscous_drag": 0.0,
+                                          "car_drag_quadratic": 0.0, "car_drag_linear": 0.0,
+                                          "car_drag_constant": 0.0},
+                                 synchronizer={"mu_fork": 0.0})
+
+
+@pytest.mark.parametrize("gears, rpm, delta, force", [((1, 2), 9000, 500, 1500), ((2, 1), 2000, 500, 2500),
+                                                      ((3, 4), 7000, 300, 800)])
+def test_a_handover_at_the_start_is_the_cone_phase(gears, rpm, delta, force):
+    """A residual above the whole deficit hands over at t = 0 and the source lets go: the run is the
+    thesis's cone phase (Appendix C), t_sync and the energies the closed form's to 1e-9."""
+    ref = ss.simulate_shift(*gears, engine_rpm=rpm, delta_rpm=delta, fork_force_n=force)
+    r = simulate_assisted_shift(*gears, engine_rpm=rpm, delta_rpm=delta, fork_force_n=force, handover_rpm=10000)
+    assert r.assist["t_speed_match_s"] == 0.0 and r.assist["assist_energy_j"] == 0.0
+    assert r.assist["residual_rpm_at_handover"] == pytest.approx(delta, rel=1e-12)
+    assert r.t_sync == pytest.approx(ref.t_sync, rel=1e-9)
+    for k in ("cone_friction_energy", "fork_loss_energy", "engine_drag_energy", "car_drag_energy"):
+        assert getattr(r.energies, k) == pytest.approx(getattr(ref.energies, k), rel=1e-8), k
+
+
+@pytest.mark.parametrize("source, gears, rpm", [("motor", (1, 2), 9000), ("motor", (2, 1), 2000),
+                                                ("engine", (2, 1), 3000)])
+def test_drag_free_friction_energy_is_the_kinetic_energy_of_the_residual(source, gears, rpm):
+    """Drag-free, fork-loss-free inertias, constant cone torque: the cone's friction energy is
+    1/2 J_eq dw^2, J_eq = J_g J_h / (J_g + J_h), dw the gap at the handover (the source lets go there),
+    within 1e-9 (issue 13)."""
+    ps = _drag_free()
+    r = simulate_assisted_shift(*gears, engine_rpm=rpm, fork_force_n=1500, params=ps, assist=source,
+                                handover_rpm=80)
+    assert r.synced and r.assist["t_speed_match_s"] > 0.0
+    c = _coefficients(ps, *gears, rpm, 100)
+    jg, jh = float(c.gear_inertia[0]), float(c.hub_inertia)
+    dw = r.assist["residual_rpm_at_handover"] * RPM / float(c.ratio_to[0])
+    assert r.energies.cone_friction_energy == pytest.approx(0.5 * jg * jh / (jg + jh) * dw * dw, rel=1e-9)
+    assert r.energies.fork_loss_energy == 0.0
+    assert abs(r.assist["energy_residual_j"]) <= 1e-9 * abs(r.assist["assist_energy_j"])
+
+
+def test_the_controller_follows_the_linear_loop_below_its_limit():
+    """Drag-free, the PI controller far from its torque limit: the gap, the torque, the integral and the
+    sensed gap are x' = A x with A the loop's (gap' = T / J_g; T' = (-K_p gs - K_i I - T) / tau; I' = gs;
+    gs' = (g - gs) / tau_s): the trace equals expm(A t) x0 within 1e-9 of the initial gap."""
+    ps = _drag_free()
+    c = _coefficients(ps, 1, 2, 3000, 20)                   # a small gap: the torque stays far below 1e5 N m
+    values = load_assist()
+    values["motor"]["base_speed"] = 3000.0                  # constant torque over the run
+    model, P, _ = assist_parameters(ps, c, np.array([0.1]), "motor", values, torque_max=1e5, handover_rpm=1e-3)
+    p = {n: float(P[0, model.parameter_index(n)]) for n in ("gear_inertia", "kp", "ki", "time_constant",
+                                                            "sensor_lag", "gap0")}
+    t = np.linspace(0.0, 0.08, 81)
+    run = generic.solve(model, P, 0.0, 0.08, trace_times=t)
+    assert run.status[0] == "not_synced_within_horizon"     # still matching at the horizon: linear all along
+    A = np.array([[0.0, 1.0 / p["gear_inertia"], 0.0, 0.0],
+                  [0.0, -1.0 / p["time_constant"], -p["ki"] / p["time_constant"], -p["kp"] / p["time_constant"]],
+                  [0.0, 0.0, 0.0, 1.0],
+                  [1.0 / p["sensor_lag"], 0.0, 0.0, -1.0 / p["sensor_lag"]]])
+    x0 = np.array([p["gap0"], 0.0, 0.0, p["gap0"]])
+    ref = np.array([expm(A * tk) @ x0 for tk in t])
+    tr = run.traces
+    assert np.max(np.abs(tr["gap"][0] - ref[:, 0])) <= 1e-9 * p["gap0"]
+    assert np.max(np.abs(tr["sensed_gap"][0] - ref[:, 3])) <= 1e-9 * p["gap0"]
+    assert np.max(np.abs(tr["assist_torque"][0] - ref[:, 1])) <= 1e-9 * np.max(np.abs(ref[:, 1]))
+    assert np.max(np.abs(ref[:, 1])) < 1e4 and abs(ref[-1, 0]) < 0.2 * p["gap0"]   # it acts, unsaturated
+
+
+def test_torque_limit_and_base_speed_bound_the_source():
+    """The source's torque never exceeds its limit, which falls as constant power above the base speed."""
+    r = simulate_assisted_shift(1, 2, engine_rpm=9000, fork_force_n=1500, assist_torque_nm=120, n_points=2000)
+    tq = r.assist_traces["assist_torque_nm"]
+    n = r.assist_traces["engine_rpm"]
+    base = load_assist()["motor"]["base_speed"] / RPM
+    limit = 120.0 * np.minimum(1.0, base / n)
+    assert np.all(np.abs(tq) <= limit * (1 + 1e-9) + 1e-9)
+    assert np.max(np.abs(tq) / limit) > 0.99                    # it saturates: the upshift needs full torque
+    # less torque, a longer speed matching
+    weak = simulate_assisted_shift(1, 2, engine_rpm=9000, fork_force_n=1500, assist_torque_nm=60)
+    assert weak.assist["t_speed_match_s"] > r.assist["t_speed_match_s"]
+
+
+def test_timeline_and_json():
+    r = simulate_assisted_shift(2, 1, engine_rpm=2000, fork_force_n=1500)
+    a = r.assist
+    assert a["t_total_s"] == pytest.approx(a["t_ramp_down_s"] + a["t_speed_match_s"] + a["t_sync_s"]
+                                           + a["t_ramp_up_s"], rel=1e-12)
+    assert a["torque_hole_nms"] == pytest.approx(a["drive_torque_nm"] * (a["t_ramp_down_s"] / 2 + a["t_speed_match_s"]
+                                                                        + a["t_sync_s"] + a["t_ramp_up_s"] / 2))
+    assert r.inputs["delta_rpm"] == pytest.approx(full_speed_change_rpm(load_params(), 2, 1, 2000), rel=1e-12)
+    out = subprocess.run([sys.executable, "-m", "synchrosim.cli", "shift", "--from", "2", "--to", "1",
+                          "--engine-rpm", "2000", "--force", "1500", "--assist", "motor", "--json"],
+                         capture_output=True, text=True, check=True)
+    d = json.loads(out.stdout)
+    for k in ("t_speed_match_s", "t_sync_s", "t_total_s", "residual_rpm_at_handover", "cone_friction_energy_j",
+              "energy_dissipated_j"):
+        assert d[k] == pytest.approx(r.to_dict()[k], rel=1e-12), k
+    bad = subprocess.run([sys.executable, "-m", "synchrosim.cli", "shift", "--assist", "motor", "--handover-rpm",
+                          "-5"], capture_output=True, text=True)
+    assert bad.returncode == 2 and "handover_rpm = -5 rpm is outside the allowed range" in bad.stderr
+    with pytest.raises(InputError, match="goes with assist|go with assist"):
+        ss.simulate_shift(1, 2, handover_rpm=50)
+    with pytest.raises(InputError, match="rate limit"):
+        simulate_assisted_shift(1, 2, controller="time_optimal")
+
+
+def test_time_optimal_controller_with_a_rate_limit(tmp_path):
+    """The time-optimal law matches faster than the PI at the same torque limit, and its torque (engine
+    shaft) never changes faster than the rate limit while it matches the speed (and reaches it)."""
+    f = tmp_path / "a.toml"
+    f.write_text('[motor]\nrate_limit = "5000 N*m/s"\n')
+    pi = simulate_assisted_shift(1, 2, engine_rpm=9000, fork_force_n=1500, assist_file=str(f))
+    to = simulate_assisted_shift(1, 2, engine_rpm=9000, fork_force_n=1500, assist_file=str(f),
+                                 controller="time_optimal", n_points=4000)
+    assert to.synced and to.assist["t_speed_match_s"] < pi.assist["t_speed_match_s"]
+    tq, t = to.assist_traces["assist_torque_nm"], to.time
+    match = t < to.assist["t_speed_match_s"]                 # at the handover the source lets go at once
+    rate = np.abs(np.diff(tq[match]) / np.diff(t[match]))
+    assert np.max(rate) <= 5000.0 * (1 + 1e-6) and np.max(rate) > 0.9 * 5000.0
