@@ -146,3 +146,71 @@ def test_time_optimal_controller_with_a_rate_limit(tmp_path):
     match = t < to.assist["t_speed_match_s"]                 # at the handover the source lets go at once
     rate = np.abs(np.diff(tq[match]) / np.diff(t[match]))
     assert np.max(rate) <= 5000.0 * (1 + 1e-6) and np.max(rate) > 0.9 * 5000.0
+
+
+# --------------------------------------------------------------------------- the design questions
+
+def test_assist_map_rows_are_single_shifts_and_the_file_round_trips(tmp_path):
+    """Every point of the map is simulate_assisted_shift at its torque and residual (same solver: 1e-12);
+    the NetCDF file holds the same numbers with their units."""
+    import xarray as xr
+
+    from synchrosim.analyses.assist_map import assist_map, write_assist_map
+
+    ds = assist_map(1, 2, torques_nm=[60.0, 200.0], handover_rpms=[50.0, 300.0], engine_rpm=9000,
+                    fork_force_n=1500)
+    for i, tq in enumerate([60.0, 200.0]):
+        for j, h in enumerate([50.0, 300.0]):
+            one = simulate_assisted_shift(1, 2, engine_rpm=9000, fork_force_n=1500, assist_torque_nm=tq,
+                                          handover_rpm=h, traces=False)
+            assert float(ds["t_sync_s"][i, j]) == pytest.approx(one.t_sync, rel=1e-12)
+            assert float(ds["specific_power_w_mm2"][i, j]) == pytest.approx(one.energies.specific_power, rel=1e-12)
+            assert float(ds["t_total_s"][i, j]) == pytest.approx(one.assist["t_total_s"], rel=1e-12)
+    # a larger residual leaves the synchronizer more to do
+    assert float(ds["cone_friction_energy_j"][1, 1]) > float(ds["cone_friction_energy_j"][1, 0])
+    path = tmp_path / "map.nc"
+    write_assist_map(ds, path)
+    back = xr.open_dataset(path, engine="h5netcdf")
+    np.testing.assert_array_equal(back["t_sync_s"].values, ds["t_sync_s"].values)
+    assert back["specific_power_w_mm2"].attrs["units"] == "W/mm^2" and back.attrs["shift"] == "1->2"
+
+
+def test_minimum_assist_torque_is_the_boundary():
+    """The torque found meets the shift time; 2 % less does not (bisection to 1e-3)."""
+    from synchrosim.analyses.assist_map import minimum_assist_torque
+
+    ps = load_params()
+    tq, row = minimum_assist_torque(ps, 1, 2, 9000, 1500, max_shift_time_s=0.36)
+    assert row["t_total_s"] <= 0.36
+    less = simulate_assisted_shift(1, 2, engine_rpm=9000, fork_force_n=1500, assist_torque_nm=0.98 * tq,
+                                   traces=False)
+    assert less.assist["t_total_s"] > 0.36
+    assert minimum_assist_torque(ps, 1, 2, 9000, 1500, max_shift_time_s=0.2)[0] is None   # ramps alone take 0.2 s
+
+
+def test_check_with_the_assist(tmp_path):
+    """check --assist adds each shift's synchronizer after the handover and, with a maximum, the whole
+    shift's time; the values are simulate_assisted_shift's at the design's start speeds."""
+    out = subprocess.run([sys.executable, "-m", "synchrosim.cli", "check", "--assist", "motor",
+                          "--max-shift-time-ms", "400", "--json"], capture_output=True, text=True, check=True)
+    d = json.loads(out.stdout)
+    rows = {(c["name"], c["shift"]): c for c in d["checks"]}
+    ps = load_params()
+    one = simulate_assisted_shift(2, 1, engine_rpm=ps.design.downshift_engine_speed / RPM, traces=False)
+    assert rows[("assisted_specific_power", "2->1")]["value"] == pytest.approx(one.energies.specific_power, rel=1e-9)
+    assert rows[("shift_time", "2->1")]["value"] == pytest.approx(one.assist["t_total_s"], rel=1e-9)
+    assert rows[("shift_time", "2->1")]["status"] == ("PASS" if one.assist["t_total_s"] < 0.4 * 0.9 else "WARN")
+    bad = subprocess.run([sys.executable, "-m", "synchrosim.cli", "check", "--max-shift-time-ms", "400"],
+                         capture_output=True, text=True)
+    assert bad.returncode == 2 and "goes with --assist" in bad.stderr
+
+
+def test_assist_map_command(tmp_path):
+    out = subprocess.run([sys.executable, "-m", "synchrosim.cli", "assist-map", "--from", "1", "--to", "2",
+                          "--torque-nm", "50,150", "--handover-rpm", "50:250:3", "-o", str(tmp_path / "m.nc"),
+                          "--plot", str(tmp_path / "m.png"), "--json"], capture_output=True, text=True, check=True)
+    d = json.loads(out.stdout)
+    assert d["points"] == 6 and d["synced"] == 6 and (tmp_path / "m.png").stat().st_size > 10_000
+    bad = subprocess.run([sys.executable, "-m", "synchrosim.cli", "assist-map", "--torque-nm=-5,10"],
+                         capture_output=True, text=True)
+    assert bad.returncode == 2 and "assist_torque_nm = -5 is outside the allowed range" in bad.stderr

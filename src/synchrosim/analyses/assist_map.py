@@ -223,7 +223,8 @@ def assist_checks(params, shifts, starts, force, assist, *, max_shift_time_s=Non
     for k, (x, y) in enumerate(shifts):
         label = f"{x}->{y}"
         sp = float(res["specific_power_w_mm2"][k])
-        extra = {key: (float(v[k]) if key != "status" else str(v[k])) for key, v in res.items()}
+        extra = {("shift_status" if key == "status" else key): (float(v[k]) if key != "status" else str(v[k]))
+                 for key, v in res.items()}
         if res["status"][k] != "synced":
             out.append(Check("assisted_specific_power", label, "FAIL", math.nan, des.specific_power_max, "W/mm^2",
                              math.nan, f"with the {assist}, the shift does not synchronize ({res['status'][k]})",

@@ -837,13 +837,13 @@ def _assist_marks(ax, result) -> None:
         t_end = (t_h + result.t_sync) * 1e3
         ax.axvline(t_end, color="0.5", lw=0.8)
         ax.annotate(f"sync at {t_end:.1f} ms (synchronizer {result.t_sync * 1e3:.2f} ms)",
-                    (t_end, result.omega_hub_end), textcoords="offset points", xytext=(-10, 12), ha="right",
+                    (t_end, result.omega_hub_end), textcoords="offset points", xytext=(-10, 22), ha="right",
                     fontsize=9)
     inp = result.inputs
     kind = "Upshift" if inp["shift_to"] > inp["shift_from"] else "Downshift"
     ax.set_title(f"{kind} {inp['shift_from']}\u2192{inp['shift_to']}: {inp['engine_rpm']:g} rpm, speed change "
-                 f"{inp['delta_rpm']:.0f} rpm matched by the {a['assist']} ({a['assist_torque_nm']:g} N m, "
-                 f"{a['controller']}), {inp['fork_force_n']:g} N from the handover  [{result.status}]", fontsize=10)
+                 f"{inp['delta_rpm']:.0f} rpm, {a['assist']} {a['assist_torque_nm']:g} N m, "
+                 f"{inp['fork_force_n']:g} N  [{result.status}]", fontsize=10)
 
 
 def shift_force_trace(result):
