@@ -765,3 +765,193 @@ def test_the_engagement_takes_the_law_and_the_sweep_says_it_does_not():
     at.session_state["values"]["friction_law"] = "stribeck"
     at.run()
     assert any("friction law (stribeck) is not used here" in plain(i.value) for i in at.info)
+
+
+# --------------------------------------------------------------------------- speed control (Shift page, issue 13)
+
+from synchrosim.assist import ASSIST_KEYS  # noqa: E402
+
+
+def _assist_values(source="motor", **kw):
+    """The Shift page's values of the thesis case with speed control; the page's deficit (500 rpm) does not
+    apply to it."""
+    ps = synchrosim.load_params()
+    return {**logic.input_defaults(ps), "assist": source, **kw}
+
+
+def _assisted(**kw):
+    return synchrosim.simulate_shift(1, 2, engine_rpm=9000, fork_force_n=1500, **kw)
+
+
+def test_run_shift_with_speed_control_is_simulate_shifts():
+    ps = synchrosim.load_params()
+    out = logic.run_shift(ps, _assist_values("motor", assist_torque_nm=150.0))
+    assert out.error is None, out.error
+    r = _assisted(assist="motor", assist_torque_nm=150, handover_rpm=100,
+                  assist_options={"controller": "pi", "assist_in_sync": False})
+    assert out.result.t_sync == r.t_sync and out.result.assist == r.assist
+    assert set(ASSIST_KEYS) <= set(out.result.assist)
+    assert f"{out.result.t_sync * 1e3:.3f}" != "33.649"            # before: the synchronizer alone (Fig. 5-4)
+    # delta_rpm None: the whole speed change |n_E (1 - r_2 / r_1)|, not the page's 500 rpm
+    g = ps.gearbox
+    assert out.result.inputs["delta_rpm"] == pytest.approx(9000 * (1 - g.ratio(2) / g.ratio(1)), rel=1e-12)
+    assert logic.full_speed_change(ps, out.values) == pytest.approx(out.result.inputs["delta_rpm"], rel=1e-12)
+    # the design checks run at the residual the synchronizer takes over
+    from synchrosim.analyses.design_checks import design_checks
+
+    want = design_checks(logic.params_for(ps, out.values), fork_force_n=1500,
+                         delta_rpm=r.assist["residual_rpm_at_handover"], shifts=[(1, 2)])
+    assert [(c.name, c.value) for c in out.checks] == [(c.name, c.value) for c in want]
+    # the other inputs reach the library: the engine, its own torque limit (None), a residual, keeping on
+    out = logic.run_shift(ps, _assist_values("engine", assist_handover_rpm=50.0, assist_in_sync=True))
+    r = _assisted(assist="engine", handover_rpm=50, assist_options={"assist_in_sync": True})
+    assert out.result.t_sync == r.t_sync and out.result.assist == r.assist
+    assert r.assist["assist_torque_nm"] == logic.assist_torque_default("engine") == 250.0   # assist.toml's
+    assert logic.assist_torque_default("motor") == 200.0
+    assert logic.assist_defaults() == {"assist": "none", "assist_torque_nm": None, "assist_handover_rpm": 100.0,
+                                       "assist_controller": "pi", "assist_in_sync": False}
+    # none: the synchronizer alone, as before
+    assert f"{logic.run_shift(ps, _assist_values('none')).result.t_sync * 1e3:.3f}" == "33.649"
+
+
+def test_speed_control_the_library_refuses_shows_its_message():
+    ps = synchrosim.load_params()
+    out = logic.run_shift(ps, {**_assist_values("motor"), "friction_law": "stribeck", "law_mu_static": 0.13})
+    assert out.result is None and out.error.startswith("friction_law does not go with assist")
+    out = logic.run_shift(ps, _assist_values("motor", assist_controller="time_optimal"))
+    assert out.result is None and "motor.rate_limit = 0" in out.error
+    out = logic.run_shift(ps, _assist_values("motor", force_rise_ms=10.0))
+    assert out.result is None and out.error.startswith("force_rise_ms does not go with assist")
+    out = logic.run_shift(ps, _assist_values("motor", assist_torque_nm=-5.0))
+    assert out.result is None and "assist_torque_nm = -5 N m is outside the allowed range [0, 100000] N m" in out.error
+
+
+def test_speed_control_metrics_frame_and_figure():
+    ps = synchrosim.load_params()
+    r = logic.run_shift(ps, _assist_values("motor", assist_torque_nm=150.0)).result
+    a = r.assist
+    shown = {label: text for label, text, _ in logic.assist_metrics(r)}
+    assert shown == {"Speed matching [ms]": f"{a['t_speed_match_s'] * 1e3:.1f}",
+                     "Synchronizer time [ms]": f"{r.t_sync * 1e3:.3f}",
+                     "Whole shift [ms]": f"{a['t_total_s'] * 1e3:.1f}",
+                     "Residual at handover [rpm]": f"{a['residual_rpm_at_handover']:.1f}",
+                     "Torque hole [N·m·s]": f"{a['torque_hole_nms']:.3g}",
+                     "Source's work [J]": f"{a['assist_energy_j']:.0f}"}
+    # the timeline adds up: ramp-down + speed matching + synchronizer + ramp-up
+    assert a["t_total_s"] == pytest.approx(a["t_ramp_down_s"] + a["t_speed_match_s"] + r.t_sync + a["t_ramp_up_s"],
+                                           rel=1e-12)
+    frame = logic.assist_frame(r)
+    assert list(frame.columns) == ["time [ms]", "source torque [N·m]", "engine speed [rpm]"]
+    assert frame["time [ms]"].tolist() == pytest.approx((r.time * 1e3).tolist(), rel=1e-15)
+    assert frame["source torque [N·m]"].tolist() == r.assist_traces["assist_torque_nm"].tolist()
+    assert frame["engine speed [rpm]"].tolist() == r.assist_traces["engine_rpm"].tolist()
+    assert frame["engine speed [rpm]"].iloc[0] == 9000.0                      # the shift starts at 9000 rpm
+    assert frame["source torque [N·m]"].min() >= -150.0 - 1e-9                # its limit, braking an upshift
+    import pandas as pd
+
+    traces = pd.read_csv(io.StringIO(logic.traces_csv(r)))
+    assert traces["assist_torque_nm"].tolist() == pytest.approx(r.assist_traces["assist_torque_nm"].tolist())
+    # the fork force steps at the handover; the figure marks the handover and sync at t_h + t_sync
+    t_ms, f = logic.shift_force_trace(r)
+    t_h = a["t_speed_match_s"] * 1e3
+    assert max(x for t, x in zip(t_ms, f) if t < t_h) == 0.0 and (t_h, 1500.0) in set(zip(t_ms, f))
+    from matplotlib.figure import Figure
+
+    ax = Figure().add_subplot()
+    r.plot(ax=ax)
+    logic._assist_marks(ax, r)
+    assert [ln.get_xdata()[0] for ln in ax.lines[2:]] == pytest.approx([t_h, t_h + r.t_sync * 1e3], rel=1e-12)
+    assert logic.shift_figure_png(r)[:8] == b"\x89PNG\r\n\x1a\n"
+    plain_shift = logic.run_shift(ps, logic.input_defaults(ps)).result
+    assert logic.assist_frame(plain_shift) is None and logic.assist_metrics(plain_shift) == ()
+
+
+def test_scenario_json_carries_the_speed_control():
+    ps = synchrosim.load_params()
+    out = logic.run_shift(ps, _assist_values("engine", assist_torque_nm=220.0, assist_handover_rpm=80.0,
+                                             assist_in_sync=True))
+    doc = json.loads(logic.scenario_json(out))
+    assert doc["assist"] == {"source": "engine", "assist_torque_nm": 220.0, "handover_rpm": 80.0,
+                             "controller": "pi", "assist_in_sync": True}
+    # the library's names and units (ShiftResult.to_dict), the source named "assist" there
+    assert {k: doc["result"][k] for k in ("assist_torque_nm", "handover_rpm", "controller", "assist_in_sync")} == \
+        {k: v for k, v in doc["assist"].items() if k != "source"} and doc["result"]["assist"] == "engine"
+    sc = logic.scenario_from_json("s.json", json.dumps(doc).encode())
+    assert {k: sc.values[k] for k in logic.assist_defaults()} == {
+        "assist": "engine", "assist_torque_nm": 220.0, "assist_handover_rpm": 80.0, "assist_controller": "pi",
+        "assist_in_sync": True}
+    again = logic.run_shift(ps, {**logic.input_defaults(ps), **sc.values})
+    assert again.result.t_sync == out.result.t_sync and again.result.assist == out.result.assist
+    # the source's own limit (null) and no speed control round-trip too; a file from before has none
+    doc = json.loads(logic.scenario_json(logic.run_shift(ps, _assist_values("motor"))))
+    assert doc["assist"]["assist_torque_nm"] is None
+    assert logic.scenario_from_json("s.json", json.dumps(doc).encode()).values["assist_torque_nm"] is None
+    doc = json.loads(logic.scenario_json(logic.run_shift(ps, logic.input_defaults(ps))))
+    assert doc["assist"] == {"source": "none"}
+    assert logic.scenario_from_json("s.json", json.dumps(doc).encode()).values["assist"] == "none"
+    del doc["assist"]
+    assert "assist" not in logic.scenario_from_json("s.json", json.dumps(doc).encode()).values
+
+
+@pytest.mark.parametrize("assist, message", [
+    ({"source": "turbo"}, "\"assist\" must hold a \"source\" (none, motor, engine); it has 'turbo'"),
+    ({"source": "motor", "assist_torque_nm": -1.0}, "assist assist_torque_nm = -1.0 N·m: allowed range [0, 100000] N·m"),
+    ({"source": "motor", "handover_rpm": 0}, "assist handover_rpm = 0 rpm: allowed range (0, 100000] rpm"),
+    ({"source": "motor", "handover_rpm": "fast"}, "assist handover_rpm = 'fast' is not a number"),
+    ({"source": "motor", "controller": "bang_bang"}, "assist controller = 'bang_bang'; choose one of: pi, "
+                                                     "time_optimal"),
+    ({"source": "motor", "assist_in_sync": "yes"}, "assist assist_in_sync = 'yes': give true or false"),
+    ({"source": "motor", "torque": 100}, "assist torque is not a speed-control value"),
+    ({"source": "none", "handover_rpm": 100}, "assist source 'none' takes no other values"),
+])
+def test_a_bad_speed_control_in_a_scenario_file_says_why(assist, message):
+    ps = synchrosim.load_params()
+    doc = json.loads(logic.scenario_json(logic.run_shift(ps, logic.input_defaults(ps))))
+    doc["assist"] = assist
+    with pytest.raises(InputError) as e:
+        logic.scenario_from_json("s.json", json.dumps(doc).encode())
+    assert "scenario file 's.json'" in str(e.value) and message in str(e.value), str(e.value)
+
+
+def test_shift_page_speed_control():
+    at = app()
+    assert not [m for m in at.metric if m.label.startswith("Speed matching")]       # none: the thesis's shift
+    assert not [k for k in ("in_assist_torque_nm", "in_assist_handover_rpm") if
+                any(n.key == k for n in at.number_input)]
+    at.selectbox(key="in_assist").set_value("motor").run()
+    assert not at.exception and not at.error
+    assert at.number_input(key="in_assist_torque_nm").value == 200.0                 # assist.toml's motor
+    assert at.number_input(key="in_assist_torque_nm").label == "Source torque limit [N·m]"
+    assert at.number_input(key="in_assist_handover_rpm").label == "Handover residual [rpm]"
+    at.number_input(key="in_assist_torque_nm").set_value(150.0).run()
+    r = _assisted(assist="motor", assist_torque_nm=150)
+    a = r.assist
+    assert metric(at, "Synchronizer time") == ms(r) and metric(at, "Speed matching") == \
+        f"{a['t_speed_match_s'] * 1e3:.1f}"
+    assert metric(at, "Whole shift") == f"{a['t_total_s'] * 1e3:.1f}"
+    assert metric(at, "Residual at handover") == f"{a['residual_rpm_at_handover']:.1f}"
+    assert metric(at, "Torque hole") == f"{a['torque_hole_nms']:.3g}"
+    assert not [m for m in at.metric if m.label.startswith("Sync time")]              # shown once, as the above
+    assert at.slider(key="in_delta_rpm").disabled
+    full = logic.full_speed_change(synchrosim.load_params(), logic.input_defaults(synchrosim.load_params()))
+    assert any(f"whole engine speed change, {full:.0f} rpm" in c.value for c in at.caption)
+    assert "Speed control over the shift" in [e.label for e in at.expander]
+    assert [b for b in at.get("download_button") if b.proto.label == "Scenario CSV"][0].proto.disabled
+    # the checkbox and the controller reach the library
+    at.checkbox(key="in_assist_in_sync").check().run()
+    r2 = _assisted(assist="motor", assist_torque_nm=150, assist_options={"assist_in_sync": True})
+    assert metric(at, "Synchronizer time") == ms(r2)
+    at.selectbox(key="in_assist_controller").set_value("time_optimal").run()
+    assert any(plain(e.value).startswith("Cannot simulate this shift: controller = 'time_optimal'") for e in at.error)
+    at.selectbox(key="in_assist_controller").set_value("pi").run()
+    # a new source starts at its own limit; a friction law with it is refused with the library's message
+    at.selectbox(key="in_assist").set_value("engine").run()
+    assert at.number_input(key="in_assist_torque_nm").value == 250.0
+    at.selectbox(key="in_friction_law").set_value("stribeck").run()
+    at.number_input(key="in_law_mu_static").set_value(0.13).run()
+    assert any(plain(e.value).startswith("Cannot simulate this shift: friction_law does not go with assist")
+               for e in at.error)
+    # Reset: no speed control, the thesis's shift
+    at.button(key="reset_inputs").click().run()
+    assert at.selectbox(key="in_assist").value == "none" and metric(at, "Sync time") == "33.649"
+    assert not at.slider(key="in_delta_rpm").disabled

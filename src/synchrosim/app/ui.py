@@ -157,6 +157,32 @@ def _apply_values(values: dict) -> None:
         _set_input(f"in_{spec.name}", v)
     for key, v in _law_widget_values(values).items():
         _set_input(key, v)
+    for key, v in _assist_widget_values(values).items():
+        _set_input(key, v)
+
+
+def _assist_widget_values(values: dict) -> dict:
+    """What the speed control's fields show: the source, its torque limit (the source's own until set;
+    the motor's while there is none), the handover residual, the controller and the checkbox."""
+    d = logic.assist_defaults()
+    source = logic.assist_of(values)
+    torque = values.get("assist_torque_nm")
+    if torque is None:
+        torque = logic.assist_torque_default("motor" if source == "none" else source)
+    return {"in_assist": source, "in_assist_torque_nm": float(torque),
+            "in_assist_handover_rpm": float(values.get("assist_handover_rpm", d["assist_handover_rpm"])),
+            "in_assist_controller": values.get("assist_controller") or d["assist_controller"],
+            "in_assist_in_sync": bool(values.get("assist_in_sync", d["assist_in_sync"]))}
+
+
+def _assist_source_changed() -> None:
+    """on_change of the speed-control choice: a new source starts at its own torque limit."""
+    ss = st.session_state
+    source = ss["in_assist"]
+    ss["values"]["assist"] = source
+    ss["values"]["assist_torque_nm"] = None
+    _set_input("in_assist_torque_nm", logic.assist_torque_default("motor" if source == "none" else source))
+    ss.pop("scenario_msg", None)
 
 
 def _law_widget_values(values: dict) -> dict:
@@ -362,7 +388,9 @@ def _input(spec: logic.InputSpec, value, n_gears: int, ratios=(), disabled: bool
     raise ValueError(f"unknown widget kind {spec.widget!r}")
 
 
-def _shift_inputs() -> dict:
+def _shift_inputs(assist: bool = False) -> dict:
+    """The scenario and synchronizer inputs in the sidebar (the Shift, Engagement pages); ``assist``: with
+    the speed control before the synchronizer (the Shift page's)."""
     ps = _ps()
     values = _values()
     ss = st.session_state
@@ -370,8 +398,8 @@ def _shift_inputs() -> dict:
         key = f"in_{spec.name}"
         if key in ss and ss[key] != values.get(spec.name):
             _set_input(key, values.get(spec.name))
-    for key, want in _law_widget_values(values).items():     # the same for the friction law's fields
-        if key in ss and ss[key] != want:
+    for key, want in {**_law_widget_values(values), **_assist_widget_values(values)}.items():   # the same for
+        if key in ss and ss[key] != want:                                       # the law's and assist's fields
             _set_input(key, want)
     specs = logic.input_specs(ps, values)
     n, ratios = ps.gearbox.n_gears, ps.gearbox.ratios
@@ -383,8 +411,14 @@ def _shift_inputs() -> dict:
             _input(specs["shift_from"], values["shift_from"], n, ratios)
         with c2:
             _input(specs["shift_to"], values["shift_to"], n, ratios)
-        for name in ("engine_rpm", "delta_rpm"):
-            _input(specs[name], values[name], n)
+        assisted = assist and logic.assist_of(values) != "none"
+        _input(specs["engine_rpm"], values["engine_rpm"], n)
+        _input(specs["delta_rpm"], values["delta_rpm"], n, disabled=assisted)
+        if assisted:
+            full = logic.full_speed_change(ps, values)
+            st.caption("With speed control the deficit is the shift's whole engine speed change"
+                       + (f", {full:.0f} rpm" if full is not None else "") + ": the speed control starts as the old "
+                       "gear opens (this slider does not apply).")
         table = _force_table()
         for name in ("fork_force_n", "force_rise_ms"):
             _input(specs[name], values[name], n, disabled=table is not None)
@@ -397,6 +431,8 @@ def _shift_inputs() -> dict:
             for spec in logic.SYNCHRONIZER_INPUTS[3:]:
                 _input(specs[spec.name], values[spec.name], n)
             _input(specs["horizon_s"], values["horizon_s"], n)
+        if assist:
+            _assist_inputs(values, n)
         st.button("Reset to the parameter set", on_click=_reset_inputs, key="reset_inputs",
                   help=f"Every input back to the values of '{ps.name}'")
         st.markdown("**Load a scenario**")
@@ -427,6 +463,42 @@ def _law_inputs(values: dict, n_gears: int) -> None:
     for spec in logic.law_inputs(law):
         v = values.get(spec.name)
         _input(spec, values.get("mu_cone") if v is None and spec.name == "law_mu_static" else v, n_gears)
+
+
+def _assist_inputs(values: dict, n_gears: int) -> None:
+    """The speed control before the synchronizer (a clutchless shift, `simulate_shift(assist=...)`): the
+    source and, for one, its torque limit, the handover residual, the controller and whether it keeps on."""
+    st.markdown("**Speed control**")
+    source = logic.assist_of(values)
+    options = list(logic.ASSIST_SOURCES)
+    if source not in options:        # named by a scenario file: the run says why it cannot be used
+        options.append(source)
+    st.selectbox("Speed control before the synchronizer", options, index=options.index(source), key="in_assist",
+                 on_change=_assist_source_changed, format_func=lambda k: logic.ASSIST_SOURCE_TEXT.get(k, k),
+                 help="A clutchless shift: the motor or the engine matches most of the speed, then the "
+                      "synchronizer closes the residual (`synchrosim.simulate_shift(assist=...)`). The machines, "
+                      "controller and timeline are assumptions (params/data/phases/assist.toml). The first such "
+                      "shift loads its compiled model.")
+    if source == "none":
+        return
+    w = _assist_widget_values(values)
+    for name in ("assist_torque_nm", "assist_handover_rpm"):
+        _input(logic.ASSIST_INPUTS[name], w[f"in_{name}"], n_gears)
+    controllers = list(logic.ASSIST_CONTROLLERS)
+    if w["in_assist_controller"] not in controllers:
+        controllers.append(w["in_assist_controller"])
+    st.selectbox("Controller", controllers, index=controllers.index(w["in_assist_controller"]),
+                 key="in_assist_controller", on_change=_store,
+                 args=("assist_controller", "in_assist_controller"),
+                 format_func=lambda k: f"{k}: {logic.ASSIST_CONTROLLER_TEXT[k]}" if k in logic.ASSIST_CONTROLLER_TEXT
+                 else k,
+                 help="pi: a PI speed controller with anti-windup; time_optimal: full torque, then braked at the "
+                      "source's rate limit (the built-in sources have none: the library says so).")
+    st.checkbox("Source keeps acting during synchronization", value=w["in_assist_in_sync"], key="in_assist_in_sync",
+                on_change=_store,
+                args=("assist_in_sync", "in_assist_in_sync"),
+                help="Checked: the source keeps its speed controller while the synchronizer closes the residual; "
+                     "unchecked: it lets go at the handover.")
 
 
 def _load_scenario() -> None:
@@ -463,6 +535,7 @@ def _load_scenario() -> None:
     note = f"; not in the file, left at the set's values: {', '.join(sc.missing)}" if sc.missing else ""
     note += f"; fork force from its table '{sc.force_table.name}'" if sc.force_table is not None else ""
     note += f"; friction law {_law_of(values)}" if _law_of(values) != "constant" else ""
+    note += f"; speed control {logic.assist_of(values)}" if logic.assist_of(values) != "none" else ""
     ss["scenario_msg"] = ("success", f"Scenario '{up.name}' restored with the parameter set '{ps.name}'{note}.")
 
 
@@ -489,18 +562,25 @@ def _shift_title(v: dict, table=None) -> str:
 
 def shift_page() -> None:
     """Page 1: one shift, live: status, t_sync, energies, specific power, checks, speed traces."""
-    values = _shift_inputs()
+    values = _shift_inputs(assist=True)
     ps = _ps()
     items = _items(values)
     table = _force_table()
-    if _law_of(values) == "constant":
+    source = logic.assist_of(values)
+    if _law_of(values) == "constant" and source == "none":
         out = _shift(ps, items, table)
-    else:       # the first law of a process loads its compiled model (seconds on a cold cache)
-        with st.spinner("Solving the shift under the friction law…"):
+    else:       # the first law or speed control of a process loads its compiled model (seconds on a cold cache)
+        with st.spinner("Solving the shift under the friction law…" if source == "none" else
+                        f"Solving the shift with the {source}'s speed control…"):
             out = _shift(ps, items, table)
     st.subheader("Shift")
     law = _law_of(values)
-    _page_caption(_shift_title(values, table) + (f", friction law {_md(law)}" if law != "constant" else ""))
+    title = _shift_title(values, table)
+    if source != "none":
+        full = logic.full_speed_change(ps, values)
+        title = re.sub(r"deficit [^,]* rpm", (f"speed change {full:.0f} rpm" if full is not None else "speed change")
+                       + f" matched by the {source}", title, count=1)
+    _page_caption(title + (f", friction law {_md(law)}" if law != "constant" else ""))
     _rejections("in_")
     if out.error:
         st.error(f"Cannot simulate this shift: {_msg(out.error)}", icon=":material/error:")
@@ -515,8 +595,8 @@ def shift_page() -> None:
                    "profile as the library solved it (`ShiftResult.force_profile`); it is in the Scenario JSON too.")
     if table is not None:
         st.caption(f"Design checks at the force the table holds, {table.held_n:g} N.")
+    _assist_results(r)
     e = r.energies
-    cols = st.columns(6)
     metrics = [
         ("Sync time t_sync [ms]", logic.fmt(None if r.t_sync is None else r.t_sync * 1e3, "{:.3f}"), "t_sync"),
         ("Energy dissipated [J]", logic.fmt(e.energy_dissipated, "{:.1f}"), "e_dis"),
@@ -531,7 +611,9 @@ def shift_page() -> None:
              "e_fork": "Fork/sleeve friction loss: ∫ τ_f ω_h dt.",
              "sp": "E_dis / (A t_sync) with the synchronizer's friction area (Table 4).",
              "rpm_end": "Engine speed when the run ends."}
-    for c, (label, value, k) in zip(cols, metrics):
+    if r.assist:          # the synchronizer's time is among the speed control's metrics
+        metrics = metrics[1:]
+    for c, (label, value, k) in zip(st.columns(6), metrics):
         c.metric(label, value, help=helps[k])
     loads = r.cone_loads()
     heat = [("Cone pressure [MPa]", loads["max_cone_pressure_mpa"], "{:.2f}",
@@ -557,17 +639,20 @@ def shift_page() -> None:
                        "application/json", key="dl_json", icon=":material/download:", on_click="ignore",
                        help="Every input and the result; load it again in the sidebar (Load a scenario).")
     d2.download_button("Scenario CSV", logic.scenario_csv(out), f"{stem}.csv", "text/csv", key="dl_csv",
-                       icon=":material/download:", on_click="ignore", disabled=table is not None,
-                       help=("One row in the format of `synchrosim batch`, with the result." +
-                             ("" if law == "constant" else f" A batch row has no friction law: solve it with "
-                                                           f"`synchrosim batch --friction-law {law}` and its "
-                                                           f"`--law-param`s.")) if table is None else
-                       "A batch row has no force table: with a table, use the Scenario JSON, or "
-                       "`synchrosim batch --force-table`.")
+                       icon=":material/download:", on_click="ignore", disabled=table is not None or bool(r.assist),
+                       help=("A batch row has no speed control: use the Scenario JSON, or `synchrosim shift "
+                             "--assist`." if r.assist else
+                             ("One row in the format of `synchrosim batch`, with the result." +
+                              ("" if law == "constant" else f" A batch row has no friction law: solve it with "
+                                                            f"`synchrosim batch --friction-law {law}` and its "
+                                                            f"`--law-param`s.")) if table is None else
+                             "A batch row has no force table: with a table, use the Scenario JSON, or "
+                             "`synchrosim batch --force-table`."))
     d3.download_button("Speed traces CSV", logic.traces_csv(r), f"{stem}_traces.csv", "text/csv", key="dl_traces",
                        icon=":material/download:", on_click="ignore")
     _temperature_chart(r)
     _mu_chart(r)
+    _assist_chart(r)
     with st.expander("Result as text"):
         st.code(logic.pretty_units(r.summary()), language=None)
 
@@ -598,6 +683,36 @@ def _friction_results(r, values: dict) -> None:
     ]
     for c, (label, value, why) in zip(st.columns(6), cells):
         c.metric(label, value, help=why)
+
+
+def _assist_results(r) -> None:
+    """With speed control: the shift's timeline (speed matching, synchronizer, whole shift), the residual
+    at the handover, the torque hole and the source's work (:func:`logic.assist_metrics`)."""
+    if not r.assist:
+        return
+    a = r.assist
+    keeps = "keeps acting during synchronization" if a["assist_in_sync"] else "lets go at the handover"
+    st.caption(f"Speed control: the {a['assist']}, torque limit {a['assist_torque_nm']:g} N·m, {a['controller']} "
+               f"controller, handover below {a['handover_rpm']:g} rpm; it {keeps}. The synchronizer presses with "
+               f"the fork force from the handover. The machines, controller and timeline are assumptions "
+               f"(params/data/phases/assist.toml). Design checks at the residual the synchronizer takes over.")
+    for c, (label, value, why) in zip(st.columns(6), logic.assist_metrics(r)):
+        c.metric(label, value, help=why)
+
+
+def _assist_chart(r) -> None:
+    """The source's torque and the engine speed over the shift (``ShiftResult.assist_traces``)."""
+    frame = logic.assist_frame(r)
+    if frame is None:
+        return
+    with st.expander("Speed control over the shift"):
+        st.caption(f"The {r.assist['assist']}'s torque on the engine shaft (negative: it brakes the engine) and the "
+                   "engine speed, from the old gear's opening to sync (`ShiftResult.assist_traces`).")
+        left, right = st.columns(2)
+        with left:
+            st.line_chart(frame, x="time [ms]", y="source torque [N·m]", height=260)
+        with right:
+            st.line_chart(frame, x="time [ms]", y="engine speed [rpm]", height=260)
 
 
 def _mu_chart(r) -> None:
@@ -684,6 +799,9 @@ def sweep_page() -> None:
     if _law_of(values) != "constant":
         st.info(f"The Shift page's friction law ({_md(_law_of(values))}) is not used here: the sweep solves the "
                 f"constant μ_cone.", icon=":material/info:")
+    if logic.assist_of(values) != "none":
+        st.info(f"The Shift page's speed control ({_md(logic.assist_of(values))}) is not used here: the sweep solves "
+                f"the synchronizer alone, at the deficit of its slider.", icon=":material/info:")
     for problem in problems:
         st.error(f"Nothing to sweep: {_msg(problem)}", icon=":material/block:")
     if over:
@@ -997,6 +1115,9 @@ def engagement_page() -> None:
                "unblocking, free fly, dog engagement and mesh, with the Shift page's scenario and the parameter "
                "set's synchronizer.")
     _rejections(("in_", "eg_"))
+    if logic.assist_of(values) != "none":
+        st.info(f"The Shift page's speed control ({_md(logic.assist_of(values))}) is not used here: the engagement "
+                f"starts at the deficit of its slider.", icon=":material/info:")
     out = _engagement(ps, items, float(dog), table)
     if out["error"]:
         st.error(f"Cannot simulate this engagement: {_msg(out['error'])}", icon=":material/error:")
