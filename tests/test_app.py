@@ -175,10 +175,12 @@ def test_reset_button_restores_the_parameter_set():
 def test_inputs_have_units():
     at = app()
     labels = [w.label for kind in ("slider", "number_input", "selectbox") for w in getattr(at, kind)]
-    # every input, and the choice of the friction law (a name, the one input without a unit)
-    assert len(labels) == len(logic.ALL_INPUTS) + 1 and labels.count("Friction law") == 1
+    # every input, and the choices of the friction law and of the speed control (names, the inputs without a
+    # unit)
+    choices = ("Friction law", "Speed control before the synchronizer")
+    assert len(labels) == len(logic.ALL_INPUTS) + 2 and all(labels.count(c) == 1 for c in choices)
     for label in labels:
-        assert label == "Friction law" or label.endswith("]") and "[" in label, label
+        assert label in choices or label.endswith("]") and "[" in label, label
     for m in at.metric:
         assert "[" in m.label and m.label.endswith("]"), m.label
     for law in ("stribeck", "log_speed", "fitted"):        # each law's coefficients, and its results
@@ -189,6 +191,12 @@ def test_inputs_have_units():
             assert label.endswith("]") and "[" in label, label
         for m in at.metric:
             assert "[" in m.label and m.label.endswith("]"), m.label
+    at.selectbox(key="in_friction_law").set_value("constant").run()
+    at.selectbox(key="in_assist").set_value("motor").run()        # the speed control's numbers and results
+    numbers = [w.label for w in at.number_input if w.key.startswith("in_assist_")]
+    assert numbers == ["Source torque limit [N·m]", "Handover residual [rpm]"]
+    for m in at.metric:
+        assert "[" in m.label and m.label.endswith("]"), m.label
 
 
 # --------------------------------------------------------------------------- downloads
@@ -790,7 +798,9 @@ def test_run_shift_with_speed_control_is_simulate_shifts():
     r = _assisted(assist="motor", assist_torque_nm=150, handover_rpm=100,
                   assist_options={"controller": "pi", "assist_in_sync": False})
     assert out.result.t_sync == r.t_sync and out.result.assist == r.assist
-    assert set(ASSIST_KEYS) <= set(out.result.assist)
+    shown = {"t_speed_match_s", "t_sync_s", "t_total_s", "residual_rpm_at_handover", "torque_hole_nms",
+             "assist_energy_j"}                    # what the page shows, keys of ASSIST_KEYS
+    assert shown <= set(ASSIST_KEYS) and shown <= set(out.result.assist)
     assert f"{out.result.t_sync * 1e3:.3f}" != "33.649"            # before: the synchronizer alone (Fig. 5-4)
     # delta_rpm None: the whole speed change |n_E (1 - r_2 / r_1)|, not the page's 500 rpm
     g = ps.gearbox
@@ -955,3 +965,22 @@ def test_shift_page_speed_control():
     at.button(key="reset_inputs").click().run()
     assert at.selectbox(key="in_assist").value == "none" and metric(at, "Sync time") == "33.649"
     assert not at.slider(key="in_delta_rpm").disabled
+    for page in ("sweep", "engagement"):           # the other pages say they solve the synchronizer alone
+        at = app(page)
+        at.session_state["values"]["assist"] = "motor"
+        at.run()
+        assert any("speed control (motor) is not used here" in plain(i.value) for i in at.info), page
+
+
+def test_a_shift_the_solver_gives_up_on_shows_its_status():
+    """The motor's downshift 2->1 from 5000 rpm ends 'invalid' in the library (its step budget); the page shows
+    the status and the library's reason instead of failing on a status it did not know."""
+    r = synchrosim.simulate_shift(2, 1, engine_rpm=5000, fork_force_n=1500, assist="motor", traces=False)
+    at = app()
+    at.session_state["values"].update(shift_from=2, shift_to=1, engine_rpm=5000.0, assist="motor")
+    at.run()
+    assert not at.exception, [e.value for e in at.exception]
+    shown = {"synced": "Synchronized", "invalid": "Not solved", "never_synchronizes": "Never synchronizes",
+             "not_synced_within_horizon": "Not synchronized within the horizon"}[r.status]
+    assert shown in markdown_text(at) and r.reason in markdown_text(at)
+    assert metric(at, "Synchronizer time") == (ms(r) if r.t_sync is not None else "—")

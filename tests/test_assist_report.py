@@ -3,8 +3,6 @@ recomputed from the functions they come from."""
 
 from __future__ import annotations
 
-import math
-
 import pytest
 
 from synchrosim import simulate_shift
@@ -40,6 +38,7 @@ def test_assist_section_items_files_and_numbers(tmp_path):
     assert len(trade) == len(TRADEOFF_SIZES) * len(TRADEOFF_TORQUES_NM)
     for n, d in TRADEOFF_SIZES[1:]:
         times = [r["t_total_s"] for r in trade if r["n_cones"] == n and r["cone_diameter_mm"] == d]
-        assert all(math.isfinite(t) for t in times) and times[-1] < times[0]      # more torque, a shorter shift
-    assert all(r["specific_power_w_mm2"] <= ps.design.specific_power_max for r in trade
-               if math.isfinite(r["t_total_s"]))
+        assert all(t is not None for t in times) and times[-1] < times[0]      # more torque, a shorter shift
+    assert all(r["specific_power_w_mm2"] <= ps.design.specific_power_max for r in trade if r["t_total_s"] is not None)
+    # the single cone of 60 mm cannot keep the specific power at any torque: Eq. 20's fork loss alone exceeds it
+    assert all(r["t_total_s"] is None for r in trade if r["n_cones"] == 1)

@@ -8,7 +8,8 @@ The issue-8 tests repeat in the browser what tests/test_edges_app.py checks
 with AppTest: Reset moves the fields back, inputs survive page switches, a
 unitless or wrong upload is refused with a visible reason, a rejected number
 says so, start = stop is reported, and a downloaded scenario loads again;
-an uploaded fork-force table is solved, and a bad one is refused with its message.
+an uploaded fork-force table is solved, and a bad one is refused with its message; the speed control
+before the synchronizer (a clutchless shift) is solved and charted.
 Waits are on page content (Playwright's auto-waiting expect and wait_for).
 Skipped, with the reason, when /usr/bin/chromium is absent (`.ci/run`
 installs it).
@@ -569,6 +570,46 @@ def test_a_friction_law_is_solved_shown_and_saved(page, tmp_path, server):
     settle(pg)
     expect(law.get_by_role("combobox")).to_have_value("stribeck")
     expect(sidebar_number(pg, "Static friction coefficient [-]")).to_have_value("0.13")
+    watch.assert_clean()
+
+
+def test_speed_control_is_solved_and_shown(page):
+    """The motor's speed control at a 150 N·m limit: the page shows simulate_shift(assist="motor")'s
+    synchronizer and speed-matching times (as it formats them), greys out the deficit slider and charts the
+    motor's torque and the engine speed in its expander."""
+    from playwright.sync_api import expect
+
+    import synchrosim
+
+    pg, watch = page
+    assert metric(pg, "Sync time") == "33.649"
+    box = pg.locator('[data-testid="stSidebar"] [data-testid="stSelectbox"]').filter(
+        has_text="Speed control before the synchronizer")
+    box.scroll_into_view_if_needed()                         # a scroll closes the list
+    painted(pg)
+    box.get_by_role("button", name="Open").click()
+    pg.get_by_role("option", name="motor: an electric machine on the crankshaft", exact=True).click()
+    settle(pg)
+    torque = sidebar_number(pg, "Source torque limit [N·m]")
+    expect(torque).to_have_value("200")                      # assist.toml's motor
+    type_number(pg, torque, "150")
+    r = synchrosim.simulate_shift(1, 2, engine_rpm=9000, fork_force_n=1500, assist="motor", assist_torque_nm=150)
+    sync, match = f"{r.t_sync * 1e3:.3f}", f"{r.assist['t_speed_match_s'] * 1e3:.1f}"
+    pg.locator('[data-testid="stMetricValue"]').filter(has_text=sync).wait_for()
+    settle(pg)
+    assert metric(pg, "Synchronizer time") == sync and metric(pg, "Speed matching") == match
+    assert metric(pg, "Whole shift") == f"{r.assist['t_total_s'] * 1e3:.1f}"
+    expect(pg.locator('[data-testid="stSlider"]').filter(has_text="Speed deficit").locator('input[type="range"]')
+           ).to_be_disabled()
+    pg.get_by_text("With speed control the deficit is the shift's whole engine speed change").wait_for()
+    pg.get_by_text("Speed control over the shift").click()
+    pg.get_by_text("The motor's torque on the engine shaft").wait_for()
+    charts = pg.locator('[data-testid="stMain"] [data-testid="stExpander"]').filter(
+        has_text="Speed control over the shift").locator('[data-testid="stVegaLiteChart"]')
+    charts.first.wait_for()
+    assert charts.count() == 2
+    assert pg.locator('[data-testid="stMain"] [data-testid="stImage"] img').count() == 1
+    screenshot(pg, "shift_speed_control")
     watch.assert_clean()
 
 

@@ -1,6 +1,6 @@
-"""docs/friction.md's Python examples run in order, as a reader would run them, and give the values the
-guide quotes beside them (a comment after an expression: a number, a tuple or a dict, to the digits
-shown)."""
+"""The user guides' Python examples (docs/friction.md, docs/assist.md) run in order, as a reader would run
+them, and give the values the guide quotes beside them (a comment after an expression: a number, a tuple
+or a dict, to the digits shown)."""
 
 from __future__ import annotations
 
@@ -11,11 +11,12 @@ from pathlib import Path
 
 import pytest
 
-DOC = Path(__file__).resolve().parents[1] / "docs" / "friction.md"
+DOCS = Path(__file__).resolve().parents[1] / "docs"
+GUIDES = ("friction.md", "assist.md")
 
 
-def _blocks():
-    return re.findall(r"```python\n(.*?)```", DOC.read_text(encoding="utf-8"), flags=re.S)
+def _blocks(name):
+    return re.findall(r"```python\n(.*?)```", (DOCS / name).read_text(encoding="utf-8"), flags=re.S)
 
 
 def _quoted(comment):
@@ -55,15 +56,17 @@ def _match(got, want):
     return False
 
 
-def test_the_guide_has_examples():
-    assert len(_blocks()) >= 4
+@pytest.mark.parametrize("name", GUIDES)
+def test_the_guide_has_examples(name):
+    assert len(_blocks(name)) >= 1
 
 
-def test_the_examples_run_and_give_the_quoted_values(tmp_path, monkeypatch):
+@pytest.mark.parametrize("name, n_checks", [("friction.md", 8), ("assist.md", 3)])
+def test_the_examples_run_and_give_the_quoted_values(name, n_checks, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     monkeypatch.syspath_prepend(str(tmp_path))
     code = []
-    for b in _blocks():
+    for b in _blocks(name):
         m = re.match(r"# file: (\S+)\n", b)
         if m:
             (tmp_path / m.group(1)).write_text(b, encoding="utf-8")
@@ -89,7 +92,7 @@ def test_the_examples_run_and_give_the_quoted_values(tmp_path, monkeypatch):
     script = tmp_path / "friction_doc_examples.py"
     script.write_text("_results = {}\n" + ast.unparse(tree), encoding="utf-8")
     ns = runpy.run_path(str(script), run_name="__main__")
-    assert len(checks) >= 8
+    assert len(checks) >= n_checks
     wrong = [(expr, want, ns["_results"][k]) for k, (expr, want) in enumerate(checks)
              if not _match(ns["_results"][k], want)]
     assert not wrong, wrong

@@ -300,7 +300,8 @@ def minimal_report(tmp_path_factory):
 def test_report_without_optional_data_skips_what_needs_it(minimal_report):
     out, summary, html = minimal_report
     skipped = {e["item"]: e for e in summary["skipped"]}
-    assert set(skipped) == {"fig6_2", "fig6_3", "table4", "case_study", "heat_shifts"}
+    assert set(skipped) == {"fig6_2", "fig6_3", "table4", "case_study", "heat_shifts", "heat_friction_laws",
+                            "assist_case_study"}
     assert skipped["heat_shifts"]["missing"] == ["synchronizer.friction_area"]     # the cone loads are per area
     assert skipped["fig6_2"]["missing"] == ["synchronizer.ring_stress_per_force", "synchronizer.ring_yield_strength"]
     assert "vehicle.tire_slip_wheel_torque" in skipped["fig6_3"]["missing"]

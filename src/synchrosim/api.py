@@ -21,6 +21,7 @@ from .errors import InputError, check_scalar, describe_range
 from .model import RPM, shift_coefficients
 from .params import ParameterSet, load_params
 from .result import ShiftResult, energies_from, energy_dissipated
+from .user_values import not_real, real_input, shown
 
 __all__ = ["simulate_shift", "solve_batch", "INPUT_COLUMNS", "OUTPUT_COLUMNS", "MAX_FORK_FORCE_N",
            "FORCE_TABLE_FORMS", "FORCE_TABLE_SCALES", "SOLVERS", "force_table_from"]
@@ -52,52 +53,9 @@ def _fmt(x) -> str:
     return repr(x) if not math.isfinite(x) else f"{x:g}"
 
 
-def _show(value) -> str:
-    """A value as the user would write it: no numpy reprs such as ``np.float64(nan)``."""
-    if isinstance(value, np.ndarray) and value.ndim == 0:
-        value = value[()]
-    if isinstance(value, (np.str_, np.bytes_)):
-        return repr(value.item())
-    if isinstance(value, (np.generic, datetime.timedelta, datetime.date)):
-        return str(value)
-    if isinstance(value, np.ndarray):
-        return f"an array of shape {value.shape}"
-    text = repr(value)
-    return text if len(text) <= 60 else text[:57] + "..."
+# the checks of a user's number live in synchrosim.user_values (the assisted shift uses them too)
+_show, _not_real, _real = shown, not_real, real_input
 
-
-def _not_real(value):
-    """What ``value`` is if it is not a real number (that float() would still accept or mangle), else None."""
-    if isinstance(value, np.ndarray) and value.ndim == 0:
-        value = value[()]
-    if isinstance(value, (bool, np.bool_)):
-        return "a boolean (True/False)"
-    if isinstance(value, (complex, np.complexfloating)):
-        return "a complex number"
-    if isinstance(value, (datetime.timedelta, np.timedelta64)):
-        return "a time span"
-    if isinstance(value, (datetime.date, np.datetime64)):
-        return "a date"
-    if isinstance(value, (str, bytes, np.str_, np.bytes_)):
-        return "text"
-    if isinstance(value, numbers.Real):
-        return None
-    if value is None:
-        return "missing (None)"
-    return f"a {type(value).__name__}"
-
-
-def _real(name, value, unit="") -> float:
-    """``value`` as a float if it is a real number; an InputError naming ``name`` otherwise.
-
-    Booleans, complex numbers, time spans, dates and text are refused, although
-    ``float()`` or numpy would turn some of them into numbers silently.
-    """
-    kind = _not_real(value)
-    if kind is not None:
-        u = f" of {unit}" if unit else ""
-        raise InputError(f"{name} = {_show(value)} is {kind}; expected a real number{u}")
-    return float(value)
 
 
 def _solve_law_columns(law, c, safe, horizon_s, params, invalid, table):

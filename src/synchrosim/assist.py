@@ -20,7 +20,8 @@ from .result import ShiftEnergies, ShiftResult
 __all__ = ["simulate_assisted_shift", "assist_parameters", "ASSIST_KEYS", "full_speed_change_rpm"]
 
 #: The keys the result's ``assist`` dict (and ``to_dict``) adds, units in the names.
-ASSIST_KEYS = ("assist", "assist_torque_nm", "handover_rpm", "controller", "assist_in_sync", "t_ramp_down_s",
+ASSIST_KEYS = ("assist", "assist_torque_nm", "handover_rpm", "handover_time_ms", "controller", "assist_in_sync",
+               "t_ramp_down_s",
                "t_speed_match_s", "t_sync_s", "t_ramp_up_s", "t_total_s", "torque_interruption_s",
                "residual_rpm_at_handover", "assist_energy_j", "drive_torque_nm", "torque_hole_nms",
                "energy_residual_j")
@@ -114,7 +115,8 @@ def simulate_assisted_shift(shift_from=None, shift_to=None, *, assist="motor", a
         ``t_sync`` the synchronizer's time (handover to sync); ``assist`` the timeline
         (:data:`ASSIST_KEYS`); traces over the whole run from the start of the speed matching.
     """
-    from .api import _real, load_params
+    from .params import load_params
+    from .user_values import real_input as _real
     from .model import shift_coefficients
     from .params.assist_set import SOURCES, load_assist
     from .solvers import generic
@@ -150,7 +152,7 @@ def simulate_assisted_shift(shift_from=None, shift_to=None, *, assist="motor", a
             x = _real(name, v, unit)
             if not (lo <= x <= hi):
                 raise InputError(f"{name} = {x:g} {unit} is outside the allowed range [{lo:g}, {hi:g}] {unit}")
-    if handover_rpm is not None and float(handover_rpm) == 0.0 and handover_time_ms is None:
+    if handover_rpm is not None and float(handover_rpm) == 0.0 and not (handover_time_ms and handover_time_ms > 0):
         raise InputError("handover_rpm = 0 rpm never hands over (the residual only reaches 0 by crossing it): "
                          "give a residual > 0 rpm, or a handover_time_ms")
     si = scenario.to_si(cols)
@@ -185,7 +187,7 @@ def simulate_assisted_shift(shift_from=None, shift_to=None, *, assist="motor", a
     r_to = float(c.ratio_to[0])
     residual = abs(fin["handover_gap_state"]) * r_to / _RPM if t_h is not None else None
     if t_sync is not None:
-        interruption = tl["ramp_down"] + t_h + t_sync + tl["ramp_up"]
+        interruption = t_h + t_sync        # no drive torque at all: from the old gear's opening to the new one's
         hole = tl["drive_torque"] * (0.5 * tl["ramp_down"] + t_h + t_sync + 0.5 * tl["ramp_up"])
     else:
         interruption = hole = None
@@ -199,6 +201,8 @@ def simulate_assisted_shift(shift_from=None, shift_to=None, *, assist="motor", a
         fork_loss_energy=fin["fork_loss_energy"], engine_drag_energy=fin["engine_drag_energy"],
         car_drag_energy=fin["car_drag_energy"], engine_kinetic_change=fin["engine_kinetic_change"],
         car_kinetic_change=fin["car_kinetic_change"], specific_power=sp, cone_specific_power=cone_sp)
+    if handover_time_ms:
+        info["handover_time_ms"] = float(handover_time_ms)
     info.update(t_ramp_down_s=tl["ramp_down"], t_speed_match_s=t_h, t_sync_s=t_sync, t_ramp_up_s=tl["ramp_up"],
                 t_total_s=(t_end + tl["ramp_down"] + tl["ramp_up"]) if synced else None,
                 torque_interruption_s=interruption, residual_rpm_at_handover=residual,

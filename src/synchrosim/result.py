@@ -244,7 +244,8 @@ class ShiftResult:
 
     def to_pandas(self):
         """Speed traces as a DataFrame: time_s, omega_gear_rad_s, omega_hub_rad_s, fork_force_n (and mu_cone
-        [-] under a friction law that is not constant)."""
+        [-] under a friction law that is not constant; assist_torque_nm [N m, engine shaft] and engine_rpm with
+        speed control)."""
         import pandas as pd
 
         if self.time is None:
@@ -257,6 +258,9 @@ class ShiftResult:
         }
         if self.mu_trace is not None:           # under a friction law that is not constant
             cols["mu_cone"] = self.mu_trace
+        if self.assist_traces is not None:      # a clutchless shift with speed control
+            cols["assist_torque_nm"] = self.assist_traces["assist_torque_nm"]
+            cols["engine_rpm"] = self.assist_traces["engine_rpm"]
         return pd.DataFrame(cols)
 
     def summary(self) -> str:
@@ -295,8 +299,9 @@ class ShiftResult:
             lines.append(f"  {'':<34}{'the cone holds the speeds together' if self.stick['holds'] else 'the cone slips again: the static torque is too small'}")
         if self.assist:
             a = self.assist
+            at = (f"{a['handover_time_ms']:g} ms" if a.get("handover_time_ms") else f"{a['handover_rpm']:g} rpm")
             lines.append(f"  {'speed control':<34}{a['assist']:>14} {a['assist_torque_nm']:g} N m, {a['controller']}, "
-                         f"handover at {a['handover_rpm']:g} rpm")
+                         f"handover at {at}")
             row("torque ramp-down", a["t_ramp_down_s"] * 1e3, "ms")
             row("speed matching", None if a["t_speed_match_s"] is None else a["t_speed_match_s"] * 1e3, "ms")
             row("residual at handover", a["residual_rpm_at_handover"], "rpm", "{:.1f}")

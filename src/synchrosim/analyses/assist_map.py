@@ -6,7 +6,7 @@ each shift needs.
   xarray Dataset; NetCDF and a figure).
 - :func:`minimum_assist_torque`: the smallest torque limit with which a shift meets a whole-shift time
   and keeps the synchronizer's specific power within the design limit.
-- :func:`assist_checks`: every shift of the gearbox with the assist, as design checks.
+(:func:`synchrosim.analyses.design_checks.assist_checks` judges every shift of the gearbox with them.)
 """
 
 from __future__ import annotations
@@ -18,8 +18,8 @@ import numpy as np
 from ..errors import InputError
 from ..model import RPM
 
-__all__ = ["assist_map", "solve_assisted_rows", "minimum_assist_torque", "assist_checks", "plot_assist_map",
-           "write_assist_map"]
+__all__ = ["assist_map", "solve_assisted_rows", "minimum_assist_torque", "plot_assist_map", "write_assist_map",
+           "default_torque", "default_handover"]
 
 #: The map's result variables and their units.
 MAP_VARIABLES = {"t_speed_match_s": "s", "t_sync_s": "s", "t_total_s": "s", "residual_rpm_at_handover": "rpm",
@@ -47,6 +47,14 @@ def solve_assisted_rows(params, shift_from, shift_to, engine_rpm, fork_force_n, 
     arrays = np.broadcast_arrays(*[np.asarray(x, dtype=float) for x in
                                    (shift_from, shift_to, engine_rpm, fork_force_n, torques_nm, handover_rpms)])
     a, b, rpm, force, tq, hand = (x.ravel() for x in arrays)
+    for name, v, lo, hi, unit in (("assist_torque_nm", tq, 0.0, 1e5, "N m"), ("handover_rpm", hand, 0.0, 1e5, "rpm"),
+                                  ("fork_force_n", force, 0.0, 1e5, "N")):
+        bad = ~((v >= lo) & (v <= hi))
+        if bad.any():
+            raise InputError(f"{name} = {v[bad][0]:g} {unit} is outside the allowed range [{lo:g}, {hi:g}] {unit}")
+    if np.any(hand == 0.0):
+        raise InputError("handover_rpm = 0 rpm never hands over (the residual only reaches 0 by crossing it): give "
+                         "a residual > 0 rpm")
     n = a.size
     syn = params.synchronizer
     mu = np.full(n, syn.mu_cone if mu_cone is None else float(mu_cone))
@@ -204,56 +212,13 @@ def minimum_assist_torque(params, shift_from, shift_to, engine_rpm, fork_force_n
     return float(hi), best
 
 
-def assist_checks(params, shifts, starts, force, assist, *, max_shift_time_s=None, **options) -> list:
-    """Every shift with the assist, from its design start speed over its whole speed change, as design checks:
-    ``assisted_specific_power`` (the synchronizer's E_dis / (A t_sync) after the handover, against the
-    specific-power limits: PASS within the literature range, WARN above it, FAIL above
-    ``design.specific_power_max`` or unsynchronized) and, with ``max_shift_time_s``, ``shift_time`` (the
-    whole shift's time against it)."""
-    from .design_checks import Check, _upper
-
-    a = np.array([s[0] for s in shifts])
-    b = np.array([s[1] for s in shifts])
-    rpm = np.asarray(starts, dtype=float) / RPM
-    res = solve_assisted_rows(params, a, b, rpm, force, options.pop("assist_torque_nm", None) or _default_torque(
-        assist, options.get("assist_file")), options.pop("handover_rpm", None) or _default_handover(
-        options.get("assist_file")), assist=assist, **options)
-    des = params.design
-    out = []
-    for k, (x, y) in enumerate(shifts):
-        label = f"{x}->{y}"
-        sp = float(res["specific_power_w_mm2"][k])
-        extra = {("shift_status" if key == "status" else key): (float(v[k]) if key != "status" else str(v[k]))
-                 for key, v in res.items()}
-        if res["status"][k] != "synced":
-            out.append(Check("assisted_specific_power", label, "FAIL", math.nan, des.specific_power_max, "W/mm^2",
-                             math.nan, f"with the {assist}, the shift does not synchronize ({res['status'][k]})",
-                             extra))
-        else:
-            status = ("PASS" if sp <= des.specific_power_literature_high else
-                      "WARN" if sp <= des.specific_power_max else "FAIL")
-            out.append(Check("assisted_specific_power", label, status, sp, des.specific_power_max, "W/mm^2",
-                             des.specific_power_max - sp,
-                             f"with the {assist} matching {rpm[k]:.0f} rpm's shift to a residual of "
-                             f"{extra['residual_rpm_at_handover']:.0f} rpm: the synchronizer takes "
-                             f"{extra['t_sync_s'] * 1e3:.1f} ms at {sp:.3g} W/mm^2 (warns above "
-                             f"{des.specific_power_literature_high:g}); whole shift "
-                             f"{extra['t_total_s'] * 1e3:.0f} ms", extra))
-        if max_shift_time_s is not None:
-            t = float(res["t_total_s"][k])
-            out.append(_upper("shift_time", label, t if math.isfinite(t) else math.nan, max_shift_time_s, "s",
-                              f"ramp-down, speed matching, synchronization and ramp-up with the {assist}: "
-                              f"{t * 1e3:.0f} ms against {max_shift_time_s * 1e3:.0f} ms", extra))
-    return out
-
-
-def _default_torque(assist, assist_file):
+def default_torque(assist, assist_file):
     from ..params.assist_set import load_assist
 
     return load_assist(assist_file)[assist]["torque_max"]
 
 
-def _default_handover(assist_file):
+def default_handover(assist_file):
     from ..params.assist_set import load_assist
 
     return load_assist(assist_file)["controller"]["handover_rpm"] / RPM

@@ -127,6 +127,11 @@ def size_torque_tradeoff(ps, shift=(1, 2), engine_rpm=9000.0, fork_force_n=None)
     return rows
 
 
+def _finite_or_none(rows):
+    """The rows with NaN as None (the summary is JSON: a size that cannot meet the limit has no value)."""
+    return [{k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in r.items()} for r in rows]
+
+
 def assist_step(ps, out, summary):
     """The report items of "The clutchless shift"."""
     import pandas as pd
@@ -135,7 +140,10 @@ def assist_step(ps, out, summary):
 
     plt = pyplot()
     if ps.synchronizer.area() is None:
-        summary["skipped"].append({"item": "assist", "why": "the parameter set has no friction area"})
+        summary.setdefault("skipped", []).append({
+            "item": "assist_case_study", "title": "The clutchless shift", "skipped": "the section",
+            "missing": ["synchronizer.friction_area"],
+            "reason": "the parameter set has no synchronizer.friction_area (the specific powers need it)"})
         return []
     cs = case_study_with_motor(ps)
     rows, data = [], []
@@ -160,7 +168,7 @@ def assist_step(ps, out, summary):
             "force for the thesis's time, alone [N]", "with the motor [N]"]
     f1 = write_csv(pd.DataFrame(data), out, "assist_case_study")
     up, down = cs["upshift"], cs["downshift"]
-    summary["assist_case_study"] = data
+    summary["assist_case_study"] = _finite_or_none(data)
     from ..api import simulate_shift
 
     fig, ax = plt.subplots(figsize=(7.5, 4.2))
@@ -197,7 +205,7 @@ def assist_step(ps, out, summary):
         "the synchronization; the cone's own share falls with the residual.",
         figure=fig1, table_html=html_table(head, rows), data=[f1])]
     trade = size_torque_tradeoff(ps)
-    summary["assist_tradeoff"] = trade
+    summary["assist_tradeoff"] = _finite_or_none(trade)
     f2 = write_csv(pd.DataFrame(trade), out, "assist_tradeoff")
     fig, ax = plt.subplots(figsize=(7.5, 4.2))
     for n, dmm in TRADEOFF_SIZES:

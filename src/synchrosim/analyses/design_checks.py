@@ -52,7 +52,7 @@ from .conditions import check_conditions, condition  # noqa: F401 (check_conditi
 
 __all__ = ["Check", "design_checks", "gearbox_shifts", "checks_table", "checks_to_json", "checks_report",
            "check_conditions", "scenario_warnings", "failing_checks", "grid_warnings", "CHECK_MEANINGS", "minimum_engagement_force_at",
-           "unavailable_checks", "material_checks", "unavailable_material_checks", "WARN_FRACTION"]
+           "unavailable_checks", "material_checks", "unavailable_material_checks", "assist_checks", "WARN_FRACTION"]
 
 #: A check warns when the value is within this fraction of its limit.
 WARN_FRACTION = 0.10
@@ -365,8 +365,8 @@ def design_checks(params=None, *, fork_force_n=None, mu_cone=None, delta_rpm=Non
     assist : dict, optional
         The clutchless shift with speed control: ``source`` ("motor" | "engine") and optionally
         ``assist_torque_nm``, ``handover_rpm``, ``assist_file``, ``max_shift_time_s``: add every shift with
-        the source matching its whole speed change first (:func:`synchrosim.analyses.assist_map.
-        assist_checks`: ``assisted_specific_power``, and ``shift_time`` with a maximum).
+        the source matching its whole speed change first (:func:`assist_checks`: ``assisted_specific_power``,
+        and ``shift_time`` with a maximum).
 
     Checks the parameter set has no data for are omitted (module docstring,
     :func:`unavailable_checks`). Raises :class:`InputError` for bad inputs and
@@ -476,13 +476,57 @@ def design_checks(params=None, *, fork_force_n=None, mu_cone=None, delta_rpm=Non
     if material is not None:
         checks += material_checks(params, shifts, starts, delta, force, mu, material, duty_repeat, duty_interval_s)[0]
     if assist is not None:
-        from .assist_map import assist_checks
-
         opts = dict(assist)
         source = opts.pop("source", "motor")
         opts = {k: v for k, v in opts.items() if v is not None}
         checks += assist_checks(params, shifts, starts, force, source, mu_cone=mu, **opts)
     return checks
+
+
+def assist_checks(params, shifts, starts, force, assist, *, max_shift_time_s=None, **options) -> list:
+    """Every shift with the assist, from its design start speed over its whole speed change, as design checks:
+    ``assisted_specific_power`` (the synchronizer's E_dis / (A t_sync) after the handover, against the
+    specific-power limits: PASS within the literature range, WARN above it, FAIL above
+    ``design.specific_power_max`` or unsynchronized) and, with ``max_shift_time_s``, ``shift_time`` (the
+    whole shift's time against it)."""
+    from .assist_map import default_handover, default_torque, solve_assisted_rows
+
+    a = np.array([s[0] for s in shifts])
+    b = np.array([s[1] for s in shifts])
+    rpm = np.asarray(starts, dtype=float) / RPM
+    torque = options.pop("assist_torque_nm", None)
+    handover = options.pop("handover_rpm", None)
+    res = solve_assisted_rows(params, a, b, rpm, force,
+                              default_torque(assist, options.get("assist_file")) if torque is None else torque,
+                              default_handover(options.get("assist_file")) if handover is None else handover,
+                              assist=assist, **options)
+    des = params.design
+    out = []
+    for k, (x, y) in enumerate(shifts):
+        label = f"{x}->{y}"
+        sp = float(res["specific_power_w_mm2"][k])
+        extra = {("shift_status" if key == "status" else key): (float(v[k]) if key != "status" else str(v[k]))
+                 for key, v in res.items()}
+        if res["status"][k] != "synced":
+            out.append(Check("assisted_specific_power", label, "FAIL", math.nan, des.specific_power_max, "W/mm^2",
+                             math.nan, f"with the {assist}, the shift does not synchronize ({res['status'][k]})",
+                             extra))
+        else:
+            status = ("PASS" if sp <= des.specific_power_literature_high else
+                      "WARN" if sp <= des.specific_power_max else "FAIL")
+            out.append(Check("assisted_specific_power", label, status, sp, des.specific_power_max, "W/mm^2",
+                             des.specific_power_max - sp,
+                             f"with the {assist} matching {rpm[k]:.0f} rpm's shift to a residual of "
+                             f"{extra['residual_rpm_at_handover']:.0f} rpm: the synchronizer takes "
+                             f"{extra['t_sync_s'] * 1e3:.1f} ms at {sp:.3g} W/mm^2 (warns above "
+                             f"{des.specific_power_literature_high:g}); whole shift "
+                             f"{extra['t_total_s'] * 1e3:.0f} ms", extra))
+        if max_shift_time_s is not None:
+            t = float(res["t_total_s"][k])
+            out.append(_upper("shift_time", label, t if math.isfinite(t) else math.nan, max_shift_time_s, "s",
+                              f"ramp-down, speed matching, synchronization and ramp-up with the {assist}: "
+                              f"{t * 1e3:.0f} ms against {max_shift_time_s * 1e3:.0f} ms", extra))
+    return out
 
 
 def _solve_shifts(params, shifts, starts, delta, force, mu) -> list:

@@ -139,7 +139,13 @@ def _duty_items(ps, out, summary, pd, plt) -> list:
         figure=f2, table_html=html_table(["synchronizer", "peak ring [degC]", "peak cone [degC]",
                                           "final ring [degC]"], drows), data=[ddata]))
     items.append(_mu_of_temperature(ps, out, summary, duty, pd, plt))
-    items.append(_friction_laws(ps, out, summary, pd, plt))
+    if ps.synchronizer.area() is not None:       # the law's cone loads per area need the friction area
+        items.append(_friction_laws(ps, out, summary, pd, plt))
+    else:
+        summary.setdefault("skipped", []).append({
+            "item": "heat_friction_laws", "title": "Friction and heat: a friction law against the constant mu",
+            "skipped": "the item", "missing": ["synchronizer.friction_area"],
+            "reason": "the parameter set has no synchronizer.friction_area"})
     return items
 
 

@@ -825,10 +825,14 @@ def _assist_marks(ax, result) -> None:
     handover) from t = 0; the marks go to the handover and to sync, and the title names the speed control."""
     a = result.assist
     t_h = a.get("t_speed_match_s")
-    for line in list(ax.lines)[2:]:           # the speeds are the first two lines; the rest is the t_sync mark
-        line.remove()
+    mark = None if result.t_sync is None else result.t_sync * 1e3
+    for line in list(ax.lines):               # the t_sync mark from t = 0: a vertical line and its label
+        x = np.asarray(line.get_xdata(), dtype=float)
+        if mark is not None and x.size == 2 and np.all(x == mark):
+            line.remove()
     for text in list(ax.texts):
-        text.remove()
+        if text.get_text().startswith("t_sync ="):
+            text.remove()
     if t_h is not None:
         ax.axvline(t_h * 1e3, color="tab:purple", lw=0.8, ls=":")
         ax.annotate(f"handover, {a['residual_rpm_at_handover']:.1f} rpm left", (t_h * 1e3, ax.get_ylim()[1]),
@@ -1074,7 +1078,8 @@ def traces_csv(result) -> str:
     if getattr(result, "mu_trace", None) is not None and "mu_cone" not in frame and len(result.mu_trace) == len(frame):
         frame["mu_cone"] = np.asarray(result.mu_trace, dtype=float)
     tr = getattr(result, "assist_traces", None)
-    if tr and all(len(tr[k]) == len(frame) for k in ("assist_torque_nm", "engine_rpm")):
+    if tr and "assist_torque_nm" not in frame and all(len(tr[k]) == len(frame) for k in ("assist_torque_nm",
+                                                                                          "engine_rpm")):
         frame["assist_torque_nm"] = np.asarray(tr["assist_torque_nm"], dtype=float)
         frame["engine_rpm"] = np.asarray(tr["engine_rpm"], dtype=float)
     return frame.to_csv(index=False)

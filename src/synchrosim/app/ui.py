@@ -39,7 +39,7 @@ _STATUS_COLOR = {"PASS": "green", "WARN": "orange", "FAIL": "red"}
 _STATUS_BG = {"PASS": "#d4edda", "WARN": "#ffe8c2", "FAIL": "#f8d0d0"}
 _SHIFT_STATUS = {"synced": ("green", "Synchronized"), "not_synced_within_horizon": ("orange", "Not synchronized "
                                                                                                "within the horizon"),
-                 "never_synchronizes": ("red", "Never synchronizes")}
+                 "never_synchronizes": ("red", "Never synchronizes"), "invalid": ("red", "Not solved")}
 
 
 # --------------------------------------------------------------------------- cached library calls
@@ -586,7 +586,7 @@ def shift_page() -> None:
         st.error(f"Cannot simulate this shift: {_msg(out.error)}", icon=":material/error:")
         return
     r = out.result
-    color, text = _SHIFT_STATUS[r.status]
+    color, text = _SHIFT_STATUS.get(r.status, ("red", r.status))
     st.markdown(f":{color}-badge[{text}] &nbsp; {_msg(r.reason)}")
     profile = logic.force_profile_text(r)
     if profile:
