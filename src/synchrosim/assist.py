@@ -201,8 +201,7 @@ def simulate_assisted_shift(shift_from=None, shift_to=None, *, assist="motor", a
         fork_loss_energy=fin["fork_loss_energy"], engine_drag_energy=fin["engine_drag_energy"],
         car_drag_energy=fin["car_drag_energy"], engine_kinetic_change=fin["engine_kinetic_change"],
         car_kinetic_change=fin["car_kinetic_change"], specific_power=sp, cone_specific_power=cone_sp)
-    if handover_time_ms:
-        info["handover_time_ms"] = float(handover_time_ms)
+    info["handover_time_ms"] = float(handover_time_ms) if handover_time_ms else None
     info.update(t_ramp_down_s=tl["ramp_down"], t_speed_match_s=t_h, t_sync_s=t_sync, t_ramp_up_s=tl["ramp_up"],
                 t_total_s=(t_end + tl["ramp_down"] + tl["ramp_up"]) if synced else None,
                 torque_interruption_s=interruption, residual_rpm_at_handover=residual,

@@ -353,9 +353,16 @@ class ShiftResult:
         ax.plot(t_ms, self.omega_gear, "--", color="tab:blue", label="Engine side of synchro. (gear)")
         ax.plot(t_ms, self.omega_hub, "-.", color="tab:red", label="Wheels side of synchro. (hub)")
         if self.synced:
-            ax.axvline(self.t_sync * 1e3, color="0.5", lw=0.8)
-            ax.annotate(f"t_sync = {self.t_sync * 1e3:.2f} ms", (self.t_sync * 1e3, self.omega_hub_end),
+            # with speed control t_sync is the synchronizer's own time, from the handover: the speeds meet at t_end
+            t_meet = self.t_end if self.assist else self.t_sync
+            ax.axvline(t_meet * 1e3, color="0.5", lw=0.8)
+            ax.annotate(f"t_sync = {self.t_sync * 1e3:.2f} ms", (t_meet * 1e3, self.omega_hub_end),
                         textcoords="offset points", xytext=(-10, 12), ha="right", fontsize=9)
+            if self.assist and self.assist.get("t_speed_match_s") is not None:
+                th = self.assist["t_speed_match_s"] * 1e3
+                ax.axvline(th, color="0.7", lw=0.8, ls="--")
+                ax.annotate("handover", (th, 1.0), xycoords=("data", "axes fraction"), textcoords="offset points",
+                            xytext=(-4, -12), ha="right", fontsize=8, color="0.4")
         inp = self.inputs
         kind = "Upshift" if inp["shift_to"] > inp["shift_from"] else "Downshift"
         ax.set_title(f"{kind} {inp['shift_from']}\u2192{inp['shift_to']}: {inp['engine_rpm']:g} rpm, "

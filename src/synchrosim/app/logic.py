@@ -821,17 +821,16 @@ def shift_figure_png(result, dpi: int = 110) -> bytes:
 
 
 def _assist_marks(ax, result) -> None:
-    """An assisted shift's figure: ``ShiftResult.plot`` marks t_sync (the synchronizer's time, from the
-    handover) from t = 0; the marks go to the handover and to sync, and the title names the speed control."""
+    """An assisted shift's figure: ``ShiftResult.plot``'s marks of the handover and of sync give way to the
+    page's, which say the residual and both times, and the title names the speed control."""
     a = result.assist
     t_h = a.get("t_speed_match_s")
-    mark = None if result.t_sync is None else result.t_sync * 1e3
-    for line in list(ax.lines):               # the t_sync mark from t = 0: a vertical line and its label
+    for line in list(ax.lines):               # the library's vertical marks (two equal x values)
         x = np.asarray(line.get_xdata(), dtype=float)
-        if mark is not None and x.size == 2 and np.all(x == mark):
+        if x.size == 2 and x[0] == x[1]:
             line.remove()
     for text in list(ax.texts):
-        if text.get_text().startswith("t_sync ="):
+        if text.get_text().startswith("t_sync =") or text.get_text() == "handover":
             text.remove()
     if t_h is not None:
         ax.axvline(t_h * 1e3, color="tab:purple", lw=0.8, ls=":")

@@ -301,9 +301,12 @@ def _cmd_shift(args) -> int:
     held = float(force["force_n"][-1]) if args.force_table else inp["fork_force_n"]
     from ..errors import SynchrosimError
 
+    # with speed control the synchronizer's deficit is the residual the handover left it
+    deficit = (inp["delta_rpm"] if not result.assist or result.assist["residual_rpm_at_handover"] is None
+               else result.assist["residual_rpm_at_handover"])
     try:
         failing = scenario_warnings(result.params, shift_from=inp["shift_from"], shift_to=inp["shift_to"],
-                                    engine_rpm=inp["engine_rpm"], delta_rpm=inp["delta_rpm"], fork_force_n=held,
+                                    engine_rpm=inp["engine_rpm"], delta_rpm=deficit, fork_force_n=held,
                                     mu_cone=inp["mu_cone"], cone_diameter_mm=inp["cone_diameter_mm"],
                                     n_cones=inp["n_cones"])
         unchecked = []

@@ -13,8 +13,8 @@ r_to w_g):
   power (T w = T w_b above it); an engine gives T_neg = 0 (ignition cut: only its drag, already in
   tau_D,g, slows it);
 - the speed controller sees the speed gap g = w_g - w_h through a sensor lag tau_s (gs' = (g - gs) /
-  tau_s) and commands either a PI law, T_cmd = -(K_p gs + K_i int gs dt), integrating only while the
-  command is not held at a limit it is pushed further into (anti-windup by conditional integration),
+  tau_s) and commands either a PI law, T_cmd = -(K_p gs + K_i I), whose integral I tracks the limit the
+  command is held at (anti-windup by back-calculation: I' = gs + (T_held - T_cmd) / K_p),
   or the time-optimal law for a torque that can fall at the rate R: T_cmd = -sign(gs) min(T_lim,
   sqrt(2 R J_g |gs|)) (full torque, then the braking curve that reaches zero torque as the gap
   closes);
@@ -102,34 +102,35 @@ def _limits(wg, p):
 
 @njit
 def _command(y, p, wg):
-    """(held command [N m], whether the integral may grow) of the controller at the state."""
+    """(held command [N m], the integral's rate [rad/s]) of the controller at the state. The PI's integral
+    tracks the limit it is held at (back-calculation: I' = gs + (u_held - u) / K_p, the tracking time the
+    integral time K_p / K_i; Astrom and Hagglund, *Advanced PID Control*, ISA 2006, 3.5): continuous in the
+    state, so the solver does not chatter on the limit as conditional integration would."""
     lo, hi = _limits(wg, p)
     gs = y[GS]
     if p[CTRL] == 1.0:
         mag = hi if gs < 0.0 else -lo
         if p[RATE] > 0.0:
             mag = min(mag, math.sqrt(2.0 * p[RATE] * p[JG] * abs(gs)))
-        return (-mag if gs > 0.0 else (mag if gs < 0.0 else 0.0)), False
+        return (-mag if gs > 0.0 else (mag if gs < 0.0 else 0.0)), 0.0
     raw = -(p[KP] * gs + p[KI] * y[INT])
-    if raw > hi:
-        return hi, gs > 0.0          # held at the top: integrate only what brings it back
-    if raw < lo:
-        return lo, gs < 0.0
-    return raw, True
+    held = min(max(raw, lo), hi)
+    track = (held - raw) / p[KP] if p[KP] > 0.0 else 0.0
+    return held, gs - track if p[KI] > 0.0 else 0.0
 
 
 @njit
 def _source(y, p, wg, dydt, active):
     """The source's torque and controller derivatives; ``active`` False: the command is 0."""
     if active:
-        cmd, grow = _command(y, p, wg)
+        cmd, rate_i = _command(y, p, wg)
     else:
-        cmd, grow = 0.0, False
+        cmd, rate_i = 0.0, 0.0
     rate = (cmd - y[TA]) / p[TAU]
     if p[RATE] > 0.0:
         rate = min(max(rate, -p[RATE]), p[RATE])
     dydt[TA] = rate
-    dydt[INT] = y[GS] if (active and grow and p[CTRL] == 0.0) else 0.0
+    dydt[INT] = rate_i
 
 
 @njit
