@@ -214,3 +214,33 @@ def test_assist_map_command(tmp_path):
     bad = subprocess.run([sys.executable, "-m", "synchrosim.cli", "assist-map", "--torque-nm=-5,10"],
                          capture_output=True, text=True)
     assert bad.returncode == 2 and "assist_torque_nm = -5 is outside the allowed range" in bad.stderr
+
+
+def test_a_saturated_pi_does_not_chatter_on_its_limit():
+    """Regression: a 2->1 downshift from 5000 rpm held the PI at its (constant-power) limit for 0.6 s;
+    conditional integration switched the integral on and off there and the solver ran out of steps
+    (status invalid). With back-calculation it synchronizes, and the integral stays bounded: the command
+    tracks the limit within a few per cent when the gap is small."""
+    r = simulate_assisted_shift(2, 1, engine_rpm=5000, fork_force_n=1500, traces=False)
+    assert r.synced and r.assist["t_speed_match_s"] > 0.3
+    ps = load_params()
+    c = _coefficients(ps, 2, 1, 5000, full_speed_change_rpm(ps, 2, 1, 5000))
+    model, P, _ = assist_parameters(ps, c, np.array([0.1]), "motor", load_assist())
+    run = generic.solve(model, P, 1500.0, 10.0)
+    assert run.status[0] == "synced" and run.n_steps[0] < 2000
+
+
+def test_minimum_torque_for_every_shift_and_its_command():
+    from synchrosim.analyses.assist_map import minimum_assist_torque, minimum_assist_torques
+
+    ps = load_params()
+    rows = minimum_assist_torques(ps, max_shift_time_s=0.4, shifts=[(1, 2), (2, 1), (6, 7)])
+    one, _ = minimum_assist_torque(ps, 1, 2, ps.design.upshift_engine_speed / RPM, ps.scenario.fork_force,
+                                   max_shift_time_s=0.4)
+    assert rows[0]["min_torque_nm"] == one and rows[0]["t_total_s"] <= 0.4
+    assert rows[2]["min_torque_nm"] is None            # 6->7: Eq. 20's fork loss alone exceeds the limit
+    out = subprocess.run([sys.executable, "-m", "synchrosim.cli", "assist-map", "--max-shift-time-ms", "400",
+                          "--handover-rpm", "100", "--json"], capture_output=True, text=True, check=True)
+    d = json.loads(out.stdout)
+    got = {r["shift"]: r["min_torque_nm"] for r in d["shifts"]}
+    assert got["1->2"] == pytest.approx(one, rel=1e-12) and len(got) == 12

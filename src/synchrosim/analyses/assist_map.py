@@ -18,7 +18,8 @@ import numpy as np
 from ..errors import InputError
 from ..model import RPM
 
-__all__ = ["assist_map", "solve_assisted_rows", "minimum_assist_torque", "plot_assist_map", "write_assist_map",
+__all__ = ["assist_map", "solve_assisted_rows", "minimum_assist_torque", "minimum_assist_torques", "plot_assist_map",
+           "write_assist_map",
            "default_torque", "default_handover"]
 
 #: The map's result variables and their units.
@@ -210,6 +211,27 @@ def minimum_assist_torque(params, shift_from, shift_to, engine_rpm, fork_force_n
         else:
             lo = mid
     return float(hi), best
+
+
+def minimum_assist_torques(params=None, *, max_shift_time_s, handover_rpm=100.0, assist="motor", fork_force_n=None,
+                           shifts=None, **options) -> list:
+    """For every shift of the gearbox (the check's shifts and start speeds: upshifts from
+    ``design.upshift_engine_speed``, downshifts from its downshift speed, over the whole speed change) the
+    smallest torque limit of :func:`minimum_assist_torque`. Rows: ``shift``, ``engine_rpm``,
+    ``min_torque_nm`` (None where no torque up to 2000 N m will do) and that row's results."""
+    from ..api import load_params
+    from .design_checks import gearbox_shifts
+
+    params = load_params(params)
+    force = params.scenario.fork_force if fork_force_n is None else float(fork_force_n)
+    out = []
+    for a, b in (gearbox_shifts(params) if shifts is None else shifts):
+        w = params.design.upshift_engine_speed if b > a else params.design.downshift_engine_speed
+        tq, row = minimum_assist_torque(params, a, b, w / RPM, force, max_shift_time_s=max_shift_time_s,
+                                        handover_rpm=handover_rpm, assist=assist, **options)
+        out.append({"shift": f"{a}->{b}", "engine_rpm": w / RPM, "min_torque_nm": tq,
+                    **({k: (float(v) if k != "status" else str(v)) for k, v in row.items()} if row else {})})
+    return out
 
 
 def default_torque(assist, assist_file):

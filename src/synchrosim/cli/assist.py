@@ -32,6 +32,10 @@ def add_assist_parser(sub) -> None:
     p.add_argument("-o", "--output", metavar="MAP.nc", help="write the map: NetCDF (.nc) or CSV")
     p.add_argument("--plot", metavar="FILE.png", help="write the figure")
     p.add_argument("--json", action="store_true", help="print the map's summary as JSON")
+    p.add_argument("--max-shift-time-ms", type=float, metavar="MS",
+                   help="instead of a map: for every shift of the gearbox (the check's start speeds, the whole speed "
+                        "change), the smallest torque limit that meets this whole-shift time with the "
+                        "synchronizer's specific power within the design limit (--handover-rpm one value)")
     p.set_defaults(func=_cmd_assist_map)
 
 
@@ -49,6 +53,8 @@ def _cmd_assist_map(args) -> int:
     opts = {k: getattr(args, k) for k in ("controller", "assist_file") if getattr(args, k) is not None}
     if args.assist_in_sync:
         opts["assist_in_sync"] = True
+    if args.max_shift_time_ms is not None:
+        return _minimum_torques(args, opts)
     ds = assist_map(args.shift_from, args.shift_to, torques_nm=parse_range(args.torque_nm, "--torque-nm"),
                     handover_rpms=parse_range(args.handover_rpm, "--handover-rpm"), engine_rpm=args.engine_rpm,
                     fork_force_n=args.fork_force_n, assist=args.assist, params=args.params, **opts)
@@ -77,4 +83,34 @@ def _cmd_assist_map(args) -> int:
         for label, path in (("map", args.output), ("plot", args.plot)):
             if path:
                 print(f"{label} written to {path}")
+    return 0
+
+
+def _minimum_torques(args, opts) -> int:
+    from ..analyses.assist_map import minimum_assist_torques
+    from ..analyses.sweep import parse_range
+    from ..errors import InputError
+
+    t = args.max_shift_time_ms
+    if not (t > 0.0 and t <= 1e5):
+        raise InputError(f"--max-shift-time-ms = {t:g} ms is outside the allowed range (0, 100000] ms")
+    hand = parse_range(args.handover_rpm, "--handover-rpm") if args.handover_rpm != "20:500:13" else [100.0]
+    if len(hand) != 1:
+        raise InputError("--max-shift-time-ms takes one --handover-rpm value (e.g. --handover-rpm 100)")
+    if args.output or args.plot:
+        raise InputError("--max-shift-time-ms prints a table (and --json): -o and --plot are the map's")
+    rows = minimum_assist_torques(args.params, max_shift_time_s=t * 1e-3, handover_rpm=float(hand[0]),
+                                  assist=args.assist, fork_force_n=args.fork_force_n, **opts)
+    if args.json:
+        print(json.dumps({"max_shift_time_ms": t, "handover_rpm": float(hand[0]), "assist": args.assist,
+                          "shifts": rows}, indent=2))
+        return 0
+    print(f"smallest {args.assist} torque for a whole shift of at most {t:g} ms (handover at {hand[0]:g} rpm):")
+    for r in rows:
+        if r["min_torque_nm"] is None:
+            print(f"  {r['shift']:>5}  from {r['engine_rpm']:5.0f} rpm   none up to 2000 N m")
+        else:
+            print(f"  {r['shift']:>5}  from {r['engine_rpm']:5.0f} rpm   {r['min_torque_nm']:7.1f} N m   shift "
+                  f"{r['t_total_s'] * 1e3:5.0f} ms, synchronizer {r['t_sync_s'] * 1e3:6.2f} ms at "
+                  f"{r['specific_power_w_mm2']:.3g} W/mm^2")
     return 0
