@@ -220,7 +220,7 @@ def minimum_assist_torques(params=None, *, max_shift_time_s, handover_rpm=100.0,
     smallest torque limit of :func:`minimum_assist_torque`. Rows: ``shift``, ``engine_rpm``,
     ``min_torque_nm`` (None where no torque up to 2000 N m will do) and that row's results."""
     from ..api import load_params
-    from .design_checks import gearbox_shifts
+    from .conditions import gearbox_shifts
 
     params = load_params(params)
     force = params.scenario.fork_force if fork_force_n is None else float(fork_force_n)

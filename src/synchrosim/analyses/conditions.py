@@ -11,7 +11,7 @@ from ..errors import check_scalar
 from ..model import RPM
 from ..params import load_params
 
-__all__ = ["check_conditions", "condition"]
+__all__ = ["check_conditions", "condition", "gearbox_shifts"]
 
 
 def condition(name, value) -> float:
@@ -52,3 +52,13 @@ def check_conditions(params=None, *, fork_force_n=None, mu_cone=None, delta_rpm=
                   "mu_cone": "given" if mu_cone is not None else "synchronizer.mu_cone",
                   "delta_rpm": "given" if delta_rpm is not None else "scenario.speed_deficit"},
     }
+
+
+def gearbox_shifts(params):
+    """All adjacent shifts up and down, then the listed skip shifts, as (from, to)."""
+    n = params.gearbox.n_gears
+    shifts = [(g, g + 1) for g in range(1, n)] + [(g + 1, g) for g in range(1, n)]
+    for a, b in params.gearbox.skip_shifts:
+        if (a, b) not in shifts:
+            shifts.append((a, b))
+    return shifts

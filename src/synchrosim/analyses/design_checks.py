@@ -48,7 +48,7 @@ from .. import physics, scenario
 from ..errors import InputError, check_scalar
 from ..model import RPM, sync_torque_per_force
 from ..params import ParameterSet, load_params
-from .conditions import check_conditions, condition  # noqa: F401 (check_conditions: part of this module's API)
+from .conditions import check_conditions, condition, gearbox_shifts  # noqa: F401 (part of this module's API)
 
 __all__ = ["Check", "design_checks", "gearbox_shifts", "checks_table", "checks_to_json", "checks_report",
            "check_conditions", "scenario_warnings", "failing_checks", "grid_warnings", "CHECK_MEANINGS", "minimum_engagement_force_at",
@@ -142,16 +142,6 @@ class Check:
         d.update(CHECK_MEANINGS.get(self.name, {}))
         d.update(extra)
         return {k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in d.items()}
-
-
-def gearbox_shifts(params: ParameterSet):
-    """All adjacent shifts up and down, then the listed skip shifts, as (from, to)."""
-    n = params.gearbox.n_gears
-    shifts = [(g, g + 1) for g in range(1, n)] + [(g + 1, g) for g in range(1, n)]
-    for a, b in params.gearbox.skip_shifts:
-        if (a, b) not in shifts:
-            shifts.append((a, b))
-    return shifts
 
 
 def _upper(name, shift, value, limit, unit, detail="", extra=None, warn=WARN_FRACTION):
