@@ -244,6 +244,8 @@ def build_parser() -> argparse.ArgumentParser:
     add_duty_parser(sub)
     from .assist import add_assist_parser  # the clutchless shift with speed control
     add_assist_parser(sub)
+    from .robust import add_robust_parser  # tolerances: Monte Carlo over a shift's inputs
+    add_robust_parser(sub)
     return parser
 
 

@@ -1,0 +1,305 @@
+"""Tolerances and Monte Carlo (issue 14, first part): scenario inputs drawn from distributions, the shifts
+solved in one batch, the distribution of every result and the probability that each design check fails.
+
+A varied input is one of :data:`synchrosim.scenario.INPUTS`' numeric columns (``mu_cone``,
+``cone_diameter_mm``, ``fork_force_n``, ``engine_rpm``, ``delta_rpm``, ``force_rise_ms``) with a
+distribution written as ``KIND:ARGS`` in the input's own unit:
+
+- ``normal:MEAN:SD``; ``truncnorm:MEAN:SD:LOW:HIGH``; ``uniform:LOW:HIGH``;
+  ``triangular:LOW:MODE:HIGH``; ``file:PATH.csv[:COLUMN]`` (samples, resampled with replacement).
+
+Sampling is plain (numpy's PCG64 with the seed) or quasi-random (scipy.stats.qmc: scrambled Sobol' or
+Latin hypercube, seeded), each input through its distribution's inverse CDF.
+
+The checks judged per sample are those of :func:`synchrosim.analyses.design_checks.design_checks` that a
+scenario's inputs change: ``self_locking`` (Eq. 5), ``blocking_safety`` (Eq. 6), ``full_engagement``
+(Eq. 7) and ``specific_power`` (Eq. 20 against ``design.specific_power_max``), and the shift's status
+(``synchronizes``). A failure probability comes with its 95 % Wilson score interval.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..errors import InputError
+
+__all__ = ["Distribution", "parse_distribution", "sample_inputs", "monte_carlo", "MonteCarloResult",
+           "wilson_interval", "RESULTS", "VARIABLE"]
+
+#: The inputs a tolerance may be put on, and their units.
+VARIABLE = {"mu_cone": "-", "cone_diameter_mm": "mm", "fork_force_n": "N", "engine_rpm": "rpm", "delta_rpm": "rpm",
+            "force_rise_ms": "ms"}
+#: The results whose distributions are reported (solve_batch's columns).
+RESULTS = ("t_sync_s", "cone_friction_energy_j", "energy_dissipated_j", "specific_power_w_mm2",
+           "cone_specific_power_w_mm2", "engine_rpm_min")
+KINDS = {"normal": 2, "truncnorm": 4, "uniform": 2, "triangular": 3}
+
+
+@dataclass(frozen=True)
+class Distribution:
+    """One input's distribution: ``kind`` and its numbers (in the input's unit), or ``samples``."""
+
+    name: str
+    kind: str
+    args: tuple = ()
+    samples: np.ndarray = field(default=None, repr=False, compare=False)
+
+    def ppf(self, u):
+        """The inverse CDF at u in (0, 1) (array)."""
+        from scipy import stats
+
+        u = np.asarray(u, dtype=float)
+        a = self.args
+        if self.kind == "normal":
+            return stats.norm.ppf(u, loc=a[0], scale=a[1])
+        if self.kind == "truncnorm":
+            lo, hi = (a[2] - a[0]) / a[1], (a[3] - a[0]) / a[1]
+            return stats.truncnorm.ppf(u, lo, hi, loc=a[0], scale=a[1])
+        if self.kind == "uniform":
+            return a[0] + u * (a[1] - a[0])
+        if self.kind == "triangular":
+            c = (a[1] - a[0]) / (a[2] - a[0]) if a[2] > a[0] else 0.5
+            return stats.triang.ppf(u, c, loc=a[0], scale=a[2] - a[0])
+        # samples from a file: the empirical distribution (resampling with replacement)
+        idx = np.minimum((u * self.samples.size).astype(np.int64), self.samples.size - 1)
+        return self.samples[idx]
+
+    def describe(self) -> str:
+        if self.kind == "file":
+            return f"{self.samples.size} samples from a file"
+        unit = VARIABLE[self.name]
+        return f"{self.kind}({', '.join(f'{x:g}' for x in self.args)})" + ("" if unit == "-" else f" {unit}")
+
+
+def parse_distribution(text: str) -> Distribution:
+    """``NAME=KIND:ARGS`` (see the module docstring) as a :class:`Distribution`, or an InputError.
+
+    >>> parse_distribution("mu_cone=normal:0.10:0.01").args
+    (0.1, 0.01)
+    """
+    name, sep, spec = str(text).partition("=")
+    name = name.strip()
+    if not sep or not spec.strip():
+        raise InputError(f"--vary {text!r}: give NAME=KIND:ARGS, e.g. mu_cone=normal:0.10:0.01")
+    if name not in VARIABLE:
+        from ..errors import nearest_key
+
+        raise InputError(f"--vary {name!r} is not an input that takes a tolerance; {nearest_key(name, VARIABLE)}")
+    kind, _, rest = spec.strip().partition(":")
+    if kind == "file":
+        path, _, column = rest.rpartition(":") if rest.count(":") and not rest.endswith(".csv") else (rest, "", "")
+        return _from_file(name, path or rest, column or name)
+    if kind not in KINDS:
+        raise InputError(f"--vary {name}={spec}: unknown distribution {kind!r}; choose one of: "
+                         f"{', '.join(KINDS)}, file")
+    try:
+        args = tuple(float(x) for x in rest.split(":")) if rest else ()
+    except ValueError:
+        raise InputError(f"--vary {name}={spec}: the numbers after {kind}: must be numbers") from None
+    if len(args) != KINDS[kind] or not all(math.isfinite(x) for x in args):
+        raise InputError(f"--vary {name}={spec}: {kind} takes {KINDS[kind]} finite numbers "
+                         f"({_signature(kind)})" + ("" if VARIABLE[name] == "-" else f" in {VARIABLE[name]}"))
+    if kind in ("normal", "truncnorm") and not args[1] > 0:
+        raise InputError(f"--vary {name}={spec}: the standard deviation {args[1]:g} must be > 0")
+    if kind == "truncnorm" and not args[2] < args[3]:
+        raise InputError(f"--vary {name}={spec}: the lower bound {args[2]:g} must be below the upper {args[3]:g}")
+    if kind == "uniform" and not args[0] < args[1]:
+        raise InputError(f"--vary {name}={spec}: the lower bound {args[0]:g} must be below the upper {args[1]:g}")
+    if kind == "triangular" and not (args[0] <= args[1] <= args[2] and args[0] < args[2]):
+        raise InputError(f"--vary {name}={spec}: triangular needs LOW <= MODE <= HIGH with LOW < HIGH")
+    return Distribution(name, kind, args)
+
+
+def _signature(kind):
+    return {"normal": "MEAN:SD", "truncnorm": "MEAN:SD:LOW:HIGH", "uniform": "LOW:HIGH",
+            "triangular": "LOW:MODE:HIGH"}[kind]
+
+
+def _from_file(name, path, column):
+    from ..tables import read_csv_strict
+
+    df = read_csv_strict(path, what="samples file")
+    if column not in df.columns:
+        raise InputError(f"--vary {name}=file:{path}: no column {column!r}; it has {', '.join(map(str, df.columns))}")
+    v = np.asarray(df[column], dtype=float)
+    if v.size == 0 or not np.all(np.isfinite(v)):
+        raise InputError(f"--vary {name}=file:{path}: column {column!r} must hold finite numbers (at least one)")
+    return Distribution(name, "file", (), np.sort(v))
+
+
+def sample_inputs(dists, n, seed=0, method="random") -> dict:
+    """``n`` samples of each distribution: {name: array}. ``method``: ``random`` (numpy PCG64), ``sobol``
+    (scrambled Sobol', scipy.stats.qmc; n a power of 2 is balanced) or ``lhs`` (Latin hypercube)."""
+    from scipy.stats import qmc
+
+    n = int(n)
+    if not 1 <= n <= 10_000_000:
+        raise InputError(f"n = {n} samples is outside the allowed range [1, 10000000]")
+    d = len(dists)
+    if method == "random":
+        u = np.random.default_rng(seed).random((n, d))
+    elif method == "sobol":
+        u = qmc.Sobol(d, scramble=True, seed=seed).random(n)
+    elif method == "lhs":
+        u = qmc.LatinHypercube(d, seed=seed).random(n)
+    else:
+        raise InputError(f"sampling = {method!r}; choose one of: random, sobol, lhs")
+    u = np.clip(u, 1e-12, 1.0 - 1e-12)
+    return {dist.name: dist.ppf(u[:, k]) for k, dist in enumerate(dists)}
+
+
+def wilson_interval(k, n, z=1.959963984540054):
+    """The Wilson score interval of a proportion k / n (95 % by default): (low, high)."""
+    if n == 0:
+        return (math.nan, math.nan)
+    p = k / n
+    den = 1.0 + z * z / n
+    centre = (p + z * z / (2 * n)) / den
+    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / den
+    # at k = 0 or k = n the bound is exactly 0 or 1 (the rounding of centre - half is not)
+    return (0.0 if k == 0 else max(0.0, centre - half), 1.0 if k == n else min(1.0, centre + half))
+
+
+@dataclass
+class MonteCarloResult:
+    """The samples, the batch's results per sample, each result's quantiles, each check's failures."""
+
+    inputs: dict
+    distributions: list
+    samples: dict
+    frame: object = field(repr=False)
+    failures: dict
+    n: int
+    seed: int
+    method: str
+
+    def quantiles(self) -> dict:
+        """{result: {p05, p50, p95, mean, std, n}} over the samples where it is defined (finite)."""
+        out = {}
+        for k in RESULTS:
+            v = np.asarray(self.frame[k], dtype=float)
+            v = v[np.isfinite(v)]
+            if v.size == 0:
+                out[k] = {"p05": None, "p50": None, "p95": None, "mean": None, "std": None, "n": 0}
+                continue
+            q = np.quantile(v, [0.05, 0.5, 0.95])
+            out[k] = {"p05": float(q[0]), "p50": float(q[1]), "p95": float(q[2]), "mean": float(v.mean()),
+                      "std": float(v.std(ddof=1)) if v.size > 1 else 0.0, "n": int(v.size)}
+        return out
+
+    def failure_probability(self) -> dict:
+        """{check: {probability, ci95_low, ci95_high, failures, n}}."""
+        out = {}
+        for name, fails in self.failures.items():
+            k = int(np.sum(fails))
+            lo, hi = wilson_interval(k, self.n)
+            out[name] = {"probability": k / self.n, "ci95_low": lo, "ci95_high": hi, "failures": k, "n": self.n}
+        return out
+
+    def to_json(self) -> dict:
+        return {"inputs": self.inputs, "varied": {d.name: d.describe() for d in self.distributions},
+                "n": self.n, "seed": self.seed, "sampling": self.method, "results": self.quantiles(),
+                "failure_probability": self.failure_probability()}
+
+    def plot(self, path=None):
+        """Histograms of t_sync [ms] and the specific power [W/mm^2], and the failure probabilities."""
+        import matplotlib
+
+        if path is not None:
+            matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        fig, axes = plt.subplots(1, 3, figsize=(13, 3.8), constrained_layout=True)
+        for ax, key, scale, label in ((axes[0], "t_sync_s", 1e3, "t_sync [ms]"),
+                                      (axes[1], "specific_power_w_mm2", 1.0, "specific power [W/mm^2]")):
+            v = np.asarray(self.frame[key], dtype=float) * scale
+            v = v[np.isfinite(v)]
+            if v.size:
+                ax.hist(v, bins=60, color="tab:blue", alpha=0.8)
+                for q, ls in ((0.05, ":"), (0.5, "-"), (0.95, ":")):
+                    ax.axvline(np.quantile(v, q), color="k", lw=0.8, ls=ls)
+            ax.set_xlabel(label)
+            ax.set_ylabel("samples")
+        fp = self.failure_probability()
+        names = list(fp)
+        p = [fp[k]["probability"] for k in names]
+        err = [[max(0.0, fp[k]["probability"] - fp[k]["ci95_low"]) for k in names],
+               [max(0.0, fp[k]["ci95_high"] - fp[k]["probability"]) for k in names]]
+        axes[2].barh(names, p, xerr=err, color="tab:red", alpha=0.8)
+        axes[2].set_xlabel("probability of failing (95 % interval)")
+        axes[2].set_xlim(0, 1)
+        varied = "; ".join(d.describe() if d.kind == "file" else f"{d.name} {d.describe()}" for d in self.distributions)
+        fig.suptitle(f"Monte Carlo, {self.n} samples ({self.method}, seed {self.seed}): {varied}", fontsize=9)
+        if path is not None:
+            from ..io import atomic_savefig
+
+            atomic_savefig(fig, path)
+            plt.close(fig)
+        return fig
+
+
+def monte_carlo(shift_from=None, shift_to=None, *, vary, n=10000, seed=0, method="random", params=None,
+                **fixed) -> MonteCarloResult:
+    """The shift (``fixed``: the other inputs of :func:`synchrosim.solve_batch`, display units; the parameter
+    set's by default) with the inputs of ``vary`` (``NAME=KIND:ARGS`` texts or :class:`Distribution`
+    objects) drawn ``n`` times; every sample solved in one :func:`synchrosim.solve_batch` call and judged by
+    the design checks a scenario changes (module docstring)."""
+    import pandas as pd
+
+    from .. import physics, scenario
+    from ..api import load_params, solve_batch
+    from ..model import RPM
+    from .design_checks import minimum_engagement_force_at
+
+    params = load_params(params)
+    dists = [v if isinstance(v, Distribution) else parse_distribution(v) for v in vary]
+    if not dists:
+        raise InputError("vary: give at least one input and its distribution, e.g. mu_cone=normal:0.10:0.01")
+    names = [d.name for d in dists]
+    if len(set(names)) != len(names):
+        raise InputError(f"vary: {sorted({x for x in names if names.count(x) > 1})[0]} is given twice")
+    d0 = scenario.defaults(params)
+    base = {"shift_from": d0["shift_from"] if shift_from is None else shift_from,
+            "shift_to": d0["shift_to"] if shift_to is None else shift_to}
+    for k, v in fixed.items():
+        if k not in VARIABLE:
+            raise InputError(f"{k} is not an input of the shift; inputs: {', '.join(VARIABLE)}")
+        if k in names:
+            raise InputError(f"{k} is both fixed and varied")
+        base[k] = v
+    samples = sample_inputs(dists, n, seed, method)
+    cases = {**{k: np.full(int(n), v) for k, v in base.items()}, **samples}
+    frame = solve_batch(cases, params=params)
+    syn = params.synchronizer
+    col = {k: np.asarray(frame[k], dtype=float) if k in frame else np.full(int(n), float(d0[k]))
+           for k in ("mu_cone", "cone_diameter_mm", "n_cones", "fork_force_n", "engine_rpm")}
+    status = np.asarray(frame["status"].astype(str))
+    ok = status != "invalid"
+    failures = {"synchronizes": ok & (status != "synced")}
+    failures["self_locking"] = ok & (col["mu_cone"] >= math.tan(syn.cone_angle))
+    if syn.flank_angle is not None and syn.mu_flank is not None:
+        tau_s = np.abs(np.asarray(physics.synchronization_torque_per_force(
+            col["mu_cone"], col["cone_diameter_mm"] * 1e-3 / 2.0, syn.cone_angle, col["n_cones"],
+            syn.generatrix_half_length))) * col["fork_force_n"]
+        tau_i = np.asarray(physics.index_torque(col["fork_force_n"], syn.sleeve_radius, syn.flank_angle,
+                                                syn.mu_flank))
+        failures["blocking_safety"] = ok & (tau_i >= tau_s)
+        a, b = int(base["shift_from"]), int(base["shift_to"])
+        target = col["engine_rpm"] * params.gearbox.ratio(b) / params.gearbox.ratio(a) * RPM
+        f_min = np.asarray(minimum_engagement_force_at(params, b, target), dtype=float)
+        failures["full_engagement"] = ok & (col["fork_force_n"] <= f_min)
+    sp = np.asarray(frame["specific_power_w_mm2"], dtype=float)
+    if np.isfinite(sp).any():
+        failures["specific_power"] = ok & ~(sp < params.design.specific_power_max)
+    bad = int((~ok).sum())
+    if bad:
+        first = frame["error"][~ok].iloc[0]
+        raise InputError(f"{bad} of {int(n)} samples are outside the inputs' ranges (e.g. {first}); narrow the "
+                         f"distributions or truncate them (truncnorm)")
+    inputs = {k: (float(v) if not isinstance(v, str) else v) for k, v in base.items()}
+    return MonteCarloResult(inputs=inputs, distributions=dists, samples=samples,
+                            frame=pd.DataFrame(frame, copy=False), failures=failures, n=int(n), seed=int(seed),
+                            method=method)

@@ -1,0 +1,66 @@
+"""``synchrosim montecarlo``: tolerances on a shift's inputs, the distribution of its results and the
+probability that each design check fails. Only argparse at import."""
+
+from __future__ import annotations
+
+import json
+
+__all__ = ["add_robust_parser"]
+
+
+def add_robust_parser(sub) -> None:
+    p = sub.add_parser("montecarlo", help="tolerances: the distribution of a shift's results and the probability "
+                                          "that each design check fails",
+                       description="Draw the --vary inputs from their distributions --n times (plain or "
+                                   "quasi-random sampling, --seed), solve every sample in one batch, and report each "
+                                   "result's 5th, 50th and 95th percentiles and mean, and the probability that each "
+                                   "design check a scenario changes fails, with its 95 %% Wilson interval "
+                                   "(docs/robust.md). Distributions, in the input's unit: normal:MEAN:SD, "
+                                   "truncnorm:MEAN:SD:LOW:HIGH, uniform:LOW:HIGH, triangular:LOW:MODE:HIGH, "
+                                   "file:PATH.csv[:COLUMN].")
+    p.add_argument("--from", dest="shift_from", type=int, metavar="G", help="gear shifted from (default: the set's)")
+    p.add_argument("--to", dest="shift_to", type=int, metavar="G", help="gear shifted to (default: the set's)")
+    p.add_argument("--engine-rpm", type=float, metavar="RPM", help="engine speed [rpm]")
+    p.add_argument("--delta-rpm", type=float, metavar="RPM", help="speed deficit [rpm]")
+    p.add_argument("--force", type=float, dest="fork_force_n", metavar="N", help="fork force [N]")
+    p.add_argument("--mu", type=float, dest="mu_cone", metavar="MU", help="cone friction coefficient [-]")
+    p.add_argument("--vary", action="append", default=[], required=True, metavar="NAME=KIND:ARGS",
+                   help="an input and its distribution, e.g. mu_cone=normal:0.10:0.01 (repeat for more)")
+    p.add_argument("--n", type=int, default=10000, metavar="N", help="samples (default 10000)")
+    p.add_argument("--seed", type=int, default=0, metavar="K", help="random seed (default 0)")
+    p.add_argument("--sampling", choices=("random", "sobol", "lhs"), default="random",
+                   help="plain random, scrambled Sobol' or Latin hypercube (scipy.stats.qmc; default random)")
+    p.add_argument("--params", metavar="FILE", help="parameter file (TOML) or built-in set name")
+    p.add_argument("--json", action="store_true", help="print the result as JSON")
+    p.add_argument("--plot", metavar="FILE.png", help="write histograms and the failure probabilities")
+    p.set_defaults(func=_cmd_montecarlo)
+
+
+def _cmd_montecarlo(args) -> int:
+    from ..analyses.robust import monte_carlo
+    from ..io import check_plot_path
+
+    if args.plot:
+        check_plot_path(args.plot)
+    fixed = {k: getattr(args, k) for k in ("engine_rpm", "delta_rpm", "fork_force_n", "mu_cone")
+             if getattr(args, k) is not None}
+    r = monte_carlo(args.shift_from, args.shift_to, vary=args.vary, n=args.n, seed=args.seed, method=args.sampling,
+                    params=args.params, **fixed)
+    if args.plot:
+        r.plot(args.plot)
+    d = r.to_json()
+    if args.json:
+        print(json.dumps(d, indent=2))
+        return 0
+    print(f"Monte Carlo: {d['n']} samples ({d['sampling']}, seed {d['seed']}); varied: "
+          + "; ".join(f"{k} {v}" for k, v in d["varied"].items()))
+    print(f"  {'result':<28}{'p05':>12}{'p50':>12}{'p95':>12}{'mean':>12}")
+    for k, q in d["results"].items():
+        if q["n"]:
+            print(f"  {k:<28}{q['p05']:>12.5g}{q['p50']:>12.5g}{q['p95']:>12.5g}{q['mean']:>12.5g}")
+    print(f"  {'check':<28}{'P(fail)':>12}   95 % interval")
+    for k, f in d["failure_probability"].items():
+        print(f"  {k:<28}{f['probability']:>12.4g}   [{f['ci95_low']:.4g}, {f['ci95_high']:.4g}]")
+    if args.plot:
+        print(f"plot written to {args.plot}")
+    return 0
