@@ -109,3 +109,46 @@ def test_montecarlo_command(tmp_path):
     bad = subprocess.run([sys.executable, "-m", "synchrosim.cli", "montecarlo", "--vary", "mu_cone=normal:0.1"],
                          capture_output=True, text=True)
     assert bad.returncode == 2 and "normal takes 2 finite numbers" in bad.stderr and "Traceback" not in bad.stderr
+
+
+def test_sobol_indices_match_the_linearized_variance_shares():
+    """Narrow distributions: t_sync is close to linear in the inputs, so each first-order index is the
+    share (dt/dx_i)^2 Var(x_i) / sum of the shares, with the derivatives from simulate_shift by central
+    differences (an independent route); within 0.05. S1 sums to about 1 (an additive model) and ST >= S1
+    within the confidence half-widths."""
+    from synchrosim.analyses.robust import sensitivity
+
+    vary = ["mu_cone=normal:0.10:0.005", "fork_force_n=uniform:1450:1550", "delta_rpm=uniform:480:520"]
+    s = sensitivity(1, 2, engine_rpm=9000, vary=vary, n=2048, seed=4)
+    var = {"mu_cone": 0.005 ** 2, "fork_force_n": 100.0 ** 2 / 12, "delta_rpm": 40.0 ** 2 / 12}
+    base = dict(mu_cone=0.10, fork_force_n=1500.0, delta_rpm=500.0)
+    share = {}
+    for k, v in var.items():
+        h = {"mu_cone": 1e-4, "fork_force_n": 1.0, "delta_rpm": 0.5}[k]
+        up = ss.simulate_shift(1, 2, engine_rpm=9000, **{**base, k: base[k] + h}, traces=False).t_sync
+        dn = ss.simulate_shift(1, 2, engine_rpm=9000, **{**base, k: base[k] - h}, traces=False).t_sync
+        share[k] = ((up - dn) / (2 * h)) ** 2 * v
+    total = sum(share.values())
+    for k in var:
+        idx = s["t_sync_s"][k]
+        assert abs(idx["S1"] - share[k] / total) < 0.05, (k, idx, share[k] / total)
+        assert idx["ST"] >= idx["S1"] - idx["S1_conf"] - idx["ST_conf"]
+    assert abs(sum(v["S1"] for v in s["t_sync_s"].values()) - 1.0) < 0.08
+    with pytest.raises(InputError, match="power of 2"):
+        sensitivity(1, 2, vary=vary, n=1000)
+    with pytest.raises(InputError, match="at least two"):
+        sensitivity(1, 2, vary=vary[:1], n=64)
+
+
+def test_sensitivity_command(tmp_path):
+    out = subprocess.run([sys.executable, "-m", "synchrosim.cli", "sensitivity", "--from", "1", "--to", "2",
+                          "--engine-rpm", "9000", "--delta-rpm", "500", "--vary", "mu_cone=normal:0.10:0.01", "--vary",
+                          "fork_force_n=uniform:1200:1800", "--n", "256", "--json", "--plot", str(tmp_path / "t.png")],
+                         capture_output=True, text=True, check=True)
+    d = json.loads(out.stdout)
+    assert d["n_model_runs"] == 256 * 4 and set(d["t_sync_s"]) == {"mu_cone", "fork_force_n"}
+    assert (tmp_path / "t.png").stat().st_size > 5_000
+    bad = subprocess.run([sys.executable, "-m", "synchrosim.cli", "sensitivity", "--force", "1500", "--vary",
+                          "fork_force_n=uniform:1200:1800", "--vary", "mu_cone=normal:0.1:0.01"],
+                         capture_output=True, text=True)
+    assert bad.returncode == 2 and "given twice" in bad.stderr

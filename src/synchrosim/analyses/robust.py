@@ -27,7 +27,7 @@ import numpy as np
 from ..errors import InputError
 
 __all__ = ["Distribution", "parse_distribution", "sample_inputs", "monte_carlo", "MonteCarloResult",
-           "wilson_interval", "RESULTS", "VARIABLE"]
+           "wilson_interval", "sensitivity", "plot_tornado", "RESULTS", "SENSITIVITY_RESULTS", "VARIABLE"]
 
 #: The inputs a tolerance may be put on, and their units.
 VARIABLE = {"mu_cone": "-", "cone_diameter_mm": "mm", "fork_force_n": "N", "engine_rpm": "rpm", "delta_rpm": "rpm",
@@ -303,3 +303,89 @@ def monte_carlo(shift_from=None, shift_to=None, *, vary, n=10000, seed=0, method
     return MonteCarloResult(inputs=inputs, distributions=dists, samples=samples,
                             frame=pd.DataFrame(frame, copy=False), failures=failures, n=int(n), seed=int(seed),
                             method=method)
+
+
+#: The results :func:`sensitivity` analyses.
+SENSITIVITY_RESULTS = ("t_sync_s", "specific_power_w_mm2", "cone_friction_energy_j")
+
+
+def sensitivity(shift_from=None, shift_to=None, *, vary, n=1024, seed=0, params=None, **fixed) -> dict:
+    """Sobol' indices (first order S1 and total ST, with SALib's 95 % confidence half-widths) of
+    :data:`SENSITIVITY_RESULTS` with respect to each varied input (``NAME=KIND:ARGS``, as
+    :func:`monte_carlo` takes them). Saltelli's sampling (SALib) of n (d + 2) points on the unit cube, each
+    input through its distribution's inverse CDF; every point solved in one :func:`synchrosim.solve_batch`
+    call. Returns {"n_model_runs", "inputs", result: {input: {S1, S1_conf, ST, ST_conf}}}."""
+    from SALib.analyze import sobol as sobol_analyze
+    from SALib.sample import sobol as sobol_sample
+
+    from .. import scenario
+    from ..api import load_params, solve_batch
+
+    params = load_params(params)
+    dists = [v if isinstance(v, Distribution) else parse_distribution(v) for v in vary]
+    if len(dists) < 2:
+        raise InputError("sensitivity: vary at least two inputs (the indices share the variance among them)")
+    n = int(n)
+    if not (8 <= n <= 1_000_000) or n & (n - 1):
+        raise InputError(f"n = {n} is not allowed: Sobol' sampling needs a power of 2 in [8, 1048576]")
+    names = [d.name for d in dists]
+    both = [k for k in fixed if k in names]
+    if both or len(set(names)) != len(names):
+        raise InputError(f"sensitivity: {(both or names)[0]} is given twice (fixed and varied, or varied twice)")
+    unknown = [k for k in fixed if k not in VARIABLE]
+    if unknown:
+        raise InputError(f"{unknown[0]} is not an input of the shift; inputs: {', '.join(VARIABLE)}")
+    problem = {"num_vars": len(dists), "names": names, "bounds": [[0.0, 1.0]] * len(dists)}
+    u = sobol_sample.sample(problem, n, calc_second_order=False, seed=seed)
+    u = np.clip(u, 1e-12, 1.0 - 1e-12)
+    m = u.shape[0]
+    d0 = scenario.defaults(params)
+    base = {"shift_from": d0["shift_from"] if shift_from is None else shift_from,
+            "shift_to": d0["shift_to"] if shift_to is None else shift_to, **fixed}
+    cases = {**{k: np.full(m, v) for k, v in base.items()},
+             **{d.name: d.ppf(u[:, k]) for k, d in enumerate(dists)}}
+    df = solve_batch(cases, params=params)
+    bad = df["status"].astype(str) != "synced"
+    if bad.any():
+        raise InputError(f"sensitivity: {int(bad.sum())} of {m} points do not synchronize (e.g. "
+                         f"{df['error'][bad].iloc[0] or df['reason'][bad].iloc[0]}); the indices need every "
+                         f"result defined: narrow or truncate the distributions")
+    out = {"n_model_runs": int(m), "inputs": {d.name: d.describe() for d in dists}}
+    for key in SENSITIVITY_RESULTS:
+        y = df[key].to_numpy(dtype=float)
+        if not np.all(np.isfinite(y)):
+            continue
+        si = sobol_analyze.analyze(problem, y, calc_second_order=False, seed=seed)
+        out[key] = {nm: {"S1": float(si["S1"][k]), "S1_conf": float(si["S1_conf"][k]), "ST": float(si["ST"][k]),
+                         "ST_conf": float(si["ST_conf"][k])} for k, nm in enumerate(names)}
+    return out
+
+
+def plot_tornado(indices: dict, result="t_sync_s", path=None):
+    """The tornado figure of one result's Sobol' indices: total (ST) and first-order (S1) bars per input,
+    largest first, with the confidence half-widths."""
+    import matplotlib
+
+    if path is not None:
+        matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    rows = sorted(indices[result].items(), key=lambda kv: kv[1]["ST"])
+    names = [k for k, _ in rows]
+    y = np.arange(len(rows))
+    fig, ax = plt.subplots(figsize=(7, 0.6 * len(rows) + 1.8), constrained_layout=True)
+    ax.barh(y + 0.18, [v["ST"] for _, v in rows], 0.36, xerr=[v["ST_conf"] for _, v in rows], label="total ST",
+            color="tab:red", alpha=0.85)
+    ax.barh(y - 0.18, [v["S1"] for _, v in rows], 0.36, xerr=[v["S1_conf"] for _, v in rows],
+            label="first order S1", color="tab:blue", alpha=0.85)
+    ax.set_yticks(y, names)
+    ax.set_xlabel(f"Sobol' index of {result}")
+    ax.set_xlim(0, 1.05)
+    ax.legend(fontsize=8, loc="lower right")
+    ax.set_title(f"Sensitivity of {result} ({indices['n_model_runs']} runs)", fontsize=10)
+    if path is not None:
+        from ..io import atomic_savefig
+
+        atomic_savefig(fig, path)
+        plt.close(fig)
+    return fig

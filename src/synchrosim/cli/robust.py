@@ -35,6 +35,26 @@ def add_robust_parser(sub) -> None:
     p.add_argument("--plot", metavar="FILE.png", help="write histograms and the failure probabilities")
     p.set_defaults(func=_cmd_montecarlo)
 
+    p = sub.add_parser("sensitivity", help="Sobol' indices of a shift's results with respect to its varied inputs",
+                       description="Global sensitivity (SALib): Saltelli's sampling of the --vary inputs, n (d + 2) "
+                                   "shifts in one batch, and the first-order (S1) and total (ST) Sobol' indices of "
+                                   "t_sync, the specific power and the cone friction energy with their 95 %% "
+                                   "confidence half-widths (docs/robust.md). --vary as montecarlo takes it.")
+    for flag, kw in (("--from", dict(dest="shift_from", type=int, metavar="G")),
+                     ("--to", dict(dest="shift_to", type=int, metavar="G")),
+                     ("--engine-rpm", dict(type=float, metavar="RPM")), ("--delta-rpm", dict(type=float, metavar="RPM")),
+                     ("--force", dict(dest="fork_force_n", type=float, metavar="N")),
+                     ("--mu", dict(dest="mu_cone", type=float, metavar="MU"))):
+        p.add_argument(flag, **kw, help="as montecarlo's")
+    p.add_argument("--vary", action="append", default=[], required=True, metavar="NAME=KIND:ARGS",
+                   help="an input and its distribution (at least two), e.g. mu_cone=normal:0.10:0.01")
+    p.add_argument("--n", type=int, default=1024, metavar="N", help="base samples, a power of 2 (default 1024)")
+    p.add_argument("--seed", type=int, default=0, metavar="K", help="random seed (default 0)")
+    p.add_argument("--params", metavar="FILE", help="parameter file (TOML) or built-in set name")
+    p.add_argument("--json", action="store_true", help="print the indices as JSON")
+    p.add_argument("--plot", metavar="FILE.png", help="write the tornado figure of t_sync's indices")
+    p.set_defaults(func=_cmd_sensitivity)
+
 
 def _cmd_montecarlo(args) -> int:
     from ..analyses.robust import monte_carlo
@@ -61,6 +81,31 @@ def _cmd_montecarlo(args) -> int:
     print(f"  {'check':<28}{'P(fail)':>12}   95 % interval")
     for k, f in d["failure_probability"].items():
         print(f"  {k:<28}{f['probability']:>12.4g}   [{f['ci95_low']:.4g}, {f['ci95_high']:.4g}]")
+    if args.plot:
+        print(f"plot written to {args.plot}")
+    return 0
+
+
+def _cmd_sensitivity(args) -> int:
+    from ..analyses.robust import plot_tornado, sensitivity
+    from ..io import check_plot_path
+
+    if args.plot:
+        check_plot_path(args.plot)
+    fixed = {k: getattr(args, k) for k in ("engine_rpm", "delta_rpm", "fork_force_n", "mu_cone")
+             if getattr(args, k) is not None}
+    s = sensitivity(args.shift_from, args.shift_to, vary=args.vary, n=args.n, seed=args.seed, params=args.params,
+                    **fixed)
+    if args.plot:
+        plot_tornado(s, "t_sync_s", args.plot)
+    if args.json:
+        print(json.dumps(s, indent=2))
+        return 0
+    print(f"Sobol' indices ({s['n_model_runs']} shifts); varied: " + "; ".join(f"{k} {v}" for k, v in s["inputs"].items()))
+    for key in [k for k in s if k not in ("n_model_runs", "inputs")]:
+        print(f"  {key}")
+        for name, v in sorted(s[key].items(), key=lambda kv: -kv[1]["ST"]):
+            print(f"    {name:<20} S1 {v['S1']:6.3f} +- {v['S1_conf']:.3f}   ST {v['ST']:6.3f} +- {v['ST_conf']:.3f}")
     if args.plot:
         print(f"plot written to {args.plot}")
     return 0
