@@ -1344,9 +1344,10 @@ def reproduce(out_dir, params=None, progress=None, extra_steps=()) -> dict:
     from .engagement_report import engagement_step  # beyond the thesis: the whole engagement, phases 1-6
     from .heat_report import heat_step  # beyond the thesis: cone loads, temperatures, a duty cycle
     from .assist_report import assist_step  # beyond the thesis: the clutchless shift with speed control
+    from .robust_report import robust_step  # beyond the thesis: the design under its tolerance
 
     steps = [_fig5_3, _fig5_4, _fig5_5_to_10, _force_rise, _fig6_2, _fig6_3, _fig6_6, _table3, _table4,
-             _case_study, rig_step, engagement_step, heat_step, assist_step, *extra_steps]
+             _case_study, rig_step, engagement_step, heat_step, assist_step, robust_step, *extra_steps]
     for k, step in enumerate(steps, 1):
         say(f"[{k}/{len(steps)}] {step.__name__.strip('_')}")
         res = step(ps, out, summary)
