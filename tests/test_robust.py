@@ -152,3 +152,13 @@ def test_sensitivity_command(tmp_path):
                           "fork_force_n=uniform:1200:1800", "--vary", "mu_cone=normal:0.1:0.01"],
                          capture_output=True, text=True)
     assert bad.returncode == 2 and "given twice" in bad.stderr
+
+
+def test_a_bad_gear_and_a_sobol_count_that_is_not_a_power_of_two(recwarn):
+    """A gear outside the gearbox is the user's mistake, said once (it was an IndexError); Sobol' sampling
+    of 1000 points (not a power of 2) works without a warning leaking to the user."""
+    with pytest.raises(InputError, match="every sample is invalid: shift_to = 9 is outside the allowed range"):
+        monte_carlo(1, 9, vary=["mu_cone=normal:0.10:0.01"], n=100, seed=0)
+    x = sample_inputs([parse_distribution("mu_cone=uniform:0.08:0.12")], 1000, seed=0, method="sobol")["mu_cone"]
+    assert x.size == 1000 and abs(x.mean() - 0.10) < 1e-3
+    assert not [w for w in recwarn if "power of 2" in str(w.message)]

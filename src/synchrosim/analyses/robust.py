@@ -142,7 +142,11 @@ def sample_inputs(dists, n, seed=0, method="random") -> dict:
     if method == "random":
         u = np.random.default_rng(seed).random((n, d))
     elif method == "sobol":
-        u = qmc.Sobol(d, scramble=True, seed=seed).random(n)
+        import warnings
+
+        with warnings.catch_warnings():      # n not a power of 2: fine, only less balanced (docs/robust.md)
+            warnings.simplefilter("ignore", UserWarning)
+            u = qmc.Sobol(d, scramble=True, seed=seed).random(n)
     elif method == "lhs":
         u = qmc.LatinHypercube(d, seed=seed).random(n)
     else:
@@ -278,6 +282,12 @@ def monte_carlo(shift_from=None, shift_to=None, *, vary, n=10000, seed=0, method
            for k in ("mu_cone", "cone_diameter_mm", "n_cones", "fork_force_n", "engine_rpm")}
     status = np.asarray(frame["status"].astype(str))
     ok = status != "invalid"
+    bad = int((~ok).sum())
+    if bad:
+        first = frame["error"][~ok].iloc[0]
+        raise InputError(f"{bad} of {int(n)} samples are outside the inputs' ranges (e.g. {first}); narrow the "
+                         f"distributions or truncate them (truncnorm)" if bad < int(n) else f"every sample is "
+                         f"invalid: {first}")
     failures = {"synchronizes": ok & (status != "synced")}
     failures["self_locking"] = ok & (col["mu_cone"] >= math.tan(syn.cone_angle))
     if syn.flank_angle is not None and syn.mu_flank is not None:
@@ -294,11 +304,6 @@ def monte_carlo(shift_from=None, shift_to=None, *, vary, n=10000, seed=0, method
     sp = np.asarray(frame["specific_power_w_mm2"], dtype=float)
     if np.isfinite(sp).any():
         failures["specific_power"] = ok & ~(sp < params.design.specific_power_max)
-    bad = int((~ok).sum())
-    if bad:
-        first = frame["error"][~ok].iloc[0]
-        raise InputError(f"{bad} of {int(n)} samples are outside the inputs' ranges (e.g. {first}); narrow the "
-                         f"distributions or truncate them (truncnorm)")
     inputs = {k: (float(v) if not isinstance(v, str) else v) for k, v in base.items()}
     return MonteCarloResult(inputs=inputs, distributions=dists, samples=samples,
                             frame=pd.DataFrame(frame, copy=False), failures=failures, n=int(n), seed=int(seed),
