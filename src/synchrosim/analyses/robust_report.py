@@ -55,6 +55,9 @@ def robust_step(ps, out, summary):
                        n=1024, seed=1, params=ps, engine_rpm=9000)
     fig2 = plot_tornado(sens, "t_sync_s")
     f2 = save_figure(fig2, out, "robust_tornado")
+    d2 = write_csv(pd.DataFrame([{"result": key, "input": k, **v} for key in ("t_sync_s", "specific_power_w_mm2",
+                                                                          "cone_friction_energy_j")
+                                 if key in sens for k, v in sens[key].items()]), out, "robust_sensitivity")
     summary["robust"] = {"tolerance": MU_TOLERANCE, "samples": SAMPLES, "shifts": data,
                          "sensitivity_t_sync": sens["t_sync_s"]}
     lock = max(d["p_fail_self_locking"] for d in data)
@@ -75,5 +78,6 @@ def robust_step(ps, out, summary):
         Item("robust_tornado", "Robust design: what t_sync depends on",
              "The Sobol' indices (SALib) of the Fig. 5-4 shift's t_sync, total and first order.", "Not in the thesis.",
              "; ".join(f"{k}: S1 {v['S1']:.2f}, ST {v['ST']:.2f}" for k, v in st.items()),
-             "The indices add to about 1 and ST is close to S1: the inputs act almost additively.", figure=f2)]
+             "The indices add to about 1 and ST is close to S1: the inputs act almost additively.", figure=f2,
+             data=[d2])]
     return items
