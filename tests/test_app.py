@@ -984,3 +984,134 @@ def test_a_shift_the_solver_gives_up_on_shows_its_status():
              "not_synced_within_horizon": "Not synchronized within the horizon"}[r.status]
     assert shown in markdown_text(at) and r.reason in markdown_text(at)
     assert metric(at, "Synchronizer time") == (ms(r) if r.t_sync is not None else "—")
+
+
+# --------------------------------------------------------------------------- Robust design page
+
+MU_TOL = [("mu_cone", "normal", (0.10, 0.01))]       # the thesis's mu = 0.10 (Table 3) with SD 0.01 (docs/robust.md)
+
+
+def _library_mc(n=5000, seed=1, method="random", **kw):
+    """monte_carlo called directly on Fig. 5-4's shift (1->2, 9000 rpm, deficit 500 rpm, 1500 N)."""
+    from synchrosim.analyses.robust import monte_carlo
+
+    return monte_carlo(1, 2, vary=kw.pop("vary", ["mu_cone=normal:0.10:0.01"]), n=n, seed=seed, method=method,
+                       engine_rpm=9000, delta_rpm=500, fork_force_n=1500, **kw)
+
+
+@pytest.mark.parametrize("method", ["random", "sobol", "lhs"])
+def test_run_monte_carlo_is_the_librarys(method):
+    ps = synchrosim.load_params()
+    out = logic.run_monte_carlo(ps, logic.input_defaults(ps), MU_TOL, 4096, 1, method)
+    assert out.error is None
+    lib = _library_mc(4096, 1, method)
+    assert out.result.failure_probability() == lib.failure_probability()       # the same samples, the same counts
+    mine, theirs = out.result.quantiles(), lib.quantiles()
+    assert set(mine) == set(theirs)
+    for k, q in theirs.items():
+        for c in ("p05", "p50", "p95", "mean", "std"):
+            # the page's synchronizer goes through the parameter set (mm^2 <-> m^2): equal to rounding
+            assert mine[k][c] == pytest.approx(q[c], rel=1e-12), (k, c)
+        assert mine[k]["n"] == q["n"]
+
+
+def test_robust_frames_have_units_and_the_librarys_numbers():
+    ps = synchrosim.load_params()
+    r = logic.run_monte_carlo(ps, logic.input_defaults(ps), MU_TOL, 5000, 1).result
+    lib = _library_mc()
+    q = logic.quantiles_frame(r)
+    assert list(q.columns) == ["result", "unit", "p05", "p50", "p95", "mean", "std", "samples [-]"]
+    assert list(q["result"]) == ["Sync time t_sync [ms]", "Cone friction energy [J]", "Energy dissipated [J]",
+                                 "Specific power [W/mm²]", "Cone specific power [W/mm²]", "Lowest engine speed [rpm]"]
+    t = lib.quantiles()["t_sync_s"]
+    row = q.iloc[0]
+    assert row["unit"] == "ms" and row["samples [-]"] == t["n"] == 5000
+    for c in ("p05", "p50", "p95", "mean", "std"):
+        assert row[c] == pytest.approx(t[c] * 1e3, rel=1e-12)
+    f = logic.failures_frame(r)
+    assert list(f.columns) == ["check", "probability [%]", "95 % low [%]", "95 % high [%]", "failures [-]",
+                               "samples [-]"]
+    sl = f[f["check"] == "Self-locking (Eq. 5)"].iloc[0]
+    want = lib.failure_probability()["self_locking"]
+    assert sl["failures [-]"] == want["failures"] and sl["samples [-]"] == 5000
+    assert sl["probability [%]"] == pytest.approx(want["probability"] * 100, rel=1e-12)
+    assert sl["95 % low [%]"] == pytest.approx(want["ci95_low"] * 100, rel=1e-12)
+    assert sl["95 % high [%]"] == pytest.approx(want["ci95_high"] * 100, rel=1e-12)
+    # Eq. 7 asks 3397 N at the target speed: 1500 N fails in every sample (docs/robust.md)
+    assert f[f["check"] == "Full engagement (Eq. 7)"].iloc[0]["probability [%]"] == 100.0
+    assert logic.robust_png(r)[:4] == b"\x89PNG"
+    doc = json.loads(logic.robust_json(ps, r))
+    assert doc["parameter_set"] == ps.name and doc["n"] == 5000 and doc["seed"] == 1
+    assert doc["failure_probability"]["self_locking"]["failures"] == want["failures"]
+    assert doc["varied"] == {"mu_cone": "normal(0.1, 0.01)"}
+
+
+def test_run_monte_carlo_says_why_it_cannot_run():
+    ps = synchrosim.load_params()
+    v = logic.input_defaults(ps)
+    out = logic.run_monte_carlo(ps, v, [("mu_cone", "normal", (0.10, 0.0))], 100)
+    assert out.result is None
+    assert out.error == "tolerance mu_cone=normal:0.1:0.0: the standard deviation 0 must be > 0"
+    out = logic.run_monte_carlo(ps, v, [("mu_cone", "normal", (0.10, 0.1))], 1000, 1)
+    assert out.error.endswith("samples are outside the inputs' ranges (e.g. mu_cone = " +
+                              out.error.split("mu_cone = ")[1].split(" ")[0] +
+                              " is outside the allowed range > 0); narrow the distributions or truncate them "
+                              "(truncnorm)")
+    assert logic.run_monte_carlo(ps, v, [], 100).error.startswith("vary: give at least one input")
+    assert logic.run_monte_carlo(ps, v, MU_TOL * 2, 100).error == "vary: mu_cone is given twice"
+    assert logic.run_monte_carlo(ps, v, MU_TOL, 200_001).error == (
+        "samples n = 200001: allowed range [1, 200000] (`synchrosim montecarlo --n` takes more)")
+    assert logic.run_monte_carlo(ps, v, MU_TOL, 100, method="grid").error == (
+        "sampling = 'grid'; choose one of: random, sobol, lhs")
+
+
+def test_robust_tolerance_inputs_have_units():
+    from synchrosim.analyses.robust import VARIABLE
+
+    variables = logic.robust_variables()
+    assert list(variables) == list(VARIABLE)
+    assert variables["cone_diameter_mm"][1] == "mm" and variables["mu_cone"][1] == "-"
+    ps = synchrosim.load_params()
+    v = logic.input_defaults(ps)
+    assert logic.robust_value(v, "mu_cone") == 0.1 and logic.robust_value(v, "cone_diameter_mm") == v["cone_diameter"]
+    assert logic.robust_defaults("normal", 0.1) == (0.1, 0.01)
+    assert logic.robust_defaults("triangular", 500.0) == (450.0, 500.0, 550.0)
+    assert logic.tolerance_text("mu_cone", "normal", (0.1, 0.01)) == "mu_cone=normal:0.1:0.01"
+
+
+def test_robust_page_is_registered():
+    from synchrosim.app import ui
+
+    assert list(ui.PAGES) == ["shift", "sweep", "check", "rig", "engagement", "robust"]
+    assert ui._TITLES["robust"] == "Robust design"
+
+
+def test_robust_page_runs_the_librarys_monte_carlo():
+    at = app("robust")
+    assert len(at.table) == 0                                 # it runs on request only
+    labels = {n.key: n.label for n in at.number_input}
+    assert labels["rb_0_mu_cone_normal_0"] == "Mean [-]" and labels["rb_0_mu_cone_normal_1"] == "SD [-]"
+    at.number_input(key="rb_n").set_value(5000).run()
+    at.number_input(key="rb_seed").set_value(1).run()
+    at.button(key="rb_run").click().run()
+    assert not at.exception, [e.value for e in at.exception]
+    lib = _library_mc()
+    q, f = at.table[0].value, at.table[1].value
+    assert q["p50"].iloc[0] == pytest.approx(lib.quantiles()["t_sync_s"]["p50"] * 1e3, rel=1e-12)
+    sl = f[f["check"] == "Self-locking (Eq. 5)"].iloc[0]
+    assert sl["failures [-]"] == lib.failure_probability()["self_locking"]["failures"]
+    assert len(at.get("image")) == 1
+    assert "Monte Carlo JSON" in {b.label for b in at.get("download_button")}
+    # a second tolerance, on the cone diameter in mm
+    at.button(key="rb_add").click().run()
+    assert at.selectbox(key="rb_1_input").value == "cone_diameter_mm"
+    assert at.number_input(key="rb_1_cone_diameter_mm_normal_0").label == "Mean [mm]"
+    assert any("inputs changed since this Monte Carlo ran" in c.value for c in at.caption)
+    # a refused tolerance shows the library's message as the other pages do
+    at.number_input(key="rb_1_cone_diameter_mm_normal_1").set_value(80.0).run()
+    at.button(key="rb_run").click().run()
+    assert any(plain(e.value).startswith("Cannot run the Monte Carlo: ") and "samples are outside the inputs' "
+               "ranges" in plain(e.value) for e in at.error)
+    # removed again: one tolerance
+    at.button(key="rb_1_remove").click().run()
+    assert "rb_1_input" not in {s.key for s in at.selectbox}

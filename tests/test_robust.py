@@ -162,3 +162,24 @@ def test_a_bad_gear_and_a_sobol_count_that_is_not_a_power_of_two(recwarn):
     x = sample_inputs([parse_distribution("mu_cone=uniform:0.08:0.12")], 1000, seed=0, method="sobol")["mu_cone"]
     assert x.size == 1000 and abs(x.mean() - 0.10) < 1e-3
     assert not [w for w in recwarn if "power of 2" in str(w.message)]
+
+
+def test_monte_carlo_on_a_local_dask_cluster_is_identical():
+    """The issue's 'must show' for the cluster: the samples solved in chunks on a local cluster of two worker
+    processes give the same frame, quantiles and failure probabilities, to the bit, as one process."""
+    import warnings
+
+    from synchrosim.cluster import cluster_client
+
+    kw = dict(engine_rpm=9000, delta_rpm=500, vary=["mu_cone=normal:0.10:0.01", "fork_force_n=uniform:1200:1800"],
+              n=20000, seed=5)
+    ref = monte_carlo(1, 2, **kw)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        with cluster_client("local:2") as c:
+            got = monte_carlo(1, 2, **kw, client=c, chunks=7)
+    assert got.frame["t_sync_s"].equals(ref.frame["t_sync_s"])
+    assert got.quantiles() == ref.quantiles() and got.failure_probability() == ref.failure_probability()
+    with pytest.raises(InputError, match="give local:N"):
+        with cluster_client("local:zero"):
+            pass

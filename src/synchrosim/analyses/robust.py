@@ -245,12 +245,22 @@ class MonteCarloResult:
         return fig
 
 
+def _solve_chunk(job):
+    """One chunk of a Monte Carlo: (cases, params) -> solve_batch's frame (a worker's unit of work)."""
+    from ..api import solve_batch
+
+    cases, params = job
+    return solve_batch(cases, params=params)
+
+
 def monte_carlo(shift_from=None, shift_to=None, *, vary, n=10000, seed=0, method="random", params=None,
-                **fixed) -> MonteCarloResult:
+                client=None, chunks=None, **fixed) -> MonteCarloResult:
     """The shift (``fixed``: the other inputs of :func:`synchrosim.solve_batch`, display units; the parameter
     set's by default) with the inputs of ``vary`` (``NAME=KIND:ARGS`` texts or :class:`Distribution`
     objects) drawn ``n`` times; every sample solved in one :func:`synchrosim.solve_batch` call and judged by
-    the design checks a scenario changes (module docstring)."""
+    the design checks a scenario changes (module docstring). ``client``: a ``dask.distributed.Client``: the
+    samples are solved in ``chunks`` pieces (default two per worker) on its workers, with the same results to
+    the bit (:mod:`synchrosim.cluster`)."""
     import pandas as pd
 
     from .. import physics, scenario
@@ -276,7 +286,15 @@ def monte_carlo(shift_from=None, shift_to=None, *, vary, n=10000, seed=0, method
         base[k] = v
     samples = sample_inputs(dists, n, seed, method)
     cases = {**{k: np.full(int(n), v) for k, v in base.items()}, **samples}
-    frame = solve_batch(cases, params=params)
+    if client is None:
+        frame = solve_batch(cases, params=params)
+    else:
+        from ..cluster import map_chunks
+
+        k = int(chunks) if chunks else 2 * max(1, len(client.scheduler_info().get("workers", {})))
+        edges = np.linspace(0, int(n), min(k, int(n)) + 1).astype(int)
+        jobs = [({c: v[lo:hi] for c, v in cases.items()}, params) for lo, hi in zip(edges[:-1], edges[1:])]
+        frame = pd.concat(map_chunks(_solve_chunk, jobs, client), ignore_index=True)
     syn = params.synchronizer
     col = {k: np.asarray(frame[k], dtype=float) if k in frame else np.full(int(n), float(d0[k]))
            for k in ("mu_cone", "cone_diameter_mm", "n_cones", "fork_force_n", "engine_rpm")}

@@ -44,6 +44,9 @@ __all__ = [
     "MAX_PARAM_UPLOAD_BYTES", "load_uploaded_params", "shift_param_sets", "fmt",
     "DOG_ANGLE_RANGE_DEG", "MAX_ENGAGEMENT_SAMPLES", "ENGAGEMENT_STATUS", "engagement_dog_angle_default",
     "engagement_summary", "engagement_pngs", "engagement_monte_carlo_summary", "monte_carlo_png",
+    "MAX_ROBUST_SAMPLES", "ROBUST_METHODS", "ROBUST_KINDS", "ROBUST_RESULTS", "robust_variables", "robust_value",
+    "robust_defaults", "tolerance_text", "robust_fixed", "RobustOutcome", "run_monte_carlo", "quantiles_frame",
+    "failures_frame", "robust_png", "robust_json",
 ]
 
 RPM = 2.0 * math.pi / 60.0
@@ -1747,3 +1750,136 @@ def monte_carlo_png(mc) -> bytes:
     from ..analyses.engagement_plots import plot_monte_carlo
 
     return _pngs_of(lambda d: plot_monte_carlo(mc, d))[0]
+
+
+# --------------------------------------------------------------------------- robust design page
+
+#: Most samples of one Monte Carlo request of the explorer (`synchrosim montecarlo --n` takes more).
+MAX_ROBUST_SAMPLES = 200_000
+#: Sampling schemes of :func:`synchrosim.analyses.robust.sample_inputs`.
+ROBUST_METHODS = ("random", "sobol", "lhs")
+#: Distributions a tolerance row offers, and the names of their numbers.
+ROBUST_KINDS = {"normal": ("Mean", "SD"), "truncnorm": ("Mean", "SD", "Low", "High"),
+                "uniform": ("Low", "High"), "triangular": ("Low", "Mode", "High")}
+#: (label, unit, factor from the library's unit) of each result of the quantile table.
+ROBUST_RESULTS = {"t_sync_s": ("Sync time t_sync", "ms", 1e3),
+                  "cone_friction_energy_j": ("Cone friction energy", "J", 1.0),
+                  "energy_dissipated_j": ("Energy dissipated", "J", 1.0),
+                  "specific_power_w_mm2": ("Specific power", "W/mm²", 1.0),
+                  "cone_specific_power_w_mm2": ("Cone specific power", "W/mm²", 1.0),
+                  "engine_rpm_min": ("Lowest engine speed", "rpm", 1.0)}
+_ROBUST_CHECKS = {"synchronizes": "Synchronizes", **CHECK_LABELS}
+
+
+def robust_variables() -> dict:
+    """{input: (label, unit)} of the inputs that take a tolerance
+    (:data:`synchrosim.analyses.robust.VARIABLE`)."""
+    from ..analyses.robust import VARIABLE
+
+    return {k: (scenario.get(k).label, pretty_units(u)) for k, u in VARIABLE.items()}
+
+
+def robust_value(values: dict, name: str) -> float:
+    """The page's current value of tolerance input ``name`` (display units)."""
+    v = values.get(_page_key(name))
+    return 0.0 if v is None else float(v)
+
+
+def robust_defaults(kind: str, value: float) -> tuple:
+    """A tolerance row's starting numbers around the input's value: a spread of 10 % (1 unit at 0)."""
+    s = abs(value) * 0.1 or 1.0
+    args = {"normal": (value, s), "truncnorm": (value, s, value - 2 * s, value + 2 * s),
+            "uniform": (value - s, value + s), "triangular": (value - s, value, value + s)}[kind]
+    return tuple(float(f"{x:.6g}") for x in args)
+
+
+def tolerance_text(name: str, kind: str, args) -> str:
+    """The tolerance as the library's ``NAME=KIND:ARGS`` (numbers written exactly)."""
+    return f"{name}={kind}:" + ":".join(repr(float(x)) for x in args)
+
+
+def robust_fixed(values: dict, varied=()) -> dict:
+    """The shift's inputs that are not varied, as :func:`monte_carlo`'s keywords (display units)."""
+    from ..analyses.robust import VARIABLE
+
+    out = {}
+    for name in VARIABLE:
+        if name in varied:
+            continue
+        v = values.get(_page_key(name))
+        out[name] = 0.0 if v is None and name == "force_rise_ms" else v
+    return out
+
+
+@dataclass(frozen=True)
+class RobustOutcome:
+    """The Monte Carlo of the Robust design page (a MonteCarloResult), or why it could not run."""
+
+    result: object = None
+    error: Optional[str] = None
+
+
+def run_monte_carlo(params: ParameterSet, values: dict, tolerances, n: int, seed: int = 0,
+                    method: str = "random") -> RobustOutcome:
+    """The page's shift (``values``, the Shift page's inputs in display units) with ``tolerances``
+    (``[(input, kind, (numbers...)), ...]`` in the inputs' units) drawn ``n`` times
+    (:func:`synchrosim.analyses.robust.monte_carlo`). An error is the library's message (with at most
+    :data:`MAX_ROBUST_SAMPLES` samples)."""
+    from ..analyses.robust import monte_carlo
+
+    problem = number_problem(n, lo=1, hi=MAX_ROBUST_SAMPLES, integer=True, unit="-")
+    if problem:
+        return RobustOutcome(error=f"samples n = {_g(n)}: {problem} (`synchrosim montecarlo --n` takes more)")
+    problem = number_problem(seed, lo=0, hi=2 ** 31 - 1, integer=True, unit="-")
+    if problem:
+        return RobustOutcome(error=f"seed = {_g(seed)}: {problem}")
+    try:
+        vary = [tolerance_text(name, kind, args) for name, kind, args in tolerances]
+        p = params_for(params, values)
+        result = monte_carlo(int(values["shift_from"]), int(values["shift_to"]), vary=vary, n=int(n),
+                             seed=int(seed), method=method, params=p,
+                             **robust_fixed(values, {t[0] for t in tolerances}))
+    except SynchrosimError as e:
+        return RobustOutcome(error=str(e).replace("--vary ", "tolerance "))
+    return RobustOutcome(result=result)
+
+
+def quantiles_frame(result):
+    """One row per result: result, unit, p05, p50, p95, mean, std (in the unit) and samples [-]."""
+    import pandas as pd
+
+    rows = []
+    for key, q in result.quantiles().items():
+        label, unit, k = ROBUST_RESULTS.get(key, (key, "", 1.0))
+        rows.append({"result": f"{label} [{unit}]", "unit": unit,
+                     **{c: (None if q[c] is None else q[c] * k) for c in ("p05", "p50", "p95", "mean", "std")},
+                     "samples [-]": q["n"]})
+    return pd.DataFrame(rows)
+
+
+def failures_frame(result):
+    """One row per check: check, probability [%], its 95 % Wilson interval [%], failures [-], samples [-]."""
+    import pandas as pd
+
+    return pd.DataFrame([{"check": _ROBUST_CHECKS.get(k, k), "probability [%]": f["probability"] * 100,
+                          "95 % low [%]": f["ci95_low"] * 100, "95 % high [%]": f["ci95_high"] * 100,
+                          "failures [-]": f["failures"], "samples [-]": f["n"]}
+                         for k, f in result.failure_probability().items()])
+
+
+def robust_png(result, dpi: int = 100) -> bytes:
+    """The histograms and failure bars of :meth:`MonteCarloResult.plot`, as PNG bytes."""
+    import matplotlib.pyplot as plt
+
+    fig = result.plot()
+    try:
+        _pretty_figure(fig)
+        fig.suptitle(pretty_units(fig.get_suptitle()), fontsize=9)
+        return _png(fig, dpi)
+    finally:
+        plt.close(fig)
+
+
+def robust_json(params: ParameterSet, result) -> str:
+    """:meth:`MonteCarloResult.to_json` with the parameter set's name, as text."""
+    return json.dumps({"parameter_set": params.name, **result.to_json()}, indent=2, default=_json_default)

@@ -1,6 +1,6 @@
 """The explorer's pages (Streamlit). Thin: every number comes from :mod:`synchrosim.app.logic`.
 
-Pages: Shift, Sweep, Design check, Rig and Engagement, in one navigation bar at the top;
+Pages: Shift, Sweep, Design check, Rig, Engagement and Robust design, in one navigation bar at the top;
 each page keeps its inputs in the sidebar and its results in the main area.
 The Shift page's inputs are the scenario of the other pages too, and the
 parameter set in use (built-in or uploaded on the Design check page) is
@@ -31,7 +31,7 @@ from ..params import ParameterSet, load_params
 from . import logic
 from .server import MAX_UPLOAD_MB
 
-__all__ = ["main", "shift_page", "sweep_page", "check_page", "rig_page", "engagement_page", "PAGES"]
+__all__ = ["main", "shift_page", "sweep_page", "check_page", "rig_page", "engagement_page", "robust_page", "PAGES"]
 
 _HASH = {ParameterSet: repr}
 _KEEP = "session"        # persist_state: inputs survive a visit to another page
@@ -1188,8 +1188,141 @@ def _engagement_mc_section(ps, items, table) -> None:
         st.image(png, width="stretch")
 
 
+@st.cache_data(max_entries=8, show_spinner="Solving the samples…", hash_funcs=_HASH)
+def _robust(ps, items, tolerances, n, seed, method):
+    return logic.run_monte_carlo(ps, dict(items), [(a, b, tuple(c)) for a, b, c in tolerances], n, seed, method)
+
+
+@st.cache_data(max_entries=8, show_spinner=False, hash_funcs=_HASH)
+def _robust_png(ps, items, tolerances, n, seed, method):
+    out = _robust(ps, items, tolerances, n, seed, method)
+    return logic.robust_png(out.result) if out.result is not None else None
+
+
+def _add_tolerance() -> None:
+    ss = st.session_state
+    ss["rb_rows"] = ss.get("rb_rows", [0]) + [ss.get("rb_next", 1)]
+    ss["rb_next"] = ss.get("rb_next", 1) + 1
+
+
+def _remove_tolerance(row: int) -> None:
+    ss = st.session_state
+    ss["rb_rows"] = [r for r in ss.get("rb_rows", [0]) if r != row]
+
+
+def _tolerance_row(row: int, values: dict, variables: dict, taken: list):
+    """One tolerance: the input, its distribution and that distribution's numbers (the input's unit)."""
+    names = list(variables)
+    default = next((k for k in names if k not in taken), names[0])
+    c1, c2, c3 = st.columns([1.4, 1, 3.2])
+    with c1:
+        name = st.selectbox("Input", names, index=names.index(default), key=f"rb_{row}_input",
+                            format_func=lambda k: f"{variables[k][0]} ({k}) [{variables[k][1]}]",
+                            persist_state=_KEEP)
+    with c2:
+        kind = st.selectbox("Distribution", list(logic.ROBUST_KINDS), key=f"rb_{row}_kind", persist_state=_KEEP)
+    unit = variables[name][1]
+    start = logic.robust_defaults(kind, logic.robust_value(values, name))
+    args = []
+    with c3:
+        cols = st.columns(len(logic.ROBUST_KINDS[kind]) + 1)
+        for i, (col, what) in enumerate(zip(cols, logic.ROBUST_KINDS[kind])):
+            rule = dict(lo=0.0, lo_open=True, unit=unit) if what == "SD" else dict(unit=unit)
+            with col:
+                args.append(float(_number(f"{what} [{unit}]", f"rb_{row}_{name}_{kind}_{i}", start[i], step=None,
+                                          fmt="%g", rule=rule)))
+        with cols[-1]:
+            st.write("")
+            st.button("Remove", key=f"rb_{row}_remove", on_click=_remove_tolerance, args=(row,),
+                      icon=":material/delete:", help="Drop this tolerance.")
+    return (name, kind, tuple(args))
+
+
+def robust_page() -> None:
+    """Page 6: the Shift page's scenario with tolerances on its inputs (Monte Carlo): the results' spread and
+    the probability that each design check fails (`synchrosim.analyses.robust.monte_carlo`)."""
+    ss = st.session_state
+    values = _shift_inputs()
+    ps = _ps()
+    items = _items(values)
+    st.subheader("Robust design")
+    _page_caption(_shift_title(values) + f", μ = {values['mu_cone']:g}, D = {values['cone_diameter']:g} mm")
+    st.caption("Tolerances on the shift's inputs: every sample is solved in one batch "
+               "(`synchrosim.analyses.robust.monte_carlo`, as `synchrosim montecarlo`) and judged by the design "
+               "checks a scenario changes (docs/robust.md). Each input's numbers are in its own unit.")
+    _rejections(("in_", "rb_"))
+    if _force_table() is not None:
+        st.info(f"The Shift page's force table ({_md(_force_table().name)}) is not used here: the samples take the "
+                f"fork force {values['fork_force_n']:g} N and rise time of its sliders.", icon=":material/info:")
+    if _law_of(values) != "constant":
+        st.info(f"The Shift page's friction law ({_md(_law_of(values))}) is not used here: the samples solve the "
+                f"constant μ_cone.", icon=":material/info:")
+    if logic.assist_of(values) != "none":
+        st.info(f"The Shift page's speed control ({_md(logic.assist_of(values))}) is not used here: the samples "
+                f"solve the synchronizer alone, at the deficit of its slider.", icon=":material/info:")
+    variables = logic.robust_variables()
+    st.markdown("#### Tolerances")
+    tolerances = []
+    for row in ss.setdefault("rb_rows", [0]):
+        tolerances.append(_tolerance_row(row, values, variables, [t[0] for t in tolerances]))
+    st.button("Add a tolerance", key="rb_add", on_click=_add_tolerance, icon=":material/add:",
+              help="Another input with its distribution (each input at most once).")
+    c1, c2, c3, c4 = st.columns([1, 1, 1, 1.2])
+    with c1:
+        n = _number("Samples n [-]", "rb_n", 10000, step=1000, rule=dict(lo=1, hi=logic.MAX_ROBUST_SAMPLES,
+                                                                        integer=True, unit="-"),
+                    help=f"At most {logic.MAX_ROBUST_SAMPLES:,} (`synchrosim montecarlo --n` takes more).")
+    with c2:
+        seed = _number("Random seed [-]", "rb_seed", 0, step=1, rule=dict(lo=0, hi=2 ** 31 - 1, integer=True,
+                                                                         unit="-"))
+    with c3:
+        method = st.selectbox("Sampling", list(logic.ROBUST_METHODS), key="rb_method", persist_state=_KEEP,
+                              help="random: numpy's PCG64 from the seed; sobol, lhs: scrambled Sobol' or Latin "
+                                   "hypercube points (scipy.stats.qmc), seeded.")
+    with c4:
+        st.write("")
+        run = st.button("Run", key="rb_run", type="primary", icon=":material/casino:",
+                        help="Draw the samples and solve them.")
+    request = (items, tuple(tolerances), int(n), int(seed), method)
+    if run:
+        ss["rb_request"] = (ps, request)
+    held = ss.get("rb_request")
+    if held is None or held[0] is not ps:
+        st.caption("Press **Run** for the results' quantiles and the probability that each check fails.")
+        return
+    req = held[1]
+    if req != request:
+        st.caption("The inputs changed since this Monte Carlo ran: press **Run** to update.")
+    out = _robust(ps, *req)
+    if out.error:
+        st.error(f"Cannot run the Monte Carlo: {_msg(out.error)}", icon=":material/error:")
+        return
+    r = out.result
+    varied = "; ".join(f"{d.name} {d.describe()}" for d in r.distributions)
+    st.markdown(f"{r.n:,} samples ({_md(r.method)}, seed {r.seed}): {_msg(varied)}")
+    left, right = st.columns([1.3, 1])
+    with left:
+        st.markdown("**Results**")
+        q = logic.quantiles_frame(r).drop(columns=["unit"])
+        st.table(q.style.hide(axis="index").format({c: "{:.4g}" for c in ("p05", "p50", "p95", "mean", "std")},
+                                                   na_rep="—"))
+    with right:
+        st.markdown("**Probability of failing**")
+        f = logic.failures_frame(r)
+        st.table(f.style.hide(axis="index").format({c: "{:.2f}" for c in ("probability [%]", "95 % low [%]",
+                                                                          "95 % high [%]")}))
+        st.caption("95 % intervals: Wilson score intervals of the proportion.")
+    png = _robust_png(ps, *req)
+    if png is not None:
+        st.image(png, width="stretch")
+    stem = f"montecarlo_{values['shift_from']}-{values['shift_to']}"
+    st.download_button("Monte Carlo JSON", logic.robust_json(ps, r), f"{stem}.json", "application/json",
+                       key="rb_json", icon=":material/download:", on_click="ignore",
+                       help="`MonteCarloResult.to_json()`: inputs, varied inputs, quantiles, failure probabilities.")
+
+
 PAGES = {"shift": shift_page, "sweep": sweep_page, "check": check_page, "rig": rig_page,
-         "engagement": engagement_page}
+         "engagement": engagement_page, "robust": robust_page}
 
 # Static page style (no user input): less empty space above the content, compact check cards, and no
 # uploader size hint (it shows the server's bound; each label states the page's own, which it enforces).
@@ -1203,7 +1336,8 @@ _CSS = """<style>
 </style>"""
 
 # No page icons: Streamlit turns a page's icon into the favicon, fetched from a font CDN.
-_TITLES = {"shift": "Shift", "sweep": "Sweep", "check": "Design check", "rig": "Rig", "engagement": "Engagement"}
+_TITLES = {"shift": "Shift", "sweep": "Sweep", "check": "Design check", "rig": "Rig", "engagement": "Engagement",
+           "robust": "Robust design"}
 
 
 def main(start_page: str = "shift") -> None:

@@ -33,6 +33,10 @@ def add_robust_parser(sub) -> None:
     p.add_argument("--params", metavar="FILE", help="parameter file (TOML) or built-in set name")
     p.add_argument("--json", action="store_true", help="print the result as JSON")
     p.add_argument("--plot", metavar="FILE.png", help="write histograms and the failure probabilities")
+    p.add_argument("--dask", metavar="local:N", help="solve the samples on a local Dask cluster of N workers "
+                                                     "(127.0.0.1); the results are the same to the bit")
+    p.add_argument("--scheduler", metavar="ADDRESS", help="solve the samples on an existing Dask cluster "
+                                                         "(docs/robust.md)")
     p.set_defaults(func=_cmd_montecarlo)
 
     p = sub.add_parser("sensitivity", help="Sobol' indices of a shift's results with respect to its varied inputs",
@@ -64,8 +68,11 @@ def _cmd_montecarlo(args) -> int:
         check_plot_path(args.plot)
     fixed = {k: getattr(args, k) for k in ("engine_rpm", "delta_rpm", "fork_force_n", "mu_cone")
              if getattr(args, k) is not None}
-    r = monte_carlo(args.shift_from, args.shift_to, vary=args.vary, n=args.n, seed=args.seed, method=args.sampling,
-                    params=args.params, **fixed)
+    from ..cluster import cluster_client
+
+    with cluster_client(args.dask, args.scheduler) as client:
+        r = monte_carlo(args.shift_from, args.shift_to, vary=args.vary, n=args.n, seed=args.seed,
+                        method=args.sampling, params=args.params, client=client, **fixed)
     if args.plot:
         r.plot(args.plot)
     d = r.to_json()
