@@ -10,6 +10,7 @@ unitless or wrong upload is refused with a visible reason, a rejected number
 says so, start = stop is reported, and a downloaded scenario loads again;
 an uploaded fork-force table is solved, and a bad one is refused with its message; the speed control
 before the synchronizer (a clutchless shift) is solved and charted.
+The Robust design page's Monte Carlo shows the library's self-locking probability.
 Waits are on page content (Playwright's auto-waiting expect and wait_for).
 Skipped, with the reason, when /usr/bin/chromium is absent (`.ci/run`
 installs it).
@@ -39,7 +40,7 @@ pytestmark = [
                                                            "the real-browser tests"),
 ]
 
-NAV = {"shift": "Shift", "sweep": "Sweep", "check": "Design check", "rig": "Rig"}
+NAV = {"shift": "Shift", "sweep": "Sweep", "check": "Design check", "rig": "Rig", "robust": "Robust design"}
 
 
 @pytest.fixture(scope="module")
@@ -203,7 +204,7 @@ def test_every_page_loads_clean(page):
     pg.get_by_text("Ring temperature over the shift").click()
     pg.get_by_text("Bulk: the ring node from the oil's temperature").wait_for()
     screenshot(pg, "shift")
-    for name in ("sweep", "check", "rig"):
+    for name in ("sweep", "check", "rig", "robust"):
         goto(pg, name)
         screenshot(pg, name)
     watch.assert_clean()
@@ -624,3 +625,44 @@ class _RigAPI:
     load_record = staticmethod(load_record)
     write_record = staticmethod(write_record)
     synth_pull = staticmethod(synth_pull)
+
+
+# --------------------------------------------------------------------------- Robust design page
+
+def test_robust_design_monte_carlo_shows_the_librarys_probability(page):
+    """mu_cone normal 0.10 / 0.01 (the thesis's mu, Table 3, with SD 0.01) on Fig. 5-4's shift, 5000 samples,
+    seed 1: the page shows monte_carlo's self-locking probability (Eq. 5) and its 95 % interval, as it
+    formats them, the histograms and the JSON download."""
+    from playwright.sync_api import expect
+
+    from synchrosim.analyses.robust import monte_carlo
+
+    pg, watch = page
+    goto(pg, "robust")
+    main = pg.locator('[data-testid="stMain"]')
+
+    def field(label):
+        return main.locator('[data-testid="stNumberInput"]').filter(has_text=label).locator("input")
+
+    for label, text in (("Mean [-]", "0.1"), ("SD [-]", "0.01"), ("Samples n [-]", "5000"),
+                        ("Random seed [-]", "1")):
+        type_number(pg, field(label), text)
+        expect(field(label)).to_have_value(text)
+    pg.get_by_role("button", name="Run", exact=True).click()
+    table = main.locator('[data-testid="stTable"]').filter(has_text="probability [%]")
+    table.wait_for()
+    settle(pg)
+    lib = monte_carlo(1, 2, vary=["mu_cone=normal:0.10:0.01"], n=5000, seed=1, engine_rpm=9000, delta_rpm=500,
+                      fork_force_n=1500).failure_probability()["self_locking"]
+    row = table.locator("tbody tr").filter(has_text="Self-locking (Eq. 5)")
+    cells = row.locator("td")
+    expect(cells.nth(1)).to_have_text(f"{lib['probability'] * 100:.2f}")
+    expect(cells.nth(2)).to_have_text(f"{lib['ci95_low'] * 100:.2f}")
+    expect(cells.nth(3)).to_have_text(f"{lib['ci95_high'] * 100:.2f}")
+    expect(cells.nth(4)).to_have_text(str(lib["failures"]))
+    pg.get_by_text("5,000 samples (random, seed 1)").wait_for()
+    assert main.locator('[data-testid="stTable"]').filter(has_text="Sync time t_sync [ms]").is_visible()
+    assert main.locator('[data-testid="stImage"] img').count() == 1
+    assert pg.get_by_role("button", name="Monte Carlo JSON").is_visible()
+    screenshot(pg, "robust")
+    watch.assert_clean()

@@ -1217,8 +1217,8 @@ def _tolerance_row(row: int, values: dict, variables: dict, taken: list):
     c1, c2, c3 = st.columns([1.4, 1, 3.2])
     with c1:
         name = st.selectbox("Input", names, index=names.index(default), key=f"rb_{row}_input",
-                            format_func=lambda k: f"{variables[k][0]} ({k}) [{variables[k][1]}]",
-                            persist_state=_KEEP)
+                            format_func=lambda k: f"{k} [{variables[k][1]}]", persist_state=_KEEP,
+                            help="; ".join(f"{k}: {label} [{unit}]" for k, (label, unit) in variables.items()))
     with c2:
         kind = st.selectbox("Distribution", list(logic.ROBUST_KINDS), key=f"rb_{row}_kind", persist_state=_KEEP)
     unit = variables[name][1]
@@ -1300,7 +1300,7 @@ def robust_page() -> None:
     r = out.result
     varied = "; ".join(f"{d.name} {d.describe()}" for d in r.distributions)
     st.markdown(f"{r.n:,} samples ({_md(r.method)}, seed {r.seed}): {_msg(varied)}")
-    left, right = st.columns([1.3, 1])
+    left, right = st.columns([1, 1])
     with left:
         st.markdown("**Results**")
         q = logic.quantiles_frame(r).drop(columns=["unit"])
@@ -1308,7 +1308,7 @@ def robust_page() -> None:
                                                    na_rep="—"))
     with right:
         st.markdown("**Probability of failing**")
-        f = logic.failures_frame(r)
+        f = logic.failures_frame(r).drop(columns=["samples [-]"])       # n is in the line above
         st.table(f.style.hide(axis="index").format({c: "{:.2f}" for c in ("probability [%]", "95 % low [%]",
                                                                           "95 % high [%]")}))
         st.caption("95 % intervals: Wilson score intervals of the proportion.")
