@@ -184,10 +184,11 @@ def batch_loads(cols, results, params, *, table=None, material=None, power_start
     t_end = np.asarray(results["t_end_s"], dtype=float)
     th = thermal_for(material)
     eta = ring_share_of(th)
+    bad = np.asarray(results["status"]) == INVALID
     if power_start is None:
-        ok = np.isfinite(energy)
-        safe = {k: np.where(ok, v, 1.0) if k in ("engine_speed", "speed_deficit", "cone_diameter") else
-                np.where(ok, v, v[ok][0] if ok.any() else v) for k, v in si.items()}
+        # invalid rows take the parameter set's scenario, as the solver does (their loads are NaN below)
+        d = scenario.defaults_si(params)
+        safe = {k: np.where(bad, d[k], v) if k in d else v for k, v in si.items()}
         c = shift_coefficients(params, safe["shift_from"], safe["shift_to"], safe["engine_speed"],
                                safe["speed_deficit"], safe["mu_cone"], safe["cone_diameter"], safe["n_cones"])
         power_start = np.abs(np.asarray(c.sync_torque_per_force, dtype=float) * force * np.asarray(c.gap0))
@@ -211,7 +212,6 @@ def batch_loads(cols, results, params, *, table=None, material=None, power_start
     else:
         # a ramp or a table: the bulk takes the energy whatever its history (cooling over the run ignored)
         ring_end = np.where(step, ring_end, oil + eta * energy / th["ring_capacity"])
-    bad = np.asarray(results["status"]) == INVALID
     if bad.any():
         pressure, energy, p0, ring_end, flash = (np.where(bad, np.nan, x) for x in (pressure, energy, p0, ring_end,
                                                                                      flash))

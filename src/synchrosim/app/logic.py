@@ -1073,18 +1073,9 @@ def scenario_csv(outcome: ShiftOutcome) -> str:
 
 
 def traces_csv(result) -> str:
-    """The speed traces (``ShiftResult.to_pandas``) as CSV; under a friction law that varies, with the
-    column ``mu_cone`` [-] (``ShiftResult.mu_trace``); with speed control, the columns ``assist_torque_nm``
-    [N·m, engine shaft] and ``engine_rpm`` [rpm] (``ShiftResult.assist_traces``)."""
-    frame = result.to_pandas()
-    if getattr(result, "mu_trace", None) is not None and "mu_cone" not in frame and len(result.mu_trace) == len(frame):
-        frame["mu_cone"] = np.asarray(result.mu_trace, dtype=float)
-    tr = getattr(result, "assist_traces", None)
-    if tr and "assist_torque_nm" not in frame and all(len(tr[k]) == len(frame) for k in ("assist_torque_nm",
-                                                                                          "engine_rpm")):
-        frame["assist_torque_nm"] = np.asarray(tr["assist_torque_nm"], dtype=float)
-        frame["engine_rpm"] = np.asarray(tr["engine_rpm"], dtype=float)
-    return frame.to_csv(index=False)
+    """The traces (``ShiftResult.to_pandas``: with ``mu_cone`` [-] under a friction law that varies, and
+    ``assist_torque_nm`` [N·m, engine shaft] and ``engine_rpm`` [rpm] with speed control) as CSV."""
+    return result.to_pandas().to_csv(index=False)
 
 
 def temperature_frame(result):

@@ -158,11 +158,16 @@ def _speed_match(t, y, p, force, dydt):
 
 
 @njit
+def _handover_sign(y):
+    """The sign of the gap the handover left (0 if it left none)."""
+    return 1.0 if y[HG] > 0.0 else (-1.0 if y[HG] < 0.0 else 0.0)
+
+
+@njit
 def _sync_torque(y, p, force):
     """The cone torque closing the gap the handover left (the speed control may have overshot: the gap's
     sign is then the other one). [N m]"""
-    s = 1.0 if y[HG] > 0.0 else (-1.0 if y[HG] < 0.0 else 0.0)
-    return abs(p[LEVER]) * p[MU] * force * s
+    return abs(p[LEVER]) * p[MU] * force * _handover_sign(y)
 
 
 @njit
@@ -201,18 +206,7 @@ def _r_handover(t, y, p, force, y_new):
 @njit
 def _g_sync(t, y, p, force):
     """The gap, signed as the handover left it: it falls to 0 as the speeds meet."""
-    s = 1.0 if y[HG] > 0.0 else (-1.0 if y[HG] < 0.0 else 0.0)
-    return s * (p[G0] + (y[DG] - y[DH]))
-
-
-@njit
-def _g_gear_stop(t, y, p, force):
-    return p[WH0] + p[G0] + y[DG]
-
-
-@njit
-def _g_hub_stop(t, y, p, force):
-    return p[WH0] + y[DH]
+    return _handover_sign(y) * (p[G0] + (y[DG] - y[DH]))
 
 
 @njit
@@ -293,9 +287,9 @@ class AssistedShift(Model):
     """The clutchless shift with a torque source and a speed controller (see the module docstring)."""
 
     def __init__(self):
-        def stops(suffix):
-            return (Event("gear_stop" + suffix, _g_gear_stop, -1, status="never_synchronizes", reason="engine_stalls"),
-                    Event("hub_stop" + suffix, _g_hub_stop, -1, status="never_synchronizes", reason="vehicle_stops"))
+        def stops(suffix):      # a speed reaching 0: the guards are the speeds themselves
+            return (Event("gear_stop" + suffix, o_omega_gear, -1, status="never_synchronizes", reason="engine_stalls"),
+                    Event("hub_stop" + suffix, o_omega_hub, -1, status="never_synchronizes", reason="vehicle_stops"))
 
         modes = (
             Mode("speed_match", _speed_match, (

@@ -172,14 +172,6 @@ def _build(law: FrictionLaw, export: str = ""):
         return p[SGN] * (p[G0] + (y[0] - y[1]))
 
     @njit(error_model="numpy")
-    def gear_guard(t, y, p, force):
-        return p[WH0] + p[G0] + y[0]
-
-    @njit(error_model="numpy")
-    def hub_guard(t, y, p, force):
-        return p[WH0] + y[1]
-
-    @njit(error_model="numpy")
     def valid(p):
         for k in range(p.shape[0]):
             if k != AREA and k != PPF and not (p[k] == p[k] and abs(p[k]) != math.inf):
@@ -304,12 +296,13 @@ def _build(law: FrictionLaw, export: str = ""):
     )
     events = (
         Event("sync", sync_guard, -1, status="synced", reason="speeds_met"),
-        Event("gear_stop", gear_guard, -1, status="never_synchronizes", reason="engine_stalls"),
-        Event("hub_stop", hub_guard, -1, status="never_synchronizes", reason="vehicle_stops"),
+        # a speed reaching 0: the guards are the speeds themselves
+        Event("gear_stop", omega_gear, -1, status="never_synchronizes", reason="engine_stalls"),
+        Event("hub_stop", omega_hub, -1, status="never_synchronizes", reason="vehicle_stops"),
     )
     out = rhs, events, outputs, valid, (outlook if law.constant else None)
     if export:
-        fns = [rhs, valid] + [e.guard for e in events] + [o.fn for o in outputs]
+        fns = {rhs, valid, *(e.guard for e in events), *(o.fn for o in outputs)}
         for fn in fns:
             name = f"_{export}_{fn.py_func.__name__}"
             fn.py_func.__qualname__ = name

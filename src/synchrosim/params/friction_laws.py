@@ -121,6 +121,17 @@ class FrictionSpec:
         return d
 
 
+def _is_bare_number(raw) -> bool:
+    """A number, or a text that is only a number (no unit)."""
+    if not isinstance(raw, str):
+        return True
+    try:
+        float(raw)
+    except ValueError:
+        return False
+    return True
+
+
 def _value(key, raw, require_units):
     f = LAW_FIELDS[key]
     where = f"friction.{key}"
@@ -139,9 +150,7 @@ def _value(key, raw, require_units):
             v = to_si(raw, "", where)
         shown = v
     else:
-        bare = not isinstance(raw, str) or len(raw.strip().split(None, 1)) == 1 and not any(
-            ch.isalpha() for ch in raw.strip().lstrip("+-").replace("e", "").replace("E", ""))
-        if require_units and f.si_unit and bare:
+        if require_units and f.si_unit and _is_bare_number(raw):
             raise ParameterError(f"{where} = {raw!r} needs its unit, e.g. \"{raw} {f.display_unit}\" ({f.doc})")
         v = to_si(raw, f.si_unit, where)
         shown = v / factor(f.display_unit, f.si_unit)
