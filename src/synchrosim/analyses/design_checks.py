@@ -52,7 +52,7 @@ from .conditions import check_conditions, condition, gearbox_shifts  # noqa: F40
 
 __all__ = ["Check", "design_checks", "gearbox_shifts", "checks_table", "checks_to_json", "checks_report",
            "check_conditions", "scenario_warnings", "failing_checks", "grid_warnings", "CHECK_MEANINGS", "minimum_engagement_force_at",
-           "unavailable_checks", "material_checks", "unavailable_material_checks", "assist_checks", "WARN_FRACTION"]
+           "unavailable_checks", "validate_shifts", "material_checks", "unavailable_material_checks", "assist_checks", "WARN_FRACTION"]
 
 #: A check warns when the value is within this fraction of its limit.
 WARN_FRACTION = 0.10
@@ -185,7 +185,7 @@ def unavailable_checks(params) -> dict:
     return out
 
 
-def _validate_shifts(shifts, n):
+def validate_shifts(shifts, n):
     if isinstance(shifts, (str, bytes)):
         raise InputError(f"shifts must be a list of (from, to) pairs of gears, got {shifts!r}")
     try:
@@ -378,7 +378,7 @@ def design_checks(params=None, *, fork_force_n=None, mu_cone=None, delta_rpm=Non
     mu = syn.mu_cone if mu_cone is None else condition("mu_cone", mu_cone)
     delta = params.scenario.speed_deficit / RPM if delta_rpm is None else condition("delta_rpm", delta_rpm)
     n = params.gearbox.n_gears
-    shifts = gearbox_shifts(params) if shifts is None else _validate_shifts(shifts, n)
+    shifts = gearbox_shifts(params) if shifts is None else validate_shifts(shifts, n)
     skip = unavailable_checks(params)
 
     tan_a = math.tan(syn.cone_angle)

@@ -246,6 +246,8 @@ def build_parser() -> argparse.ArgumentParser:
     add_assist_parser(sub)
     from .robust import add_robust_parser  # tolerances: Monte Carlo over a shift's inputs
     add_robust_parser(sub)
+    from .optimize import add_optimize_parser  # the optimizer over every shift
+    add_optimize_parser(sub)
     return parser
 
 

@@ -1,0 +1,936 @@
+"""The optimizer (issue 14): the synchronizer that passes every design check of every shift, up and down,
+at the worst case of the given tolerances, and is the smallest (or the fastest, or the coolest) doing so.
+
+**Design variables** (:data:`VARIABLES`, bounds in display units, each can be bounded or fixed):
+``n_cones`` (a whole number), ``cone_diameter_mm`` (mean diameter D_m), ``cone_width_mm`` (b_w),
+``cone_angle_deg`` (alpha_c), ``flank_angle_deg`` (the chamfer's beta_s) and ``fork_force_n`` (a variable
+only when no fork force is given: with ``fork_force_n=`` the force is a condition, as ``check --force``
+takes it).
+
+**Objectives** (:data:`OBJECTIVES`): ``area`` (the friction area n_cones pi D_m b_w [mm^2]),
+``shift_time`` (the longest synchronization time over every shift and tolerance corner [ms]) and
+``specific_power`` (the highest Eq. 20 specific power [W/mm^2]). One objective: a genetic algorithm
+(pymoo's GA) then a local refinement (scipy's SLSQP on the continuous variables, every shift's
+constraint kept apart so that they are smooth), then each continuous variable pushed, by bisection, as far
+as the checks allow in the direction that lowers the objective, judged by :func:`design_checks` itself.
+The answer therefore lies on its constraints, and ``synchrosim check`` passes it. Several objectives:
+NSGA-II (pymoo) and the Pareto front; the answer is the front's best design for the first objective.
+The other results can be bounded: ``max_shift_time_ms``, ``max_specific_power_w_mm2``.
+
+**Constraints**: every design check that :func:`synchrosim.analyses.design_checks.design_checks` makes
+for the parameter set (``self_locking``, ``blocking_safety``, ``full_engagement``, ``engine_idle``,
+``tire_slip``, ``ring_yield``, ``specific_power``) at the conditions of ``check`` (the set's design
+upshift and downshift engine speeds, ``delta_rpm``, the fork force, mu_cone), on every shift of
+:func:`gearbox_shifts`, at the nominal design and at every corner of the tolerance box. A tolerance is
+``NAME=HALF_WIDTH`` in the variable's unit (``mu_cone=0.02``: mu from 0.08 to 0.12) or ``NAME=P%``.
+
+**Evaluation.** A population of P designs, C tolerance corners and S shifts is one batch of P C S shifts
+through :func:`synchrosim.api.solve_arrays`. The cone angle enters the two-inertia model only through the
+synchronization torque per newton (Eq. 3-4), so each row's design is given to the batch as its mean
+diameter, its number of cones and an equivalent mu_cone with the same torque per newton at the set's
+cone angle; every check uses the design's true values. With a ``dask.distributed`` client the
+population is solved in chunks on its workers (:mod:`synchrosim.cluster`).
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+import os
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..errors import InputError, check_scalar
+
+__all__ = ["DesignVariable", "VARIABLES", "OBJECTIVES", "OBJECTIVE_COLUMNS", "TOLERANCES", "parse_tolerance", "parse_bound",
+           "parse_fix", "DesignProblem", "design_problem", "evaluate_designs", "design_params", "optimize",
+           "OptimizationResult", "worst_case_checks", "write_design", "NO_DIRECT_EFFECT", "BOUNDARY_TOLERANCE"]
+
+_DEG = math.pi / 180.0
+
+
+@dataclass(frozen=True)
+class DesignVariable:
+    """One design variable: its name (display unit in the name), unit, default bounds, whether it is a
+    whole number, where it lives in the parameter set, and the factor to SI (si = value * factor)."""
+
+    name: str
+    unit: str
+    lo: float
+    hi: float
+    integer: bool
+    section: str
+    key: str
+    factor: float
+    label: str
+
+
+#: The design variables and their default bounds: inside the ranges synchronizers have
+#: (:data:`synchrosim.params.schema.PLAUSIBLE`), the diameter and force about the thesis's car's.
+VARIABLES = {v.name: v for v in (
+    DesignVariable("n_cones", "-", 1, 3, True, "synchronizer", "n_cones", 1.0, "number of cones"),
+    DesignVariable("cone_diameter_mm", "mm", 40.0, 150.0, False, "synchronizer", "cone_diameter", 1e-3,
+                   "mean cone diameter D_m"),
+    DesignVariable("cone_width_mm", "mm", 4.0, 25.0, False, "synchronizer", "cone_width", 1e-3,
+                   "cone width b_w"),
+    DesignVariable("cone_angle_deg", "deg", 5.0, 12.0, False, "synchronizer", "cone_angle", _DEG,
+                   "cone angle alpha_c"),
+    DesignVariable("flank_angle_deg", "deg", 20.0, 70.0, False, "synchronizer", "flank_angle", _DEG,
+                   "chamfer (flank) angle beta_s"),
+    DesignVariable("fork_force_n", "N", 300.0, 5000.0, False, "scenario", "fork_force", 1.0, "fork force F_f"),
+)}
+
+#: The objectives: (what it is, unit).
+OBJECTIVES = {"area": ("friction area n_cones pi D_m b_w", "mm^2"),
+              "shift_time": ("longest synchronization time over every shift", "ms"),
+              "specific_power": ("highest specific power E_dis / (A t_sync) over every shift (Eq. 20)", "W/mm^2")}
+
+#: Each objective's column (with its unit) in the Pareto front's CSV.
+OBJECTIVE_COLUMNS = {"area": "friction_area_mm2", "shift_time": "shift_time_ms",
+                     "specific_power": "specific_power_w_mm2"}
+
+#: The quantities a tolerance may be put on, and their units.
+TOLERANCES = {"mu_cone": "-", "mu_flank": "-", "fork_force_n": "N", "cone_angle_deg": "deg",
+              "flank_angle_deg": "deg", "cone_diameter_mm": "mm", "cone_width_mm": "mm"}
+
+#: What :attr:`OptimizationResult.limited_by` says of a variable the objective does not depend on
+#: directly (the cone and chamfer angles of the friction area): set with the others by the search.
+NO_DIRECT_EFFECT = "no direct effect on the objective (set with the others)"
+
+#: Bisection stops when a variable's step is below this fraction of its value.
+BOUNDARY_TOLERANCE = 1e-4
+
+
+def _nearest(name, choices):
+    from ..errors import nearest_key
+
+    return nearest_key(name, choices)
+
+
+def parse_tolerance(text) -> tuple:
+    """``NAME=HALF_WIDTH`` or ``NAME=P%`` as (name, half-width in the unit, relative: bool).
+
+    >>> parse_tolerance("mu_cone=0.02")
+    ('mu_cone', 0.02, False)
+    """
+    name, sep, value = str(text).partition("=")
+    name = name.strip()
+    if not sep or not value.strip():
+        raise InputError(f"--tolerance {text!r}: give NAME=HALF_WIDTH (e.g. mu_cone=0.02) or NAME=P% "
+                         f"(e.g. fork_force_n=5%)")
+    if name not in TOLERANCES:
+        raise InputError(f"--tolerance {name!r} is not a quantity that takes a tolerance; {_nearest(name, TOLERANCES)}")
+    value = value.strip()
+    rel = value.endswith("%")
+    try:
+        w = float(value[:-1] if rel else value)
+    except ValueError:
+        raise InputError(f"--tolerance {name}={value}: the half-width must be a number"
+                         + ("" if TOLERANCES[name] == "-" else f" in {TOLERANCES[name]}") + " or a percentage") from None
+    if not math.isfinite(w) or not w >= 0 or (rel and w >= 100):
+        raise InputError(f"--tolerance {name}={value}: the half-width must be >= 0"
+                         + (" and below 100 %" if rel else "") + ", allowed range [0, inf)")
+    return name, (w / 100.0 if rel else w), rel
+
+
+def parse_bound(text) -> tuple:
+    """``NAME=LOW:HIGH`` (display units) as (name, low, high)."""
+    name, sep, value = str(text).partition("=")
+    name = name.strip()
+    if name not in VARIABLES:
+        raise InputError(f"--bound {name!r} is not a design variable; {_nearest(name, VARIABLES)}")
+    lo, colon, hi = value.partition(":")
+    try:
+        lo, hi = float(lo), float(hi)
+    except ValueError:
+        lo = hi = math.nan
+    if not sep or not colon or not (math.isfinite(lo) and math.isfinite(hi)) or not lo < hi:
+        raise InputError(f"--bound {text!r}: give {name}=LOW:HIGH with LOW < HIGH in {VARIABLES[name].unit}")
+    return name, lo, hi
+
+
+def parse_fix(text) -> tuple:
+    """``NAME=VALUE`` (display unit) as (name, value): the variable held at that value."""
+    name, sep, value = str(text).partition("=")
+    name = name.strip()
+    if name not in VARIABLES:
+        raise InputError(f"--fix {name!r} is not a design variable; {_nearest(name, VARIABLES)}")
+    try:
+        v = float(value)
+    except ValueError:
+        v = math.nan
+    if not sep or not math.isfinite(v):
+        raise InputError(f"--fix {text!r}: give {name}=VALUE, a number in {VARIABLES[name].unit}")
+    return name, v
+
+
+@dataclass(frozen=True)
+class DesignProblem:
+    """What is optimized: the parameter set, the free variables and their bounds (display units), the
+    values of the others, the conditions of ``check``, the tolerance corners, the shifts, the objectives
+    and the bounds on the results."""
+
+    params: object
+    free: tuple                 # names of the free variables, in VARIABLES' order
+    lower: tuple
+    upper: tuple
+    fixed: dict                 # display values of the variables that are not free
+    delta_rpm: float
+    mu_cone: float
+    shifts: tuple
+    starts: tuple               # engine speed at each shift's start [rad/s]
+    corners: tuple              # each a dict {tolerance name: signed half-width (display unit)}
+    tolerances: dict            # {name: (half-width, relative)}
+    objectives: tuple
+    checks: tuple               # the design checks judged
+    max_shift_time_s: float = math.nan
+    max_specific_power_w_mm2: float = math.nan
+
+    @property
+    def integer(self) -> np.ndarray:
+        return np.array([VARIABLES[k].integer for k in self.free])
+
+    def values(self, X) -> dict:
+        """Display values {variable: array (P,)} of the designs X (P, n_free), the fixed ones broadcast."""
+        X = np.atleast_2d(np.asarray(X, dtype=float))
+        out = {k: np.full(X.shape[0], float(v)) for k, v in self.fixed.items()}
+        for j, k in enumerate(self.free):
+            out[k] = np.round(X[:, j]) if VARIABLES[k].integer else X[:, j]
+        return out
+
+
+def _range_of(section, key):
+    from ..params import schema
+
+    f = schema.SECTIONS[section][key]
+    return f
+
+
+def design_problem(params=None, *, fork_force_n=None, delta_rpm=None, mu_cone=None, objectives=("area",),
+                   tolerances=(), bounds=(), fix=(), max_shift_time_ms=None, max_specific_power_w_mm2=None,
+                   shifts=None) -> DesignProblem:
+    """Check and assemble a :class:`DesignProblem` (module docstring). ``tolerances``, ``bounds`` and
+    ``fix``: texts as :func:`parse_tolerance`, :func:`parse_bound`, :func:`parse_fix` take them, or
+    tuples already parsed."""
+    from ..api import load_params
+    from .conditions import condition, gearbox_shifts
+    from ..model import RPM
+    from .design_checks import unavailable_checks, validate_shifts
+
+    params = load_params(params)
+    syn, des = params.synchronizer, params.design
+    if syn.friction_area:
+        raise InputError("optimize: the parameter set gives synchronizer.friction_area, an area that does not "
+                         "follow the geometry; give synchronizer.cone_width instead (A = n_cones pi D_m b_w)")
+    if syn.flank_angle is None or syn.mu_flank is None:
+        raise InputError("optimize: the blocking and engagement checks need synchronizer.flank_angle and "
+                         "mu_flank, which the parameter set lacks")
+    objectives = tuple(objectives if not isinstance(objectives, str) else objectives.split(","))
+    objectives = tuple(o.strip() for o in objectives)
+    for o in objectives:
+        if o not in OBJECTIVES:
+            raise InputError(f"objective {o!r} is not known; {_nearest(o, OBJECTIVES)}")
+    if not objectives or len(set(objectives)) != len(objectives):
+        raise InputError(f"objective: give one or more of {', '.join(OBJECTIVES)}, each once")
+
+    lo = {k: v.lo for k, v in VARIABLES.items()}
+    hi = {k: v.hi for k, v in VARIABLES.items()}
+    fixed = {}
+    for b in bounds:
+        name, a, z = parse_bound(b) if isinstance(b, str) else b
+        lo[name], hi[name] = float(a), float(z)
+    for f in fix:
+        name, v = parse_fix(f) if isinstance(f, str) else f
+        fixed[name] = float(v)
+    if fork_force_n is not None:
+        if "fork_force_n" in fixed:
+            raise InputError("the fork force is given twice (fork_force_n and --fix fork_force_n)")
+        fixed["fork_force_n"] = condition("fork_force_n", fork_force_n)
+    for name, var in VARIABLES.items():
+        f = _range_of(var.section, var.key)
+        flo = None if f.lo is None else f.lo / var.factor
+        fhi = None if f.hi is None else f.hi / var.factor
+        if name in fixed:
+            check_scalar(name, fixed[name], lo=flo, hi=fhi, lo_open=f.lo_open, hi_open=f.hi_open, unit=var.unit,
+                         integer=var.integer)
+            continue
+        for side, value in (("lower", lo[name]), ("upper", hi[name])):
+            check_scalar(f"{name} ({side} bound)", value, lo=flo, hi=fhi, lo_open=f.lo_open, hi_open=f.hi_open,
+                         unit=var.unit)
+        if var.integer:
+            lo[name], hi[name] = math.ceil(lo[name]), math.floor(hi[name])
+            if lo[name] > hi[name]:
+                raise InputError(f"{name}: the bounds hold no whole number")
+            if lo[name] == hi[name]:
+                fixed[name] = float(lo[name])
+    free = tuple(k for k in VARIABLES if k not in fixed)
+    if not free:
+        raise InputError("optimize: every design variable is fixed; free at least one")
+
+    delta = params.scenario.speed_deficit / RPM if delta_rpm is None else condition("delta_rpm", delta_rpm)
+    mu = syn.mu_cone if mu_cone is None else condition("mu_cone", mu_cone)
+    shifts = tuple(gearbox_shifts(params) if shifts is None else validate_shifts(shifts, params.gearbox.n_gears))
+    starts = tuple(des.upshift_engine_speed if b > a else des.downshift_engine_speed for a, b in shifts)
+
+    tol = {}
+    for t in tolerances:
+        name, w, rel = parse_tolerance(t) if isinstance(t, str) else t
+        if name in tol:
+            raise InputError(f"--tolerance {name} is given twice")
+        if w > 0:
+            tol[name] = (float(w), bool(rel))
+    if len(tol) > 6:
+        raise InputError(f"{len(tol)} tolerances: at most 6 (the worst case is judged at every one of the "
+                         f"2^k corners)")
+    corners = [{}] + [dict(zip(tol, signs)) for signs in itertools.product((-1.0, 1.0), repeat=len(tol))] \
+        if tol else [{}]
+    skip = unavailable_checks(params)
+    checks = tuple(c for c in ("self_locking", "blocking_safety", "full_engagement", "engine_idle", "tire_slip",
+                               "ring_yield", "specific_power") if c not in skip)
+    cap_t = math.nan if max_shift_time_ms is None else \
+        check_scalar("max_shift_time_ms", max_shift_time_ms, lo=0.0, lo_open=True, unit="ms") * 1e-3
+    cap_p = math.nan if max_specific_power_w_mm2 is None else \
+        check_scalar("max_specific_power_w_mm2", max_specific_power_w_mm2, lo=0.0, lo_open=True, unit="W/mm^2")
+    return DesignProblem(params=params, free=free, lower=tuple(float(lo[k]) for k in free),
+                         upper=tuple(float(hi[k]) for k in free), fixed=_fixed_values(params, fixed),
+                         delta_rpm=float(delta), mu_cone=float(mu), shifts=shifts, starts=starts,
+                         corners=tuple(corners), tolerances=tol, objectives=objectives, checks=checks,
+                         max_shift_time_s=cap_t, max_specific_power_w_mm2=cap_p)
+
+
+def _fixed_values(params, fixed):
+    """Every variable not free: the given value, else the parameter set's (display units)."""
+    out = {}
+    for name, var in VARIABLES.items():
+        if name in fixed:
+            out[name] = float(fixed[name])
+    return out
+
+
+def _set_values(params) -> dict:
+    """The parameter set's own value of every design variable (display units)."""
+    return {name: float(getattr(getattr(params, var.section), var.key)) / var.factor
+            for name, var in VARIABLES.items()}
+
+
+@dataclass
+class DesignEvaluation:
+    """The designs' objectives (P, n_obj), their constraints {name: (P,)} (<= 0 holds; each the worst over
+    every shift and corner, relative to its limit) and the raw worst-case values."""
+
+    objectives: np.ndarray
+    constraints: dict
+    detail: dict = field(default_factory=dict, repr=False)
+
+    @property
+    def G(self) -> np.ndarray:
+        return np.column_stack([self.constraints[k] for k in self.constraints]) if self.constraints else \
+            np.zeros((self.objectives.shape[0], 0))
+
+    @property
+    def feasible(self) -> np.ndarray:
+        return np.all(self.G < 0.0, axis=1)
+
+
+def _design_arrays(problem, X):
+    """SI arrays (P,) of every design quantity of the designs X."""
+    base = _set_values(problem.params)
+    v = problem.values(X)
+    P = np.atleast_2d(X).shape[0]
+    get = {k: (v[k] if k in v else np.full(P, base[k])) for k in VARIABLES}
+    return {"n_cones": get["n_cones"], "cone_diameter": get["cone_diameter_mm"] * 1e-3,
+            "cone_width": get["cone_width_mm"] * 1e-3, "cone_angle": get["cone_angle_deg"] * _DEG,
+            "flank_angle": get["flank_angle_deg"] * _DEG, "fork_force": get["fork_force_n"]}
+
+
+def _with_corner(problem, d, corner):
+    """The SI design quantities of ``d`` moved to a tolerance corner, with mu_cone and mu_flank."""
+    syn = problem.params.synchronizer
+    out = dict(d)
+    out["mu_cone"] = np.full_like(d["cone_diameter"], problem.mu_cone)
+    out["mu_flank"] = np.full_like(d["cone_diameter"], float(syn.mu_flank))
+    key = {"mu_cone": ("mu_cone", 1.0), "mu_flank": ("mu_flank", 1.0), "fork_force_n": ("fork_force", 1.0),
+           "cone_angle_deg": ("cone_angle", _DEG), "flank_angle_deg": ("flank_angle", _DEG),
+           "cone_diameter_mm": ("cone_diameter", 1e-3), "cone_width_mm": ("cone_width", 1e-3)}
+    for name, sign in corner.items():
+        w, rel = problem.tolerances[name]
+        k, f = key[name]
+        out[k] = out[k] * (1.0 + sign * w) if rel else out[k] + sign * w * f
+    return out
+
+
+def _rows(problem, X):
+    """Every (design, corner, shift) of X as a batch of rows, with the per-row design values: a dict of
+    arrays of length P C S (design slowest, shift fastest) and the shape (P, C, S)."""
+    from .. import physics
+
+    syn = problem.params.synchronizer
+    d = _design_arrays(problem, X)
+    P, C, S = d["cone_diameter"].size, len(problem.corners), len(problem.shifts)
+    per_corner = [_with_corner(problem, d, c) for c in problem.corners]
+    q = {k: np.stack([pc[k] for pc in per_corner], axis=1) for k in per_corner[0]}       # (P, C)
+    q = {k: np.repeat(v[:, :, None], S, axis=2) for k, v in q.items()}                 # (P, C, S)
+    L = syn.generatrix_half_length
+    per_n = physics.synchronization_torque_per_force(q["mu_cone"], q["cone_diameter"] / 2.0, q["cone_angle"],
+                                                     q["n_cones"], L)
+    unit = physics.synchronization_torque_per_force(1.0, q["cone_diameter"] / 2.0, syn.cone_angle, q["n_cones"], L)
+    q["per_n"] = per_n
+    q["mu_equivalent"] = per_n / unit
+    a = np.array([s[0] for s in problem.shifts], dtype=float)
+    b = np.array([s[1] for s in problem.shifts], dtype=float)
+    q["shift_from"] = np.broadcast_to(a, (P, C, S))
+    q["shift_to"] = np.broadcast_to(b, (P, C, S))
+    q["start"] = np.broadcast_to(np.array(problem.starts, dtype=float), (P, C, S))
+    return q, (P, C, S)
+
+
+def _solve(problem, q, shape):
+    from ..api import solve_arrays
+    from ..model import RPM
+
+    n = int(np.prod(shape))
+    cols = {"shift_from": q["shift_from"].reshape(n).astype(float), "shift_to": q["shift_to"].reshape(n).astype(float),
+            "engine_rpm": q["start"].reshape(n) / RPM, "delta_rpm": np.full(n, problem.delta_rpm),
+            "fork_force_n": q["fork_force"].reshape(n), "mu_cone": q["mu_equivalent"].reshape(n),
+            "cone_diameter_mm": q["cone_diameter"].reshape(n) * 1e3, "n_cones": q["n_cones"].reshape(n)}
+    res = solve_arrays(cols, horizon_s=10.0, params=problem.params)
+    return {k: np.asarray(v).reshape(shape) for k, v in res.items()
+            if k in ("status", "t_sync_s", "energy_dissipated_j", "engine_rpm_min")}
+
+
+def evaluate_designs(problem: DesignProblem, X, client=None, chunks=None) -> DesignEvaluation:
+    """Objectives and worst-case constraints of the designs X (P, n_free), display units (module docstring).
+
+    Each constraint is relative to its limit and holds when < 0: e.g. ``specific_power`` is
+    max(sp / sp_max) - 1 over every shift and corner. A shift that does not synchronize fails
+    ``specific_power`` and ``engine_idle`` (+1)."""
+    X = np.atleast_2d(np.asarray(X, dtype=float))
+    if client is not None and X.shape[0] > 1:
+        from ..cluster import map_chunks
+
+        k = int(chunks) if chunks else 2 * max(1, len(client.scheduler_info().get("workers", {})))
+        edges = np.linspace(0, X.shape[0], min(k, X.shape[0]) + 1).astype(int)
+        parts = map_chunks(_evaluate_chunk, [(problem, X[lo:hi]) for lo, hi in zip(edges[:-1], edges[1:])], client)
+        return DesignEvaluation(np.concatenate([p.objectives for p in parts]),
+                                {k: np.concatenate([p.constraints[k] for p in parts]) for k in parts[0].constraints},
+                                {k: np.concatenate([p.detail[k] for p in parts]) for k in parts[0].detail})
+    per = _per_shift(problem, X)
+    g = {k: v.reshape(v.shape[0], -1).max(axis=1) for k, v in per["g"].items()}
+    return DesignEvaluation(per["objectives"], g, per["detail"])
+
+
+def _evaluate_chunk(job):
+    problem, X = job
+    return evaluate_designs(problem, X)
+
+
+def _per_shift(problem, X):
+    """The relative constraint of every check at every (design, corner, shift), and the objectives."""
+    from .. import physics
+    from ..model import RPM
+    from ..status import STATUS_NAMES
+
+    params = problem.params
+    syn, veh, des = params.synchronizer, params.vehicle, params.design
+    q, shape = _rows(problem, X)
+    r = _solve(problem, q, shape)
+    synced = r["status"] == STATUS_NAMES.index("synced")
+    t = np.asarray(r["t_sync_s"], dtype=float)
+    F = q["fork_force"]
+    tau_s = np.abs(q["per_n"]) * F
+    tau_i = physics.index_torque(F, syn.sleeve_radius, q["flank_angle"], q["mu_flank"])
+    area_mm2 = q["n_cones"] * math.pi * q["cone_diameter"] * q["cone_width"] * 1e6
+    with np.errstate(divide="ignore", invalid="ignore"):
+        sp = np.where(t > 0, r["energy_dissipated_j"] / (t * area_mm2), 0.0)
+    sp = np.where(synced, sp, np.inf)
+    t_eff = np.where(synced, t, np.inf)
+    g = {}
+    fail = 1.0
+    with np.errstate(divide="ignore", invalid="ignore"):
+        if "self_locking" in problem.checks:
+            g["self_locking"] = q["mu_cone"] / np.tan(q["cone_angle"]) - 1.0
+        if "blocking_safety" in problem.checks:
+            g["blocking_safety"] = tau_i / tau_s - 1.0
+        if "full_engagement" in problem.checks:
+            ratio_to = np.array([params.gearbox.ratio(b) for _, b in problem.shifts])
+            ratio_from = np.array([params.gearbox.ratio(a) for a, _ in problem.shifts])
+            target = np.array(problem.starts) * ratio_to / ratio_from
+            drag = physics.reflected_engine_drag(target / ratio_to, veh.engine_coulomb_drag, veh.engine_viscous_drag,
+                                                 ratio_to, veh.engine_drag_reflection)
+            f_min = physics.minimum_engagement_force(np.broadcast_to(drag, shape), syn.sleeve_radius,
+                                                     q["flank_angle"], q["mu_flank"])
+            g["full_engagement"] = 1.0 - F / f_min
+        if "engine_idle" in problem.checks:
+            down = np.array([b < a for a, b in problem.shifts])
+            idle = veh.engine_idle_speed / RPM
+            gi = np.where(synced, 1.0 - np.asarray(r["engine_rpm_min"], dtype=float) / idle, fail)
+            g["engine_idle"] = np.where(down[None, None, :], gi, -np.inf)      # upshifts: no idle check
+        if "tire_slip" in problem.checks:
+            hub = float(physics.tire_slip_hub_torque(veh.tire_slip_wheel_torque, veh.final_drive_ratio))
+            g["tire_slip"] = tau_s / hub - 1.0
+        if "ring_yield" in problem.checks:
+            g["ring_yield"] = np.asarray(physics.ring_stress(F, syn.ring_stress_per_force)) / syn.ring_yield_strength - 1.0
+        if "specific_power" in problem.checks:
+            g["specific_power"] = np.where(np.isfinite(sp), sp / des.specific_power_max - 1.0, fail)
+        if math.isfinite(problem.max_shift_time_s):
+            g["shift_time"] = np.where(np.isfinite(t_eff), t_eff / problem.max_shift_time_s - 1.0, fail)
+        if math.isfinite(problem.max_specific_power_w_mm2):
+            g["max_specific_power"] = np.where(np.isfinite(sp), sp / problem.max_specific_power_w_mm2 - 1.0, fail)
+    g = {k: np.where(np.isnan(v), fail, np.broadcast_to(v, shape)) for k, v in g.items()}
+    P = shape[0]
+    area = area_mm2[:, 0, 0]                 # the nominal design's (corner 0 is the nominal one)
+    obj = {"area": area, "shift_time": t_eff.reshape(P, -1).max(axis=1) * 1e3,
+           "specific_power": sp.reshape(P, -1).max(axis=1)}
+    objectives = np.column_stack([obj[k] for k in problem.objectives])
+    detail = {"t_sync_max_ms": obj["shift_time"], "specific_power_max_w_mm2": obj["specific_power"],
+              "area_mm2": obj["area"]}
+    return {"g": g, "objectives": objectives, "detail": detail}
+
+
+def design_params(problem: DesignProblem, x, corner=None):
+    """The parameter set of one design x (the free variables' display values), optionally moved to a
+    tolerance corner ({name: sign}); returns (params, fork force [N], mu_cone)."""
+    d = _design_arrays(problem, np.atleast_2d(x))
+    if corner:
+        d = _with_corner(problem, d, corner)
+        mu, mu_f = float(d["mu_cone"][0]), float(d["mu_flank"][0])
+    else:
+        mu, mu_f = problem.mu_cone, float(problem.params.synchronizer.mu_flank)
+    syn = {"n_cones": int(round(float(d["n_cones"][0]))), "cone_diameter": float(d["cone_diameter"][0]),
+           "cone_width": float(d["cone_width"][0]), "cone_angle": float(d["cone_angle"][0]),
+           "flank_angle": float(d["flank_angle"][0]), "mu_cone": mu, "mu_flank": mu_f}
+    F = float(d["fork_force"][0])
+    return problem.params.replace(synchronizer=syn, scenario={"fork_force": F}), F, mu
+
+
+def worst_case_checks(problem: DesignProblem, x) -> list:
+    """:func:`design_checks` of design x at the nominal values and at every tolerance corner: a list of
+    (corner, checks)."""
+    from .design_checks import design_checks
+
+    out = []
+    for corner in problem.corners:
+        ps, F, mu = design_params(problem, x, corner)
+        try:
+            checks = design_checks(ps, fork_force_n=F, mu_cone=mu, delta_rpm=problem.delta_rpm,
+                                   shifts=list(problem.shifts))
+        except InputError as exc:          # a corner outside a parameter's range: the design fails there
+            checks = exc
+        out.append((corner, checks))
+    return out
+
+
+def _passes(problem, x) -> bool:
+    """Whether design x passes every check at every corner, and the bounds on the results."""
+    for _, checks in worst_case_checks(problem, x):
+        if isinstance(checks, Exception) or any(c.status == "FAIL" for c in checks):
+            return False
+    if math.isfinite(problem.max_shift_time_s) or math.isfinite(problem.max_specific_power_w_mm2):
+        ev = evaluate_designs(problem, np.atleast_2d(x))
+        return bool(ev.feasible[0])
+    return True
+
+
+# --------------------------------------------------------------------------- the search
+
+def _pymoo_problem(problem, client, counter):
+    from pymoo.core.problem import Problem
+
+    class _P(Problem):
+        def __init__(self):
+            n_g = len(problem.checks) + math.isfinite(problem.max_shift_time_s) + \
+                math.isfinite(problem.max_specific_power_w_mm2)
+            super().__init__(n_var=len(problem.free), n_obj=len(problem.objectives), n_ieq_constr=int(n_g),
+                             xl=np.array(problem.lower), xu=np.array(problem.upper))
+
+        def _evaluate(self, X, out, *args, **kwargs):
+            ev = evaluate_designs(problem, X, client=client)
+            counter[0] += X.shape[0]
+            F = np.where(np.isfinite(ev.objectives), ev.objectives, 1e30)
+            out["F"] = F
+            out["G"] = np.nan_to_num(ev.G, nan=1e6, posinf=1e6, neginf=-1e6)
+
+    return _P()
+
+
+def _rounding(problem):
+    from pymoo.core.repair import Repair
+
+    mask = problem.integer
+
+    class _Round(Repair):
+        def _do(self, prob, X, **kwargs):
+            X = np.array(X, dtype=float)
+            X[:, mask] = np.round(X[:, mask])
+            return X
+
+    return _Round()
+
+
+def _search(problem, pop_size, generations, seed, client, progress):
+    from pymoo.algorithms.moo.nsga2 import NSGA2
+    from pymoo.algorithms.soo.nonconvex.ga import GA
+    from pymoo.core.callback import Callback
+    from pymoo.operators.crossover.sbx import SBX
+    from pymoo.operators.mutation.pm import PM
+    from pymoo.operators.sampling.lhs import LHS
+    from pymoo.optimize import minimize
+
+    counter = [0]
+    history = []
+
+    class _Progress(Callback):
+        def notify(self, algorithm):
+            opt = algorithm.opt
+            cv = opt.get("CV")
+            f = opt.get("F")
+            best = float(np.min(f[:, 0])) if f is not None and len(f) and np.all(cv <= 0) else math.nan
+            history.append({"generation": int(algorithm.n_gen), "evaluations": int(counter[0]),
+                            "best": best, "feasible": bool(np.any(cv <= 0))})
+            if progress is not None:
+                progress(int(algorithm.n_gen), int(generations), best)
+
+    kw = dict(pop_size=int(pop_size), sampling=LHS(), crossover=SBX(prob=0.9, eta=15),
+              mutation=PM(eta=20), repair=_rounding(problem), eliminate_duplicates=True)
+    algo = GA(**kw) if len(problem.objectives) == 1 else NSGA2(**kw)
+    res = minimize(_pymoo_problem(problem, client, counter), algo, ("n_gen", int(generations)), seed=int(seed),
+                   callback=_Progress(), verbose=False)
+    return res, counter[0], history
+
+
+def _refine(problem, x0):
+    """SLSQP from x0 over the continuous variables (integers held), every (check, shift, corner)
+    constraint apart; returns the better of x0 and its result (by the vectorized evaluation)."""
+    from scipy.optimize import minimize as sp_minimize
+
+    cont = ~problem.integer
+    if not cont.any():
+        return x0
+    lo, hi = np.array(problem.lower)[cont], np.array(problem.upper)[cont]
+    span = hi - lo
+
+    def full(z):
+        x = np.array(x0, dtype=float)
+        x[cont] = lo + np.clip(z, 0.0, 1.0) * span
+        return x
+
+    cache = {}
+
+    def per(z):
+        key = tuple(np.round(z, 14))
+        if key not in cache:
+            p = _per_shift(problem, full(z)[None, :])
+            gs = np.concatenate([v.reshape(-1) for v in p["g"].values()]) if p["g"] else np.zeros(0)
+            cache[key] = (float(p["objectives"][0, 0]), np.nan_to_num(gs, nan=1e3, posinf=1e3, neginf=-1e3))
+        return cache[key]
+
+    f0 = per((x0[cont] - lo) / span)[0]
+    scale = abs(f0) if math.isfinite(f0) and f0 != 0 else 1.0
+    z0 = (np.asarray(x0, dtype=float)[cont] - lo) / span
+    try:
+        r = sp_minimize(lambda z: per(z)[0] / scale, z0, method="SLSQP", bounds=[(0.0, 1.0)] * int(cont.sum()),
+                        constraints=[{"type": "ineq", "fun": lambda z: -per(z)[1] - 1e-9}],
+                        options={"maxiter": 200, "ftol": 1e-12, "eps": 1e-7})
+    except (ValueError, FloatingPointError):
+        return x0
+    x1 = full(r.x)
+    ev = evaluate_designs(problem, np.vstack([x0, x1]))
+    if ev.feasible[1] and (not ev.feasible[0] or ev.objectives[1, 0] <= ev.objectives[0, 0]):
+        return x1
+    return x0
+
+
+def _direction(problem, x, j):
+    """-1 or +1: the direction of variable j that lowers the first objective (0: no effect)."""
+    x = np.array(x, dtype=float)
+    h = max(abs(x[j]) * 1e-4, 1e-9)
+    xs = np.vstack([x, x])
+    xs[0, j] -= h
+    xs[1, j] += h
+    f = evaluate_designs(problem, xs).objectives[:, 0]
+    if not np.all(np.isfinite(f)) or f[0] == f[1]:
+        return 0
+    return -1 if f[0] < f[1] else 1
+
+
+def _to_boundary(problem, x):
+    """Each continuous variable pushed, by bisection with :func:`design_checks`, as far as every check at
+    every corner allows in the direction that lowers the first objective. Returns (x, {variable: what stops
+    it}), the design feasible throughout."""
+    x = np.array(x, dtype=float)
+    limited = {}
+    for sweep in range(2):
+        for j, name in enumerate(problem.free):
+            if VARIABLES[name].integer:
+                continue
+            s = _direction(problem, x, j)
+            if s == 0:
+                limited.setdefault(name, NO_DIRECT_EFFECT)
+                continue
+            bound = problem.lower[j] if s < 0 else problem.upper[j]
+            far = x.copy()
+            far[j] = bound
+            if _passes(problem, far):
+                x = far
+                limited[name] = f"its {'lower' if s < 0 else 'upper'} bound {bound:g} {VARIABLES[name].unit}"
+                continue
+            good, bad = x[j], bound
+            while abs(bad - good) > BOUNDARY_TOLERANCE * max(abs(good), 1e-9):
+                mid = 0.5 * (good + bad)
+                trial = x.copy()
+                trial[j] = mid
+                if _passes(problem, trial):
+                    good = mid
+                else:
+                    bad = mid
+            x[j] = good
+            trial = x.copy()
+            trial[j] = bad
+            limited[name] = _first_failure(problem, trial) or "the checks"
+    return x, limited
+
+
+def _first_failure(problem, x) -> str:
+    """The checks that fail at design x (name and shift, worst corner first), as a text."""
+    fails = []
+    for corner, checks in worst_case_checks(problem, x):
+        where = "" if not corner else " at " + ", ".join(f"{k} {'+' if s > 0 else '-'}" for k, s in corner.items())
+        if isinstance(checks, Exception):
+            fails.append(f"{checks}{where}")
+            continue
+        for c in checks:
+            if c.status == "FAIL":
+                fails.append(f"{c.name} ({c.shift}{where})")
+    if not fails:
+        ev = evaluate_designs(problem, np.atleast_2d(x))
+        fails = [k for k, v in ev.constraints.items() if v[0] >= 0]
+    seen = []
+    for f in fails:
+        if f not in seen:
+            seen.append(f)
+    return ", ".join(seen[:3])
+
+
+@dataclass
+class OptimizationResult:
+    """The optimum: the design (display values), its parameter set, the objectives, the checks at every
+    corner, what binds, the Pareto front (several objectives), the search's history."""
+
+    problem: DesignProblem = field(repr=False)
+    x: np.ndarray
+    design: dict
+    params: object = field(repr=False)
+    objectives: dict
+    feasible: bool
+    binding: list
+    limited_by: dict
+    checks: list = field(repr=False)
+    front: list
+    history: list = field(repr=False)
+    evaluations: int
+    seconds: float
+    message: str = ""
+    #: The parameter set as given (a built-in name or a file's path), the base of the written file.
+    source: object = None
+
+    def to_json(self) -> dict:
+        p = self.problem
+        return {
+            "feasible": self.feasible, "message": self.message,
+            "design": self.design, "objectives": self.objectives,
+            "objective": list(p.objectives),
+            "conditions": {"fork_force_n": p.fixed.get("fork_force_n"), "delta_rpm": p.delta_rpm,
+                           "mu_cone": p.mu_cone, "shifts": [f"{a}->{b}" for a, b in p.shifts],
+                           "upshift_engine_rpm": p.params.design.upshift_engine_speed * 30 / math.pi,
+                           "downshift_engine_rpm": p.params.design.downshift_engine_speed * 30 / math.pi},
+            "tolerances": {k: (f"+-{w * 100:g} %" if rel else f"+-{w:g}" + ("" if TOLERANCES[k] == "-"
+                                                                             else f" {TOLERANCES[k]}"))
+                           for k, (w, rel) in p.tolerances.items()},
+            "variables": {k: {"lower": lo, "upper": hi, "unit": VARIABLES[k].unit}
+                          for k, lo, hi in zip(p.free, p.lower, p.upper)},
+            "fixed": dict(p.fixed),
+            "binding": self.binding, "limited_by": self.limited_by,
+            "pareto_front": self.front, "evaluations": self.evaluations, "seconds": self.seconds,
+        }
+
+    def write(self, path, base=None) -> None:
+        """Write the design as a parameter file (TOML) that ``synchrosim check --params`` reads."""
+        write_design(self, path, base=base)
+
+    def plot(self, path=None):
+        """The Pareto front (two objectives) with the chosen design, or the search's history."""
+        import matplotlib
+
+        if path is not None:
+            matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        fig, ax = plt.subplots(figsize=(6.4, 4.4), constrained_layout=True)
+        p = self.problem
+        if len(p.objectives) >= 2 and self.front:
+            a, b = p.objectives[0], p.objectives[1]
+            pts = np.array([[f["objectives"][a], f["objectives"][b]] for f in self.front])
+            order = np.argsort(pts[:, 0])
+            ax.plot(pts[order, 0], pts[order, 1], "o-", color="tab:blue", ms=4, label="Pareto front")
+            ax.plot([self.objectives[a]], [self.objectives[b]], "*", color="tab:red", ms=12,
+                    label=f"written design (best {a})")
+            ax.set_xlabel(f"{a}: {OBJECTIVES[a][0]} [{OBJECTIVES[a][1]}]")
+            ax.set_ylabel(f"{b}: {OBJECTIVES[b][0]} [{OBJECTIVES[b][1]}]")
+            ax.legend(fontsize=8)
+        else:
+            g = [h["generation"] for h in self.history]
+            f = [h["best"] for h in self.history]
+            ax.plot(g, f, "-", color="tab:blue")
+            ax.set_xlabel("generation")
+            o = p.objectives[0]
+            ax.set_ylabel(f"best feasible {o} [{OBJECTIVES[o][1]}]")
+        tol = ", ".join(f"{k} +-{w:g}{' %' if rel else ''}" for k, (w, rel) in p.tolerances.items()) or "none"
+        ax.set_title(f"synchrosim optimize: F = {p.fixed.get('fork_force_n', 'free')} N, deficit "
+                     f"{p.delta_rpm:g} rpm, tolerances {tol}", fontsize=8)
+        ax.grid(alpha=0.3)
+        if path is not None:
+            from ..io import atomic_savefig
+
+            atomic_savefig(fig, path)
+            plt.close(fig)
+        return fig
+
+
+def _binding(problem, x) -> list:
+    """The checks within 1 % of their limits at design x: {check, shift, corner, margin, unit, relative}."""
+    out = []
+    for corner, checks in worst_case_checks(problem, x):
+        if isinstance(checks, Exception):
+            continue
+        for c in checks:
+            rel = c.margin / abs(c.limit) if c.limit else math.nan
+            if math.isfinite(rel) and rel < 0.01:
+                out.append({"check": c.name, "shift": c.shift, "corner": {k: ("+" if s > 0 else "-") for k, s in
+                                                                          corner.items()},
+                            "value": c.value, "limit": c.limit, "unit": c.unit, "margin": c.margin,
+                            "relative_margin": rel})
+    out.sort(key=lambda r: r["relative_margin"])
+    return out
+
+
+def optimize(params=None, *, fork_force_n=None, delta_rpm=None, mu_cone=None, objective="area", tolerances=(),
+             bounds=(), fix=(), max_shift_time_ms=None, max_specific_power_w_mm2=None, pop_size=40,
+             generations=40, seed=1, client=None, progress=None, shifts=None) -> OptimizationResult:
+    """Optimize the synchronizer (module docstring). ``objective``: a name of :data:`OBJECTIVES` or several
+    ("area,shift_time"). Returns an :class:`OptimizationResult`; raises :class:`InputError` for bad inputs.
+
+    With one objective the answer is on its constraints: each continuous variable that changes the
+    objective is where a check (or its bound) stops it, and :func:`design_checks` passes it at every
+    tolerance corner. ``progress(generation, generations, best)`` is called after every generation."""
+    t0 = time.perf_counter()
+    problem = design_problem(params, fork_force_n=fork_force_n, delta_rpm=delta_rpm, mu_cone=mu_cone,
+                             objectives=objective, tolerances=tolerances, bounds=bounds, fix=fix,
+                             max_shift_time_ms=max_shift_time_ms, max_specific_power_w_mm2=max_specific_power_w_mm2,
+                             shifts=shifts)
+    pop_size = int(check_scalar("pop_size", pop_size, lo=4, hi=10_000, integer=True))
+    generations = int(check_scalar("generations", generations, lo=1, hi=100_000, integer=True))
+    res, n_eval, history = _search(problem, pop_size, generations, seed, client, progress)
+    front = []
+    if res.X is None:
+        # nothing feasible: the least infeasible of the last population, and what it fails
+        pop = res.pop
+        k = int(np.argmin(pop.get("CV")[:, 0]))
+        x = np.array(pop.get("X")[k], dtype=float)
+        feasible, limited = False, {}
+        message = "no design within the bounds passes every check: " + (_first_failure(problem, x) or "")
+    else:
+        X = np.atleast_2d(res.X)
+        Fv = np.atleast_2d(res.F)
+        order = np.argsort(Fv[:, 0])
+        x = np.array(X[order[0]], dtype=float)
+        if len(problem.objectives) == 1:
+            x = _refine(problem, x)
+            n_eval += 1
+        x, limited = _to_boundary(problem, x) if len(problem.objectives) == 1 else (x, {})
+        feasible = _passes(problem, x)
+        message = "" if feasible else "the best design found fails a check: " + _first_failure(problem, x)
+        if len(problem.objectives) > 1:
+            ev = evaluate_designs(problem, X[order])
+            for i, xi in enumerate(X[order]):
+                front.append({"design": _display(problem, xi),
+                              "objectives": {o: float(ev.objectives[i, j]) for j, o in enumerate(problem.objectives)}})
+    ev = evaluate_designs(problem, x[None, :])
+    ps, F, mu = design_params(problem, x)
+    objs = {o: float(v) for o, v in zip(problem.objectives, ev.objectives[0])}
+    for k, key in (("area", "area_mm2"), ("shift_time", "t_sync_max_ms"), ("specific_power", "specific_power_max_w_mm2")):
+        objs.setdefault(k, float(ev.detail[key][0]))
+    checks = worst_case_checks(problem, x)
+    return OptimizationResult(problem=problem, x=x, design=_display(problem, x), params=ps, objectives=objs,
+                              feasible=bool(feasible), binding=_binding(problem, x) if feasible else [],
+                              limited_by=limited, checks=checks, front=front, history=history, evaluations=int(n_eval),
+                              seconds=time.perf_counter() - t0, message=message,
+                              source=params if isinstance(params, (str, os.PathLike)) else None)
+
+
+def _display(problem, x) -> dict:
+    v = problem.values(np.atleast_2d(x))
+    base = _set_values(problem.params)
+    out = {}
+    for k, var in VARIABLES.items():
+        val = float(v[k][0]) if k in v else base[k]
+        out[k] = int(round(val)) if var.integer else val
+    out["friction_area_mm2"] = out["n_cones"] * math.pi * out["cone_diameter_mm"] * out["cone_width_mm"]
+    return out
+
+
+def write_design(result: OptimizationResult, path, base=None) -> None:
+    """The optimum as a parameter file over ``base`` (the parameter set's file or built-in name): the
+    synchronizer's geometry in SI to the last digit (so the file's design is the optimizer's, bit for bit),
+    with the display values as comments, and the fork force as the scenario's."""
+    from pathlib import Path
+
+    from ..io import atomic_write_text, check_output_path
+
+    path = check_output_path(path)
+    p = result.problem
+    if base is None:
+        base = result.source if result.source is not None else p.params.name
+    if base not in _builtins() and Path(str(base)).exists():
+        base = str(Path(str(base)).resolve())
+    syn = result.params.synchronizer
+    d = result.design
+    tol = ", ".join(f"{k} +-{w * 100:g} %" if rel else f"{k} +-{w:g}" for k, (w, rel) in p.tolerances.items())
+    binding = "; ".join(f"{b['check']} {b['shift']}" for b in result.binding[:6]) or "none within 1 %"
+    lines = [
+        "# synchrosim parameter set written by `synchrosim optimize`",
+        f"# objective: {', '.join(p.objectives)}; fork force {d['fork_force_n']:g} N; deficit {p.delta_rpm:g} rpm; "
+        f"mu_cone {p.mu_cone:g}; tolerances: {tol or 'none'}",
+        f"# binding checks: {binding}",
+        f"base = {_toml_str(str(base))}",
+        "",
+        "[source]",
+        f"title = {_toml_str('Optimized synchronizer over ' + str(p.params.name))}",
+        f"notes = {_toml_str('Written by synchrosim optimize: every design check of every shift passes at the nominal values and at every tolerance corner (' + (tol or 'no tolerances') + ').')}",
+        "",
+        "[synchronizer]",
+        f"n_cones = {int(syn.n_cones)}",
+        f"cone_diameter = \"{syn.cone_diameter!r} m\"      # {d['cone_diameter_mm']:.4f} mm",
+        f"cone_width = \"{syn.cone_width!r} m\"         # {d['cone_width_mm']:.4f} mm "
+        f"(A = {d['friction_area_mm2']:.1f} mm^2)",
+        f"cone_angle = \"{syn.cone_angle!r} rad\"       # {d['cone_angle_deg']:.4f} deg",
+        f"flank_angle = \"{syn.flank_angle!r} rad\"      # {d['flank_angle_deg']:.4f} deg",
+        f"mu_cone = {p.mu_cone!r}",
+        "",
+        "[scenario]",
+        f"fork_force = \"{d['fork_force_n']!r} N\"",
+        f"speed_deficit = \"{p.delta_rpm!r} rpm\"",
+        "",
+    ]
+    atomic_write_text(path, "\n".join(lines))
+
+
+def _builtins():
+    from ..params.sets import builtin_sets
+
+    return builtin_sets()
+
+
+def _toml_str(s: str) -> str:
+    return '"' + s.replace("\\", "\\\\").replace('"', '\\"') + '"'
