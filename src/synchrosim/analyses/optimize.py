@@ -46,7 +46,7 @@ from ..errors import InputError, check_scalar
 
 __all__ = ["DesignVariable", "VARIABLES", "OBJECTIVES", "OBJECTIVE_COLUMNS", "TOLERANCES", "parse_tolerance", "parse_bound",
            "parse_fix", "DesignProblem", "design_problem", "evaluate_designs", "design_params", "optimize",
-           "OptimizationResult", "worst_case_checks", "write_design", "NO_DIRECT_EFFECT", "BOUNDARY_TOLERANCE"]
+           "OptimizationResult", "worst_case_checks", "write_design", "NO_DIRECT_EFFECT", "WHOLE_NUMBER", "BOUNDARY_TOLERANCE"]
 
 _DEG = math.pi / 180.0
 
@@ -98,6 +98,9 @@ TOLERANCES = {"mu_cone": "-", "mu_flank": "-", "fork_force_n": "N", "cone_angle_
 #: What :attr:`OptimizationResult.limited_by` says of a variable the objective does not depend on
 #: directly (the cone and chamfer angles of the friction area): set with the others by the search.
 NO_DIRECT_EFFECT = "no direct effect on the objective (set with the others)"
+
+#: What :attr:`OptimizationResult.limited_by` says of a whole-number variable (the number of cones).
+WHOLE_NUMBER = "a whole number, chosen by the search"
 
 #: Bisection stops when a variable's step is below this fraction of its value.
 BOUNDARY_TOLERANCE = 1e-4
@@ -569,7 +572,7 @@ def _rounding(problem):
     return _Round()
 
 
-def _search(problem, pop_size, generations, seed, client, progress):
+def _search(problem, pop_size, generations, seed, client, progress, initial=None):
     from pymoo.algorithms.moo.nsga2 import NSGA2
     from pymoo.algorithms.soo.nonconvex.ga import GA
     from pymoo.core.callback import Callback
@@ -592,7 +595,17 @@ def _search(problem, pop_size, generations, seed, client, progress):
             if progress is not None:
                 progress(int(algorithm.n_gen), int(generations), best)
 
-    kw = dict(pop_size=int(pop_size), sampling=LHS(), crossover=SBX(prob=0.9, eta=15),
+    sampling = LHS()
+    if initial is not None and len(initial):
+        from scipy.stats import qmc
+
+        lo, hi = np.array(problem.lower), np.array(problem.upper)
+        X0 = lo + qmc.LatinHypercube(len(problem.free), seed=int(seed)).random(int(pop_size)) * (hi - lo)
+        init = np.clip(np.atleast_2d(np.asarray(initial, dtype=float)), lo, hi)[:int(pop_size)]
+        X0[:init.shape[0]] = init
+        X0[:, problem.integer] = np.round(X0[:, problem.integer])
+        sampling = X0
+    kw = dict(pop_size=int(pop_size), sampling=sampling, crossover=SBX(prob=0.9, eta=15),
               mutation=PM(eta=20), repair=_rounding(problem), eliminate_duplicates=True)
     algo = GA(**kw) if len(problem.objectives) == 1 else NSGA2(**kw)
     res = minimize(_pymoo_problem(problem, client, counter), algo, ("n_gen", int(generations)), seed=int(seed),
@@ -664,10 +677,14 @@ def _to_boundary(problem, x):
     for sweep in range(2):
         for j, name in enumerate(problem.free):
             if VARIABLES[name].integer:
+                limited[name] = WHOLE_NUMBER
                 continue
             s = _direction(problem, x, j)
             if s == 0:
-                limited.setdefault(name, NO_DIRECT_EFFECT)
+                at = [side for side, b in (("lower", problem.lower[j]), ("upper", problem.upper[j]))
+                      if abs(x[j] - b) <= 1e-9 * max(1.0, abs(b))]
+                limited[name] = (f"at its {at[0]} bound {x[j]:g} {VARIABLES[name].unit}; " if at else "") + \
+                    NO_DIRECT_EFFECT
                 continue
             bound = problem.lower[j] if s < 0 else problem.upper[j]
             far = x.copy()
@@ -817,13 +834,15 @@ def _binding(problem, x) -> list:
 
 def optimize(params=None, *, fork_force_n=None, delta_rpm=None, mu_cone=None, objective="area", tolerances=(),
              bounds=(), fix=(), max_shift_time_ms=None, max_specific_power_w_mm2=None, pop_size=40,
-             generations=40, seed=1, client=None, progress=None, shifts=None) -> OptimizationResult:
+             generations=40, seed=1, client=None, progress=None, shifts=None, initial=None) -> OptimizationResult:
     """Optimize the synchronizer (module docstring). ``objective``: a name of :data:`OBJECTIVES` or several
     ("area,shift_time"). Returns an :class:`OptimizationResult`; raises :class:`InputError` for bad inputs.
 
     With one objective the answer is on its constraints: each continuous variable that changes the
     objective is where a check (or its bound) stops it, and :func:`design_checks` passes it at every
-    tolerance corner. ``progress(generation, generations, best)`` is called after every generation."""
+    tolerance corner. ``progress(generation, generations, best)`` is called after every generation.
+    ``initial``: designs (rows of the free variables' display values) to start the population from, e.g. an
+    earlier optimum (the rest of the first population is a Latin hypercube)."""
     t0 = time.perf_counter()
     problem = design_problem(params, fork_force_n=fork_force_n, delta_rpm=delta_rpm, mu_cone=mu_cone,
                              objectives=objective, tolerances=tolerances, bounds=bounds, fix=fix,
@@ -831,7 +850,7 @@ def optimize(params=None, *, fork_force_n=None, delta_rpm=None, mu_cone=None, ob
                              shifts=shifts)
     pop_size = int(check_scalar("pop_size", pop_size, lo=4, hi=10_000, integer=True))
     generations = int(check_scalar("generations", generations, lo=1, hi=100_000, integer=True))
-    res, n_eval, history = _search(problem, pop_size, generations, seed, client, progress)
+    res, n_eval, history = _search(problem, pop_size, generations, seed, client, progress, initial)
     front = []
     if res.X is None:
         # nothing feasible: the least infeasible of the last population, and what it fails

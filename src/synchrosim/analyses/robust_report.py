@@ -1,5 +1,7 @@
 """The report's section on the thesis's design under its tolerance mu = 0.10 +- 0.02 (issue 14): the
-probability that each design check fails, shift by shift, and the sensitivity of the Fig. 5-4 shift."""
+probability that each design check fails, shift by shift, the sensitivity of the Fig. 5-4 shift, and the
+smallest synchronizer that passes every check of every shift at both ends of the tolerance, with the Pareto
+front of its size against its longest shift."""
 
 from __future__ import annotations
 
@@ -8,12 +10,14 @@ import numpy as np
 from ..model import RPM
 from ..report_items import Item, html_table, save_figure, write_csv
 
-__all__ = ["robust_step", "MU_TOLERANCE"]
+__all__ = ["robust_step", "optimize_item", "MU_TOLERANCE", "MU_WORST_CASE"]
 
 #: The thesis's friction coefficient and its tolerance (Table 3: 0.10 +- 0.02), read as a normal with the
 #: tolerance as two standard deviations, truncated to [0.05, 0.15].
 MU_TOLERANCE = "mu_cone=truncnorm:0.10:0.01:0.05:0.15"
 SAMPLES = 20000
+#: The same tolerance as a worst case for the optimizer: every check at mu = 0.08 and 0.12.
+MU_WORST_CASE = "mu_cone=0.02"
 
 
 def robust_step(ps, out, summary):
@@ -80,4 +84,86 @@ def robust_step(ps, out, summary):
              "; ".join(f"{k}: S1 {v['S1']:.2f}, ST {v['ST']:.2f}" for k, v in st.items()),
              "The indices add to about 1 and ST is close to S1: the inputs act almost additively.", figure=f2,
              data=[d2])]
+    items.append(optimize_item(ps, out, summary))
     return items
+
+
+def optimize_item(ps, out, summary):
+    """The report item "Robust design: the smallest synchronizer for every shift at mu = 0.10 +- 0.02": the
+    optimizer (area, the fork force free) and NSGA-II's front of area against the longest shift."""
+    import json
+
+    import pandas as pd
+
+    from ..io import atomic_write_text
+    from ..report_items import pyplot
+    from .optimize import OBJECTIVE_COLUMNS, VARIABLES, optimize
+
+    plt = pyplot()
+    delta = ps.scenario.speed_deficit / RPM
+    best = optimize(ps, delta_rpm=delta, tolerances=[MU_WORST_CASE], generations=40, seed=1)
+    front = optimize(ps, delta_rpm=delta, tolerances=[MU_WORST_CASE], objective="area,shift_time", pop_size=60,
+                     generations=80, seed=1, initial=[best.x] if best.feasible else None)
+    syn = ps.synchronizer
+    thesis = {"n_cones": syn.n_cones, "cone_diameter_mm": syn.cone_diameter * 1e3,
+              "cone_width_mm": syn.cone_width * 1e3, "cone_angle_deg": float(np.degrees(syn.cone_angle)),
+              "flank_angle_deg": float(np.degrees(syn.flank_angle)), "fork_force_n": ps.scenario.fork_force}
+    fig, ax = plt.subplots(figsize=(7, 4.4))
+    pts = np.array([[f["objectives"]["area"], f["objectives"]["shift_time"]] for f in front.front])
+    if pts.size:
+        order = np.argsort(pts[:, 0])
+        ax.plot(pts[order, 0], pts[order, 1], "o-", ms=4, color="tab:blue", label="Pareto front (NSGA-II)")
+    if best.feasible:
+        ax.plot([best.objectives["area"]], [best.objectives["shift_time"]], "*", ms=14, color="tab:red",
+                label="smallest design (GA, SLSQP, on its constraints)")
+    ax.set_xlabel("friction area n_cones pi D_m b_w [mm^2]")
+    ax.set_ylabel("longest synchronization time [ms]")
+    ax.set_title(f"Every check of every shift at mu 0.08 and 0.12, deficit {delta:g} rpm, fork force free", fontsize=9)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig_link = save_figure(fig, out, "robust_pareto_front")
+    rows = [{**f["design"], **{OBJECTIVE_COLUMNS[o]: v for o, v in f["objectives"].items()}} for f in front.front]
+    d1 = write_csv(pd.DataFrame(rows), out, "robust_pareto_front")
+    links = [d1]
+    if best.feasible:
+        best.write(out / "data" / "robust_optimum.toml", base=ps.name if ps.name in _builtin_names() else None)
+        atomic_write_text(out / "data" / "robust_optimum.json", json.dumps(best.to_json(), indent=2))
+        links += ["data/robust_optimum.toml", "data/robust_optimum.json"]
+    summary["optimize"] = {"tolerance": MU_WORST_CASE, "delta_rpm": delta, "feasible": best.feasible,
+                           "design": best.design if best.feasible else None,
+                           "objectives": best.objectives if best.feasible else None,
+                           "limited_by": best.limited_by, "front_points": len(front.front)}
+    table = [(VARIABLES[k].label + f" [{VARIABLES[k].unit}]", f"{thesis[k]:.4g}",
+              f"{best.design[k]:.4g}" if best.feasible else "-", best.limited_by.get(k, "-"))
+             for k in VARIABLES]
+    area_thesis = syn.area() * 1e6
+    table.append(("friction area [mm^2]", f"{area_thesis:.0f}",
+                  f"{best.objectives['area']:.0f}" if best.feasible else "-", "the objective"))
+    binding = sorted({f"{b['check']} at mu {'0.12' if b['corner'].get('mu_cone') == '+' else '0.08' if b['corner'] else '0.10'}"
+                      for b in best.binding}) if best.feasible else []
+    ours = (f"the smallest design: {best.design['n_cones']} cones of {best.design['cone_diameter_mm']:.1f} mm x "
+            f"{best.design['cone_width_mm']:.1f} mm ({best.objectives['area']:.0f} mm^2, {best.objectives['area'] / area_thesis:.1f}x "
+            f"the thesis's {area_thesis:.0f} mm^2) at {best.design['fork_force_n']:.0f} N; binding: "
+            f"{', '.join(binding)}; {len(front.front)} designs on the front" if best.feasible
+            else f"no design within the bounds passes: {best.message}")
+    return Item(
+        "robust_optimum", "Robust design: the smallest synchronizer for every shift at mu = 0.10 +- 0.02",
+        f"synchrosim optimize over the number of cones, the mean diameter, the width, the cone and chamfer angles and "
+        f"the fork force (bounds: {', '.join(f'{k} {v.lo:g}-{v.hi:g}' for k, v in VARIABLES.items())}): every design "
+        f"check of every shift, up and down, at the design's engine speeds and a {delta:g} rpm deficit, at mu = 0.08, "
+        f"0.10 and 0.12. The star is the single-objective optimum (area); the line is NSGA-II's front of area against "
+        f"the longest synchronization time, started from the optimum. The optimum is written as a parameter file that synchrosim check passes.",
+        "The thesis sizes its synchronizer for the Fig. 5-4 shift at mu = 0.10 and checks the others (Table 4); it "
+        "does not optimize it, nor judge the tolerance's ends.",
+        ours,
+        "Eq. 20's specific power counts the fork's friction loss, which grows with the synchronization time: the "
+        "upper upshifts, whose speed change is largest, set the width, and blocking at mu = 0.08 the diameter.",
+        figure=fig_link,
+        table_html=html_table(["variable", "thesis", "optimum", "what stops it"], table), data=links)
+
+
+def _builtin_names():
+    from ..params.sets import builtin_sets
+
+    return builtin_sets()
