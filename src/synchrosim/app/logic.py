@@ -47,6 +47,10 @@ __all__ = [
     "MAX_ROBUST_SAMPLES", "ROBUST_METHODS", "ROBUST_KINDS", "ROBUST_RESULTS", "robust_variables", "robust_value",
     "robust_defaults", "tolerance_text", "robust_fixed", "RobustOutcome", "run_monte_carlo", "quantiles_frame",
     "failures_frame", "robust_png", "robust_json",
+    "COMPARE_OVERRIDES", "COMPARE_CONDITIONS", "COMPARE_POINTS", "COMPARE_SUMMARY", "override_help",
+    "design_overrides", "design_params", "compare_condition_defaults", "overrides_text", "DesignOutcome",
+    "Comparison", "compare_designs", "compare_summary", "compare_summary_frame", "status_differences",
+    "compare_figure", "compare_png", "compare_json",
 ]
 
 RPM = 2.0 * math.pi / 60.0
@@ -1874,3 +1878,348 @@ def robust_png(result, dpi: int = 100) -> bytes:
 def robust_json(params: ParameterSet, result) -> str:
     """:meth:`MonteCarloResult.to_json` with the parameter set's name, as text."""
     return json.dumps({"parameter_set": params.name, **result.to_json()}, indent=2, default=_json_default)
+
+
+# --------------------------------------------------------------------------- compare designs page
+
+#: The synchronizer geometry a designer changes between two designs (the Compare designs page's overrides),
+#: in the units of the parameter files (:data:`SYNCHRONIZER_INPUTS`).
+COMPARE_OVERRIDES = tuple(_SPEC[k] for k in ("n_cones", "cone_diameter", "cone_width", "cone_angle", "flank_angle",
+                                               "mu_cone"))
+#: The shift conditions both designs are compared at (scenario inputs, display units).
+COMPARE_CONDITIONS = ("shift_from", "shift_to", "engine_rpm", "delta_rpm", "fork_force_n")
+#: Trace points of each design's shift.
+COMPARE_POINTS = 400
+
+
+def override_help(spec: InputSpec, params: ParameterSet) -> str:
+    """The help of an override field: what it is, its allowed range and the set's own value."""
+    v = input_defaults(params).get(spec.name)
+    own = "not set" if v is None else f"{v:g}" + ("" if spec.unit == "-" else f" {spec.unit}")
+    return f"{spec.help} Empty: the set's value ({own})."
+
+
+def design_overrides(overrides: Optional[dict]) -> dict:
+    """The overrides that change something: ``{name: value}`` without the empty (None) fields, in the order
+    of :data:`COMPARE_OVERRIDES`. Raises InputError for a name that is not an override."""
+    overrides = dict(overrides or {})
+    names = [s.name for s in COMPARE_OVERRIDES]
+    unknown = sorted(set(overrides) - set(names))
+    if unknown:
+        raise InputError(f"'{unknown[0]}' is not a synchronizer override: choose among {', '.join(names)}")
+    return {n: overrides[n] for n in names if overrides.get(n) is not None}
+
+
+def design_params(params: ParameterSet, overrides: Optional[dict] = None) -> ParameterSet:
+    """The parameter set with the design's synchronizer overrides (display units: mm, deg; ``None`` keeps the
+    set's value), through ``ParameterSet.replace(synchronizer={...})`` in SI.
+
+    Raises ParameterError/InputError with the library's message, which names the parameter, the value and
+    its allowed range:
+
+    >>> from synchrosim import load_params
+    >>> design_params(load_params(), {"cone_diameter": 90.0}).synchronizer.cone_diameter
+    0.09
+    >>> design_params(load_params(), {"cone_diameter": -5.0})
+    Traceback (most recent call last):
+    ...
+    synchrosim.errors.ParameterError: synchronizer.cone_diameter = '-5 mm' is outside the allowed range > 0 mm
+    """
+    changes = design_overrides(overrides)
+    if not changes:
+        return params
+    return params.replace(synchronizer={k: _to_si(_SPEC[k], v) for k, v in changes.items()})
+
+
+def compare_condition_defaults(params: ParameterSet) -> dict:
+    """The shift conditions of the Compare designs page at the set's scenario (display units: rpm, N)."""
+    d = scenario.defaults(params)
+    return {k: d[k] for k in COMPARE_CONDITIONS}
+
+
+def overrides_text(overrides: Optional[dict]) -> str:
+    """The overrides in a few words with their units, e.g. ``'D = 90 mm, 2 cones'`` ('' for none)."""
+    short = {"n_cones": "cones", "cone_diameter": "D", "cone_width": "b_w", "cone_angle": "α",
+             "flank_angle": "β", "mu_cone": "μ"}
+    parts = []
+    for k, v in design_overrides(overrides).items():
+        spec = _SPEC[k]
+        if k == "n_cones":
+            parts.append(f"{_g(v)} cones")
+        else:
+            parts.append(f"{short[k]} = {_g(v)}" + ("" if spec.unit == "-" else f" {spec.unit}"))
+    return ", ".join(parts)
+
+
+@dataclass(frozen=True)
+class DesignOutcome:
+    """One design of a comparison: its parameter set with the overrides, the shift's result and the design
+    checks (``synchrosim check``'s, at the comparison's force and deficit), or the message that stopped them."""
+
+    label: str                                   # "A" or "B"
+    parameter_set: str
+    overrides: dict = field(default_factory=dict)   # display units (mm, deg), only the fields that were set
+    params: Optional[ParameterSet] = field(default=None, repr=False)
+    result: object = field(default=None, repr=False)    # ShiftResult with traces
+    checks: tuple = ()
+    error: Optional[str] = None                  # the parameters or the shift were refused
+    check_error: Optional[str] = None
+
+    @property
+    def title(self) -> str:
+        """``Design B: antonini2016, D = 90 mm``."""
+        extra = overrides_text(self.overrides)
+        return f"Design {self.label}: {self.parameter_set}" + (f", {extra}" if extra else "")
+
+    @property
+    def friction_area_mm2(self) -> Optional[float]:
+        """The design's friction area [mm²] (the set's, or n_cones π D_m b_w of the geometry); None without."""
+        if self.params is None:
+            return None
+        a = self.params.synchronizer.area()
+        return None if a is None else float(a) * 1e6
+
+    def counts(self) -> dict:
+        """Number of checks with each status: ``{"PASS": n, "WARN": n, "FAIL": n}``."""
+        return {s: sum(c.status == s for c in self.checks) for s in ("PASS", "WARN", "FAIL")}
+
+    def to_dict(self) -> dict:
+        """The design for the JSON download: set, overrides with units in the keys, result, checks."""
+        doc = {"label": self.label, "parameter_set": self.parameter_set,
+               "overrides": _inputs_with_units(self.overrides), "friction_area_mm2": self.friction_area_mm2}
+        if self.params is not None:
+            syn = self.params.synchronizer
+            doc["synchronizer"] = _inputs_with_units({s.name: input_defaults(self.params)[s.name]
+                                                      for s in COMPARE_OVERRIDES})
+            doc["synchronizer"]["friction_area_source"] = syn.friction_area_source
+        if self.error is not None:
+            doc["error"] = self.error
+            return doc
+        doc["result"] = self.result.to_dict()
+        if self.check_error is not None:
+            doc["check_error"] = self.check_error
+        doc["checks"] = [c.to_dict() for c in self.checks]
+        doc["check_counts"] = self.counts()
+        return doc
+
+
+@dataclass(frozen=True)
+class Comparison:
+    """Two designs of the Compare designs page, solved at the same shift conditions (``conditions``: gears,
+    engine speed [rpm], deficit [rpm], fork force [N])."""
+
+    a: DesignOutcome
+    b: DesignOutcome
+    conditions: dict = field(default_factory=dict)
+    error: Optional[str] = None                  # the conditions themselves were refused
+
+    @property
+    def designs(self) -> tuple:
+        return (self.a, self.b)
+
+
+def _solve_design(label: str, params: ParameterSet, overrides: Optional[dict], conditions: dict,
+                  n_points: int) -> DesignOutcome:
+    from ..analyses.design_checks import design_checks
+    from ..api import simulate_shift
+
+    name = params.name
+    try:
+        changes = design_overrides(overrides)
+        p = design_params(params, changes)
+    except SynchrosimError as e:
+        return DesignOutcome(label, name, dict(overrides or {}), error=f"design {label}: {e}")
+    c = conditions
+    try:
+        result = simulate_shift(int(c["shift_from"]), int(c["shift_to"]), engine_rpm=c["engine_rpm"],
+                                delta_rpm=c["delta_rpm"], fork_force_n=c["fork_force_n"], params=p,
+                                n_points=n_points)
+    except SynchrosimError as e:
+        return DesignOutcome(label, name, changes, params=p, error=f"design {label}: {e}")
+    except (TypeError, ValueError):
+        return DesignOutcome(label, name, changes, params=p,
+                             error=f"design {label}: the gears must be whole numbers (shift_from = "
+                                   f"{_g(c['shift_from'])}, shift_to = {_g(c['shift_to'])})")
+    try:
+        checks = tuple(design_checks(p, fork_force_n=c["fork_force_n"], delta_rpm=c["delta_rpm"]))
+        check_error = None
+    except SynchrosimError as e:
+        checks, check_error = (), str(e)
+    return DesignOutcome(label, name, changes, params=p, result=result, checks=checks, check_error=check_error)
+
+
+def compare_designs(params_a: ParameterSet, overrides_a: Optional[dict], params_b: ParameterSet,
+                    overrides_b: Optional[dict], conditions: Optional[dict] = None,
+                    n_points: int = COMPARE_POINTS) -> Comparison:
+    """Design A and design B side by side: each a parameter set with optional synchronizer overrides
+    (:data:`COMPARE_OVERRIDES`, display units: mm, deg; :func:`design_params`), both solved at the same
+    shift (``conditions``: ``shift_from``, ``shift_to``, ``engine_rpm`` [rpm], ``delta_rpm`` [rpm],
+    ``fork_force_n`` [N]; default and missing keys: design A's scenario) with
+    :func:`synchrosim.simulate_shift`, and checked with
+    :func:`synchrosim.analyses.design_checks.design_checks` at that force and deficit (every shift of the
+    gearbox, at the set's design engine speeds, as ``synchrosim check --force F --delta-rpm R``).
+
+    A design the library refuses carries the library's message in ``error`` (prefixed ``design A:`` or
+    ``design B:``); the other design is still solved.
+
+    >>> from synchrosim import load_params
+    >>> ps = load_params()
+    >>> cmp = compare_designs(ps, {}, ps, {"cone_diameter": 95.0})
+    >>> cmp.b.result.t_sync < cmp.a.result.t_sync
+    True
+    """
+    conditions = {**compare_condition_defaults(params_a), **{k: v for k, v in (conditions or {}).items()
+                                                              if v is not None}}
+    unknown = sorted(set(conditions) - set(COMPARE_CONDITIONS))
+    if unknown:
+        raise InputError(f"'{unknown[0]}' is not a shift condition of the comparison: choose among "
+                         f"{', '.join(COMPARE_CONDITIONS)}")
+    a = _solve_design("A", params_a, overrides_a, conditions, n_points)
+    b = _solve_design("B", params_b, overrides_b, conditions, n_points)
+    return Comparison(a, b, conditions)
+
+
+#: (key, label with unit, format) of the summary rows of a comparison.
+COMPARE_SUMMARY = (("t_sync_ms", "Sync time t_sync [ms]", "{:.3f}"),
+                   ("cone_friction_energy_j", "Cone friction energy [J]", "{:.1f}"),
+                   ("energy_dissipated_j", "Energy dissipated [J]", "{:.1f}"),
+                   ("specific_power_w_mm2", "Specific power [W/mm²]", "{:.3f}"),
+                   ("peak_friction_power_w_mm2", "Peak friction power [W/mm²]", "{:.3f}"),
+                   ("max_cone_pressure_mpa", "Cone pressure [MPa]", "{:.2f}"),
+                   ("friction_area_mm2", "Friction area [mm²]", "{:.0f}"),
+                   ("fail", "Checks FAIL [-]", "{:.0f}"), ("warn", "Checks WARN [-]", "{:.0f}"),
+                   ("pass", "Checks PASS [-]", "{:.0f}"))
+
+
+def _design_numbers(d: DesignOutcome) -> dict:
+    out = dict.fromkeys(k for k, _, _ in COMPARE_SUMMARY)
+    out["friction_area_mm2"] = d.friction_area_mm2
+    if d.result is None:
+        return out
+    r, e = d.result, d.result.energies
+    loads = r.cone_loads() if r.time is not None else {}
+
+    def finite(x):
+        return None if x is None or not math.isfinite(float(x)) else float(x)
+
+    out.update(t_sync_ms=None if r.t_sync is None else r.t_sync * 1e3,
+               cone_friction_energy_j=finite(e.cone_friction_energy), energy_dissipated_j=finite(e.energy_dissipated),
+               specific_power_w_mm2=finite(e.specific_power),
+               peak_friction_power_w_mm2=finite(loads.get("peak_friction_power_w_mm2")),
+               max_cone_pressure_mpa=finite(loads.get("max_cone_pressure_mpa")))
+    if d.check_error is None:
+        n = d.counts()
+        out.update(fail=n["FAIL"], warn=n["WARN"], **{"pass": n["PASS"]})
+    return out
+
+
+def compare_summary(cmp: Comparison) -> list:
+    """The differences of the two designs in a few rows: ``{"quantity", "A", "B", "B − A"}`` (numbers in the
+    unit of the quantity's label; None where a design has no value; a difference within rounding, 1e-12 of
+    the values, is 0): t_sync, energies, specific and peak friction power, cone pressure, friction area and
+    the number of checks of each status."""
+    a, b = _design_numbers(cmp.a), _design_numbers(cmp.b)
+    rows = []
+    for key, label, _ in COMPARE_SUMMARY:
+        va, vb = a[key], b[key]
+        diff = None
+        if va is not None and vb is not None:
+            diff = vb - va
+            if abs(diff) <= 1e-12 * max(abs(va), abs(vb)):
+                diff = 0 if isinstance(diff, int) else 0.0
+        rows.append({"quantity": label, "A": va, "B": vb, "B − A": diff})
+    return rows
+
+
+def compare_summary_frame(cmp: Comparison, text: bool = False):
+    """:func:`compare_summary` as a DataFrame; ``text``: the numbers written in each row's format ("—": none,
+    a difference with its sign)."""
+    import pandas as pd
+
+    rows = compare_summary(cmp)
+    if text:
+        spec = {label: f for _, label, f in COMPARE_SUMMARY}
+        rows = [{"quantity": r["quantity"], **{k: fmt(r[k], spec[r["quantity"]]) for k in ("A", "B")},
+                 "B − A": fmt(r["B − A"], spec[r["quantity"]].replace("{:", "{:+"))} for r in rows]
+    return pd.DataFrame(rows)
+
+
+def status_differences(cmp: Comparison) -> list:
+    """The checks whose status differs between A and B: ``{"shift", "check", "A", "B"}`` rows ("—": the
+    design has no such check); [] when a design has no checks at all (it was refused)."""
+    if not cmp.a.checks or not cmp.b.checks:
+        return []
+    ka = {(c.shift, c.name): c.status for c in cmp.a.checks}
+    kb = {(c.shift, c.name): c.status for c in cmp.b.checks}
+    keys = list(ka) + [k for k in kb if k not in ka]
+    return [{"shift": s, "check": CHECK_LABELS.get(n, n), "A": ka.get((s, n), "—"), "B": kb.get((s, n), "—")}
+            for s, n in keys if ka.get((s, n)) != kb.get((s, n))]
+
+
+_DESIGN_STYLE = {"A": dict(color="tab:blue", ls="-"), "B": dict(color="tab:orange", ls="--")}
+
+
+def compare_figure(cmp: Comparison):
+    """Both designs' shifts overlaid (a matplotlib Figure): the gear (engine side) and hub (wheel side) speeds
+    [rpm] against time [ms] above, the cone friction power τ_s |ω_g − ω_h| [kW] below
+    (:func:`synchrosim.cone_loads.friction_power`); design A solid, B dashed, sync marked."""
+    from matplotlib.figure import Figure
+
+    from ..cone_loads import friction_power
+
+    fig = Figure(figsize=(8.4, 5.6))
+    fig.subplots_adjust(left=0.09, right=0.985, top=0.93, bottom=0.09, hspace=0.12)
+    top, bottom = fig.add_subplot(2, 1, 1), None
+    bottom = fig.add_subplot(2, 1, 2, sharex=top)
+    for d in cmp.designs:
+        r = d.result
+        if r is None or r.time is None:
+            continue
+        style = _DESIGN_STYLE[d.label]
+        t_ms = np.asarray(r.time, dtype=float) * 1e3
+        top.plot(t_ms, np.asarray(r.omega_gear, dtype=float) / RPM, lw=1.6, label=f"{d.label}: gear (engine side)",
+                 **style)
+        top.plot(t_ms, np.asarray(r.omega_hub, dtype=float) / RPM, lw=1.0, alpha=0.7,
+                 label=f"{d.label}: hub (wheel side)", color=style["color"], ls=":")
+        _, power = friction_power(r)
+        bottom.plot(t_ms, np.asarray(power, dtype=float) / 1e3, lw=1.6, label=f"{d.label}: cone friction power",
+                    **style)
+        if r.synced:
+            for ax in (top, bottom):
+                ax.axvline(r.t_sync * 1e3, color=style["color"], lw=0.8, alpha=0.6)
+            bottom.annotate(f"{d.label}: t_sync = {r.t_sync * 1e3:.2f} ms", (r.t_sync * 1e3, 1.0),
+                            xycoords=("data", "axes fraction"), textcoords="offset points",
+                            xytext=(-4, -14 if d.label == "A" else -28), ha="right", fontsize=9,
+                            color=style["color"])
+    c = cmp.conditions
+    kind = "Upshift" if c["shift_to"] > c["shift_from"] else "Downshift"
+    top.set_title(f"{kind} {c['shift_from']}\u2192{c['shift_to']}: {c['engine_rpm']:g} rpm, deficit "
+                  f"{c['delta_rpm']:g} rpm, {c['fork_force_n']:g} N — design A solid, B dashed", fontsize=10)
+    top.set_ylabel("Speed [rpm]")
+    bottom.set_ylabel("Cone friction power [kW]")
+    bottom.set_xlabel("Time [ms]")
+    for ax in (top, bottom):
+        ax.grid(True, alpha=0.3)
+        if ax.lines:
+            ax.legend(loc="best", fontsize=8, ncol=2)
+    top.tick_params(labelbottom=False)
+    return fig
+
+
+def compare_png(cmp: Comparison, dpi: int = 100) -> bytes:
+    """:func:`compare_figure` as PNG bytes."""
+    return _png(compare_figure(cmp), dpi)
+
+
+def compare_json(cmp: Comparison) -> str:
+    """Both designs' results as JSON: the shared conditions (units in the keys), each design's set,
+    overrides, result (``ShiftResult.to_dict``) and checks (``Check.to_dict``), and the summary rows."""
+    c = cmp.conditions
+    doc = {"synchrosim_comparison": 1,
+           "conditions": {"shift_from": c["shift_from"], "shift_to": c["shift_to"], "engine_rpm": c["engine_rpm"],
+                          "delta_rpm": c["delta_rpm"], "fork_force_n": c["fork_force_n"]},
+           "checks_at": "every shift of the gearbox at the set's design engine speeds, at fork_force_n and "
+                        "delta_rpm (synchrosim check --force --delta-rpm)",
+           "designs": {d.label: d.to_dict() for d in cmp.designs},
+           "summary": compare_summary(cmp), "status_differences": status_differences(cmp)}
+    return json.dumps(doc, indent=2, default=_json_default)

@@ -1,7 +1,7 @@
 """The explorer's pages (Streamlit). Thin: every number comes from :mod:`synchrosim.app.logic`.
 
-Pages: Shift, Sweep, Design check, Rig, Engagement and Robust design, in one navigation bar at the top;
-each page keeps its inputs in the sidebar and its results in the main area.
+Pages: Shift, Sweep, Design check, Rig, Engagement, Robust design and Compare designs, in one
+navigation bar at the top; each page keeps its inputs in the sidebar and its results in the main area.
 The Shift page's inputs are the scenario of the other pages too, and the
 parameter set in use (built-in or uploaded on the Design check page) is
 shared by all of them.
@@ -31,7 +31,8 @@ from ..params import ParameterSet, load_params
 from . import logic
 from .server import MAX_UPLOAD_MB
 
-__all__ = ["main", "shift_page", "sweep_page", "check_page", "rig_page", "engagement_page", "robust_page", "PAGES"]
+__all__ = ["main", "shift_page", "sweep_page", "check_page", "rig_page", "engagement_page", "robust_page",
+           "compare_page", "PAGES"]
 
 _HASH = {ParameterSet: repr}
 _KEEP = "session"        # persist_state: inputs survive a visit to another page
@@ -1321,11 +1322,238 @@ def robust_page() -> None:
                        help="`MonteCarloResult.to_json()`: inputs, varied inputs, quantiles, failure probabilities.")
 
 
-PAGES = {"shift": shift_page, "sweep": sweep_page, "check": check_page, "rig": rig_page,
-         "engagement": engagement_page, "robust": robust_page}
+# --------------------------------------------------------------------------- compare designs page
 
-# Static page style (no user input): less empty space above the content, compact check cards, and no
-# uploader size hint (it shows the server's bound; each label states the page's own, which it enforces).
+@st.cache_data(max_entries=16, show_spinner="Solving both designs…", hash_funcs=_HASH)
+def _compare(ps_a, over_a, ps_b, over_b, conditions):
+    return logic.compare_designs(ps_a, dict(over_a), ps_b, dict(over_b), dict(conditions))
+
+
+@st.cache_data(max_entries=16, show_spinner=False, hash_funcs=_HASH)
+def _compare_png(ps_a, over_a, ps_b, over_b, conditions):
+    return logic.compare_png(_compare(ps_a, over_a, ps_b, over_b, conditions))
+
+
+_IN_USE, _UPLOAD, _PASTE = "in use", "upload", "paste"
+
+
+def _compare_upload_changed(x: str) -> None:
+    """on_change of a design's parameter-file upload: keep the file (a visit to another page empties the
+    uploader)."""
+    up = st.session_state.get(f"cmp_{x}_file")
+    if up is not None:
+        st.session_state[f"cmp_{x}_upload"] = (up.name, up.getvalue())
+
+
+@st.cache_data(max_entries=32, show_spinner=False)
+def _compare_params_file(name, data):
+    try:
+        return logic.load_uploaded_params(name, data), None
+    except SynchrosimError as e:
+        return None, str(e) if f"'{name}'" in str(e) else f"'{name}' was not loaded: {e}"
+
+
+def _design_set(x: str, label: str):
+    """A design's parameter set: the set in use, a built-in one, an uploaded or a pasted TOML file.
+    Returns (ParameterSet or None, why there is none)."""
+    ss = st.session_state
+    options = [_IN_USE, *logic.shift_param_sets(), _UPLOAD, _PASTE]
+    names = {_IN_USE: f"The set in use ({_ps().name})", _UPLOAD: "Upload a TOML file", _PASTE: "Paste TOML text"}
+    source = st.selectbox(f"Parameter set of design {label}", options, key=f"cmp_{x}_source",
+                          format_func=lambda k: names.get(k, f"Built-in: {k}"), persist_state=_KEEP,
+                          help="The set in use on every page (Design check page), a built-in set, or a TOML "
+                               "parameter file of your own, uploaded or pasted (checked as the Design check "
+                               "page's upload is).")
+    if source == _IN_USE:
+        return _ps(), None
+    if source == _UPLOAD:
+        st.file_uploader(f"Parameter file of design {label} (TOML, at most "
+                         f"{logic.MAX_PARAM_UPLOAD_BYTES // 1024 ** 2} MB)", key=f"cmp_{x}_file",
+                         on_change=_compare_upload_changed, args=(x,), max_upload_size=MAX_UPLOAD_MB,
+                         help="A TOML file in the format of the shipped parameter sets; it may start from a "
+                              "built-in set with base = \"antonini2016\". Quantities with a unit are written with "
+                              "it: cone_diameter = \"95 mm\".")
+        held = ss.get(f"cmp_{x}_upload")
+        if held is None:
+            return None, f"design {label}: upload a TOML parameter file, or choose another set"
+        if ss.get(f"cmp_{x}_file") is None:
+            st.caption(f"In use: **{_md(held[0])}**, uploaded before (upload another file to replace it).")
+        return _compare_params_file(*held)
+    text = st.text_area(f"TOML parameter set of design {label}", key=f"cmp_{x}_text", height=160,
+                        persist_state=_KEEP, placeholder='base = "antonini2016"\n\n[synchronizer]\n'
+                                                         'cone_diameter = "95 mm"',
+                        help="The text of a parameter file; it may start from a built-in set with "
+                             "base = \"antonini2016\" and change only what differs.")
+    if not (text or "").strip():
+        return None, f"design {label}: paste the TOML text of a parameter set, or choose another set"
+    return _compare_params_file(f"design_{x}.toml", text.encode("utf-8"))
+
+
+def _clear_overrides(x: str) -> None:
+    for spec in logic.COMPARE_OVERRIDES:
+        st.session_state[f"cmp_{x}_{spec.name}"] = None
+
+
+def _design_inputs(x: str, label: str):
+    """Design A or B: its parameter set and the synchronizer overrides (empty: the set's value).
+    Returns (ParameterSet or None, why there is none, overrides in display units)."""
+    st.markdown(f"**Design {label}**")
+    ps, why = _design_set(x, label)
+    if why:
+        st.error(_msg(why), icon=":material/block:")
+    shown = logic.input_defaults(ps) if ps is not None else {}
+    overrides = {}
+    c = st.columns(3)
+    for i, spec in enumerate(logic.COMPARE_OVERRIDES):
+        own = shown.get(spec.name)
+        with c[i % 3]:
+            value = st.number_input(
+                spec.full_label, value=None, key=f"cmp_{x}_{spec.name}", persist_state=_KEEP,
+                step=int(spec.step) if spec.integer else float(spec.step), format=None if spec.integer else "%g",
+                placeholder="set: " + ("not set" if own is None else f"{own:g}"),
+                help=logic.override_help(spec, ps) if ps is not None else spec.help)
+        if value is not None:
+            overrides[spec.name] = value
+    st.button("Clear the overrides", key=f"cmp_{x}_clear", on_click=_clear_overrides, args=(x,),
+              icon=":material/undo:", help=f"Every field of design {label} back to its set's value.")
+    return ps, why, overrides
+
+
+def _compare_conditions_reset(defaults: dict) -> None:
+    ss = st.session_state
+    for k, v in defaults.items():
+        ss[f"cmp_{k}"] = v
+
+
+def _compare_conditions(ps) -> dict:
+    """The shift both designs are solved at (sidebar), starting at design A's scenario."""
+    ss = st.session_state
+    defaults = logic.compare_condition_defaults(ps)
+    for k, v in defaults.items():
+        ss.setdefault(f"cmp_{k}", v)
+    n = ps.gearbox.n_gears
+    gears = list(range(1, n + 1))
+    for k in ("shift_from", "shift_to"):          # design A's set has fewer gears than the one before
+        if ss[f"cmp_{k}"] not in gears:
+            ss[f"cmp_{k}"] = defaults[k]
+    specs = logic.input_specs(ps)
+    out = {}
+    with st.sidebar:
+        st.markdown("**Shift of both designs**")
+        c1, c2 = st.columns(2)
+        with c1:
+            out["shift_from"] = st.selectbox(specs["shift_from"].full_label, gears, key="cmp_shift_from",
+                                             persist_state=_KEEP, help=specs["shift_from"].help or None)
+        with c2:
+            out["shift_to"] = st.selectbox(specs["shift_to"].full_label, gears, key="cmp_shift_to",
+                                           persist_state=_KEEP, help=specs["shift_to"].help or None)
+        for k, step in (("engine_rpm", 100.0), ("delta_rpm", 10.0), ("fork_force_n", 50.0)):
+            out[k] = st.number_input(specs[k].full_label, key=f"cmp_{k}", step=step, format="%g",
+                                     persist_state=_KEEP, help=specs[k].help or None)
+        st.button("Back to design A's scenario", key="cmp_cond_reset", on_click=_compare_conditions_reset,
+                  args=(defaults,), icon=":material/undo:",
+                  help=f"The gears, speeds and force of the scenario of '{ps.name}'.")
+        st.caption("The design checks of both designs run on every shift of the gearbox at this fork force and "
+                   "deficit, at the sets' design engine speeds, as `synchrosim check --force --delta-rpm`.")
+    return out
+
+
+def _compare_table(d) -> None:
+    """One design's column: its title, the status counts and the check matrix (status of every check of every
+    shift), the values in an expander."""
+    st.markdown(f"**{_md(d.title)}**")
+    if d.error:
+        st.error(f"Cannot solve: {_msg(d.error)}", icon=":material/error:")
+        return
+    r = d.result
+    color, text = _SHIFT_STATUS.get(r.status, ("red", r.status))
+    t = "" if r.t_sync is None else f" t_sync = {r.t_sync * 1e3:.3f} ms"
+    st.markdown(f":{color}-badge[{text}]{t}")
+    if d.check_error:
+        st.warning(f"Design checks unavailable: {_msg(d.check_error)}")
+        return
+    n = d.counts()
+    st.markdown(f":green-badge[{n['PASS']} PASS] :orange-badge[{n['WARN']} WARN] :red-badge[{n['FAIL']} FAIL] "
+                f"&nbsp; design checks of design {d.label}")
+    matrix = logic.checks_matrix(d.checks)
+    matrix.columns = [_CHECK_SHORT_OF.get(c, c) for c in matrix.columns]
+    with st.container(key=f"cmp_checks_{d.label}"):       # compact cells (the page's style): both fit side by side
+        st.table(matrix.style.map(_status_style))
+    with st.expander(f"Every check of design {d.label} with its value, limit and margin"):
+        table = logic.checks_frame(d.checks)
+        st.dataframe(table.style.map(_status_style, subset=["status"]).format(
+            {"value": _num, "limit": _num, "margin": _num}), hide_index=True, width="stretch", height=320)
+
+
+_CHECK_SHORT_OF = {logic.CHECK_LABELS.get(k, k): v for k, v in logic.CHECK_SHORT.items()}
+
+
+def compare_page() -> None:
+    """Page 7: two designs side by side (a parameter set each, with optional synchronizer overrides) at the
+    same shift: both shifts' traces overlaid, the two design-check tables next to each other, the differences
+    in a few rows, the JSON of both."""
+    ss = st.session_state
+    st.subheader("Compare designs")
+    st.caption("Design A and design B: each a parameter set with the synchronizer values a designer changes "
+               "(empty fields keep the set's value), solved at the same shift (`synchrosim.simulate_shift`) and "
+               "judged by the design checks (`synchrosim check`). Press **Compare** to solve both.")
+    left, right = st.columns(2, gap="large")
+    with left:
+        ps_a, _, over_a = _design_inputs("a", "A")
+    with right:
+        ps_b, _, over_b = _design_inputs("b", "B")
+    conditions = _compare_conditions(ps_a if ps_a is not None else _ps())
+    ready = ps_a is not None and ps_b is not None
+    run = st.button("Compare", key="cmp_run", type="primary", icon=":material/compare_arrows:", disabled=not ready,
+                    help="Solve both designs at the shift in the sidebar and run their design checks.")
+    request = None
+    if ready:
+        request = (ps_a, _items(over_a), ps_b, _items(over_b), _items(conditions))
+    if run and ready:
+        ss["cmp_request"] = request
+    held = ss.get("cmp_request")
+    if held is None:
+        st.caption("Press **Compare** for both designs' traces and design checks.")
+        return
+    if held != request:
+        st.caption("The inputs changed since this comparison ran: press **Compare** to update.")
+    try:
+        cmp = _compare(*held)
+    except SynchrosimError as e:
+        st.error(f"Cannot compare: {_msg(e)}", icon=":material/error:")
+        return
+    st.markdown("#### Differences")
+    st.table(logic.compare_summary_frame(cmp, text=True).style.hide(axis="index"))
+    changed = logic.status_differences(cmp)
+    if changed:
+        import pandas as pd
+
+        st.markdown(f"**{len(changed)} check(s) change status from A to B**")
+        st.table(pd.DataFrame(changed).style.hide(axis="index").map(_status_style, subset=["A", "B"]))
+    elif cmp.a.checks and cmp.b.checks:
+        st.caption("Every design check has the same status in A and B.")
+    if any(d.result is not None for d in cmp.designs):
+        st.image(_compare_png(*held), width="stretch",
+                 caption="Speeds [rpm] and cone friction power [kW] against time [ms]: design A solid, B dashed.")
+    st.markdown("#### Design checks")
+    ca, cb = st.columns(2, gap="large")
+    with ca:
+        _compare_table(cmp.a)
+    with cb:
+        _compare_table(cmp.b)
+    c = cmp.conditions
+    st.download_button("Comparison JSON", logic.compare_json(cmp), f"compare_{c['shift_from']}-{c['shift_to']}.json",
+                       "application/json", key="cmp_json", icon=":material/download:", on_click="ignore",
+                       help="Both designs: set, overrides, result (`ShiftResult.to_dict()`) and checks, the shared "
+                            "conditions and the differences.")
+
+
+PAGES = {"shift": shift_page, "sweep": sweep_page, "check": check_page, "rig": rig_page,
+         "engagement": engagement_page, "robust": robust_page, "compare": compare_page}
+
+# Static page style (no user input): less empty space above the content, compact check cards (and the
+# Compare designs page's check tables), and no uploader size hint (it shows the server's bound; each label
+# states the page's own, which it enforces).
 _CSS = """<style>
 [data-testid="stMainBlockContainer"] { padding-top: 4.2rem; padding-bottom: 2rem; }
 [data-testid="stSidebarUserContent"] { padding-top: 1.2rem; }
@@ -1333,11 +1561,13 @@ _CSS = """<style>
 [data-testid="stMetricLabel"], [data-testid="stMetricLabel"] * { white-space: normal !important;
   overflow: visible !important; text-overflow: clip !important; }
 [data-testid="stFileUploaderDropzoneInstructions"] { display: none; }
+[class*="st-key-cmp_checks_"] [data-testid="stTable"] th, [class*="st-key-cmp_checks_"] [data-testid="stTable"] td {
+  font-size: 0.74rem; padding: 0.2rem 0.3rem; }
 </style>"""
 
 # No page icons: Streamlit turns a page's icon into the favicon, fetched from a font CDN.
 _TITLES = {"shift": "Shift", "sweep": "Sweep", "check": "Design check", "rig": "Rig", "engagement": "Engagement",
-           "robust": "Robust design"}
+           "robust": "Robust design", "compare": "Compare designs"}
 
 
 def main(start_page: str = "shift") -> None:
