@@ -12,7 +12,7 @@ from cli_helpers import assert_user_error, call
 from synchrosim import load_params
 from synchrosim.analyses.design_checks import design_checks
 from synchrosim.analyses.optimize import (VARIABLES, design_params, design_problem, evaluate_designs, optimize,
-                                          parse_tolerance, worst_case_checks)
+                                          parse_tolerance, passing_fraction, worst_case_checks)
 
 
 def _random_designs(problem, n, seed):
@@ -229,3 +229,40 @@ def test_populations_on_a_local_dask_cluster_are_identical():
     assert np.array_equal(one.objectives, two.objectives, equal_nan=True)
     for k in one.constraints:
         assert np.array_equal(one.constraints[k], two.constraints[k], equal_nan=True)
+
+
+def test_the_reliability_is_the_fraction_of_samples_design_checks_passes():
+    """With --reliability, a design's passing fraction (one batch over the samples) equals the fraction of the
+    same samples at which design_checks, run on each sample's own parameter set, has no FAIL."""
+    import dataclasses
+
+    problem = design_problem(fork_force_n=3000, delta_rpm=100, tolerances=["mu_cone=0.02", "cone_angle_deg=0.3"],
+                             reliability=0.9, samples=48, sigmas=1.0, seed=4)
+    assert len(problem.corners) == 49 and problem.check_corners == ({},)
+    best = optimize(fork_force_n=3000, delta_rpm=100, tolerances=["mu_cone=0.02", "cone_angle_deg=0.3"],
+                    pop_size=16, generations=6)
+    x = best.x          # on its constraints at the box's corners; samples of sigma = half-width go beyond it
+    every = dataclasses.replace(problem, corners=problem.corners[1:], reliability=None)
+    passes = [not any(c.status == "FAIL" for c in checks) for _, checks in worst_case_checks(every, x)]
+    frac = float(passing_fraction(problem, x)[0])
+    assert frac == pytest.approx(np.mean(passes), abs=1e-12)
+    assert 0.0 < frac < 1.0
+
+
+def test_a_reliability_design_reaches_its_probability_and_passes_check_at_nominal(tmp_path, capsys):
+    """--reliability 0.99 with mu_cone +- 0.02 as three sigma: at least 99 % of the search's samples pass every
+    check; 4096 fresh samples agree within the search's sampling error (4 sigma of a 512-sample estimate);
+    check --strict passes the written design at the nominal mu; its area is no larger than the worst case's
+    (the worst case is the more demanding requirement, and seeds the search)."""
+    best = tmp_path / "best.toml"
+    rc, out, err = call(capsys, "optimize", "--force", 3000, "--delta-rpm", 100, "--tolerance", "mu_cone=0.02",
+                        "--reliability", 0.99, "--generations", 20, "--out", best, "--json")
+    assert rc == 0, err
+    d = json.loads(out)
+    rel = d["reliability"]
+    assert rel["achieved_on_samples"] >= 0.99 and rel["samples"] == 512
+    assert rel["independent_estimate"] >= 0.99 - 4 * math.sqrt(0.99 * 0.01 / 512)
+    rc, out, _ = call(capsys, "check", "--params", best, "--force", 3000, "--delta-rpm", 100, "--strict")
+    assert rc == 0, out
+    worst = optimize(fork_force_n=3000, delta_rpm=100, tolerances=["mu_cone=0.02"], generations=20)
+    assert d["objectives"]["area"] <= worst.objectives["area"] * (1 + 1e-6)

@@ -45,7 +45,7 @@ import numpy as np
 from ..errors import InputError, check_scalar
 
 __all__ = ["DesignVariable", "VARIABLES", "OBJECTIVES", "OBJECTIVE_COLUMNS", "TOLERANCES", "parse_tolerance", "parse_bound",
-           "parse_fix", "DesignProblem", "design_problem", "evaluate_designs", "design_params", "optimize",
+           "parse_fix", "DesignProblem", "design_problem", "evaluate_designs", "passing_fraction", "design_params", "optimize",
            "OptimizationResult", "worst_case_checks", "write_design", "NO_DIRECT_EFFECT", "WHOLE_NUMBER", "BOUNDARY_TOLERANCE"]
 
 _DEG = math.pi / 180.0
@@ -190,6 +190,16 @@ class DesignProblem:
     checks: tuple               # the design checks judged
     max_shift_time_s: float = math.nan
     max_specific_power_w_mm2: float = math.nan
+    #: None: every check at the worst case of the tolerance box (its 2^k corners). A probability P: every
+    #: check at the nominal design, and all checks together with probability P over ``corners[1:]``,
+    #: samples of normals whose standard deviations are each half-width / ``sigmas``.
+    reliability: float = None
+    sigmas: float = 3.0
+
+    @property
+    def check_corners(self) -> tuple:
+        """The corners :func:`design_checks` judges: every one (worst case), or the nominal design only."""
+        return self.corners if self.reliability is None else self.corners[:1]
 
     @property
     def integer(self) -> np.ndarray:
@@ -213,7 +223,7 @@ def _range_of(section, key):
 
 def design_problem(params=None, *, fork_force_n=None, delta_rpm=None, mu_cone=None, objectives=("area",),
                    tolerances=(), bounds=(), fix=(), max_shift_time_ms=None, max_specific_power_w_mm2=None,
-                   shifts=None) -> DesignProblem:
+                   shifts=None, reliability=None, samples=512, sigmas=3.0, seed=1) -> DesignProblem:
     """Check and assemble a :class:`DesignProblem` (module docstring). ``tolerances``, ``bounds`` and
     ``fix``: texts as :func:`parse_tolerance`, :func:`parse_bound`, :func:`parse_fix` take them, or
     tuples already parsed."""
@@ -284,11 +294,19 @@ def design_problem(params=None, *, fork_force_n=None, delta_rpm=None, mu_cone=No
             raise InputError(f"--tolerance {name} is given twice")
         if w > 0:
             tol[name] = (float(w), bool(rel))
-    if len(tol) > 6:
-        raise InputError(f"{len(tol)} tolerances: at most 6 (the worst case is judged at every one of the "
-                         f"2^k corners)")
-    corners = [{}] + [dict(zip(tol, signs)) for signs in itertools.product((-1.0, 1.0), repeat=len(tol))] \
-        if tol else [{}]
+    if reliability is None:
+        if len(tol) > 6:
+            raise InputError(f"{len(tol)} tolerances: at most 6 (the worst case is judged at every one of the "
+                             f"2^k corners; with a reliability, samples take any number)")
+        corners = [{}] + [dict(zip(tol, signs)) for signs in itertools.product((-1.0, 1.0), repeat=len(tol))] \
+            if tol else [{}]
+    else:
+        reliability = check_scalar("reliability", reliability, lo=0.0, hi=1.0, lo_open=True, hi_open=True)
+        samples = int(check_scalar("samples", samples, lo=16, hi=100_000, integer=True))
+        sigmas = check_scalar("sigmas", sigmas, lo=0.5, hi=10.0, unit="standard deviations")
+        if not tol:
+            raise InputError("reliability: give the tolerances it is judged over (--tolerance NAME=HALF_WIDTH)")
+        corners = [{}] + _normal_samples(tol, samples, sigmas, seed)
     skip = unavailable_checks(params)
     checks = tuple(c for c in ("self_locking", "blocking_safety", "full_engagement", "engine_idle", "tire_slip",
                                "ring_yield", "specific_power") if c not in skip)
@@ -300,7 +318,23 @@ def design_problem(params=None, *, fork_force_n=None, delta_rpm=None, mu_cone=No
                          upper=tuple(float(hi[k]) for k in free), fixed=_fixed_values(params, fixed),
                          delta_rpm=float(delta), mu_cone=float(mu), shifts=shifts, starts=starts,
                          corners=tuple(corners), tolerances=tol, objectives=objectives, checks=checks,
-                         max_shift_time_s=cap_t, max_specific_power_w_mm2=cap_p)
+                         max_shift_time_s=cap_t, max_specific_power_w_mm2=cap_p,
+                         reliability=None if reliability is None else float(reliability), sigmas=float(sigmas))
+
+
+def _normal_samples(tol, n, sigmas, seed) -> list:
+    """n samples of every toleranced quantity as multiples of its half-width: standard normals (scrambled
+    Sobol' points through the normal's inverse CDF, seeded) divided by ``sigmas``."""
+    import warnings
+
+    from scipy.stats import norm, qmc
+
+    with warnings.catch_warnings():          # n not a power of 2: fine, only less balanced
+        warnings.simplefilter("ignore", UserWarning)
+        u = qmc.Sobol(len(tol), scramble=True, seed=int(seed)).random(int(n))
+    z = norm.ppf(np.clip(u, 1e-12, 1.0 - 1e-12)) / float(sigmas)
+    names = list(tol)
+    return [{k: float(z[i, j]) for j, k in enumerate(names)} for i in range(int(n))]
 
 
 def _fixed_values(params, fixed):
@@ -348,20 +382,29 @@ def _design_arrays(problem, X):
             "flank_angle": get["flank_angle_deg"] * _DEG, "fork_force": get["fork_force_n"]}
 
 
-def _with_corner(problem, d, corner):
-    """The SI design quantities of ``d`` moved to a tolerance corner, with mu_cone and mu_flank."""
+#: Where each toleranced quantity lives among the SI design quantities, and its factor to SI.
+_TOLERANCE_KEYS = {"mu_cone": ("mu_cone", 1.0), "mu_flank": ("mu_flank", 1.0), "fork_force_n": ("fork_force", 1.0),
+                   "cone_angle_deg": ("cone_angle", _DEG), "flank_angle_deg": ("flank_angle", _DEG),
+                   "cone_diameter_mm": ("cone_diameter", 1e-3), "cone_width_mm": ("cone_width", 1e-3)}
+
+
+def _at_corners(problem, d, corners):
+    """The SI design quantities of ``d`` (arrays (P,)) at each of ``corners`` (dicts {name: multiple of the
+    half-width}), with mu_cone and mu_flank: arrays (P, C)."""
     syn = problem.params.synchronizer
-    out = dict(d)
-    out["mu_cone"] = np.full_like(d["cone_diameter"], problem.mu_cone)
-    out["mu_flank"] = np.full_like(d["cone_diameter"], float(syn.mu_flank))
-    key = {"mu_cone": ("mu_cone", 1.0), "mu_flank": ("mu_flank", 1.0), "fork_force_n": ("fork_force", 1.0),
-           "cone_angle_deg": ("cone_angle", _DEG), "flank_angle_deg": ("flank_angle", _DEG),
-           "cone_diameter_mm": ("cone_diameter", 1e-3), "cone_width_mm": ("cone_width", 1e-3)}
-    for name, sign in corner.items():
-        w, rel = problem.tolerances[name]
-        k, f = key[name]
-        out[k] = out[k] * (1.0 + sign * w) if rel else out[k] + sign * w * f
+    P, C = d["cone_diameter"].size, len(corners)
+    base = {**d, "mu_cone": np.full(P, problem.mu_cone), "mu_flank": np.full(P, float(syn.mu_flank))}
+    out = {k: np.repeat(np.asarray(v, dtype=float)[:, None], C, axis=1) for k, v in base.items()}
+    for name, (w, rel) in problem.tolerances.items():
+        m = np.array([c.get(name, 0.0) for c in corners])[None, :]
+        k, f = _TOLERANCE_KEYS[name]
+        out[k] = out[k] * (1.0 + m * w) if rel else out[k] + m * w * f
     return out
+
+
+def _with_corner(problem, d, corner):
+    """The SI design quantities of ``d`` at one tolerance corner (arrays (P,))."""
+    return {k: v[:, 0] for k, v in _at_corners(problem, d, [corner]).items()}
 
 
 def _rows(problem, X):
@@ -372,8 +415,7 @@ def _rows(problem, X):
     syn = problem.params.synchronizer
     d = _design_arrays(problem, X)
     P, C, S = d["cone_diameter"].size, len(problem.corners), len(problem.shifts)
-    per_corner = [_with_corner(problem, d, c) for c in problem.corners]
-    q = {k: np.stack([pc[k] for pc in per_corner], axis=1) for k in per_corner[0]}       # (P, C)
+    q = _at_corners(problem, d, problem.corners)                                        # (P, C)
     q = {k: np.repeat(v[:, :, None], S, axis=2) for k, v in q.items()}                 # (P, C, S)
     L = syn.generatrix_half_length
     per_n = physics.synchronization_torque_per_force(q["mu_cone"], q["cone_diameter"] / 2.0, q["cone_angle"],
@@ -420,8 +462,28 @@ def evaluate_designs(problem: DesignProblem, X, client=None, chunks=None) -> Des
                                 {k: np.concatenate([p.constraints[k] for p in parts]) for k in parts[0].constraints},
                                 {k: np.concatenate([p.detail[k] for p in parts]) for k in parts[0].detail})
     per = _per_shift(problem, X)
-    g = {k: v.reshape(v.shape[0], -1).max(axis=1) for k, v in per["g"].items()}
-    return DesignEvaluation(per["objectives"], g, per["detail"])
+    return DesignEvaluation(per["objectives"], _aggregate(problem, per["g"]), per["detail"])
+
+
+def _aggregate(problem, g) -> dict:
+    """The constraints of each design from every (design, corner, shift)'s: the worst over every shift and
+    corner; with a reliability, the worst over the shifts at the nominal design, and ``reliability``: the
+    ceil(P N)-th smallest, over the N samples, of the worst of every check and shift (< 0: at least that
+    many samples pass every check, i.e. the probability of passing is at least P)."""
+    if problem.reliability is None:
+        return {k: v.reshape(v.shape[0], -1).max(axis=1) for k, v in g.items()}
+    out = {k: v[:, 0, :].max(axis=1) for k, v in g.items()}
+    joint = np.max(np.stack([v[:, 1:, :].max(axis=2) for v in g.values()]), axis=0)     # (P, N)
+    k = math.ceil(problem.reliability * joint.shape[1]) - 1
+    out["reliability"] = np.sort(joint, axis=1)[:, min(k, joint.shape[1] - 1)]
+    return out
+
+
+def passing_fraction(problem, X) -> np.ndarray:
+    """With a reliability: the fraction of the problem's samples at which each design passes every check."""
+    per = _per_shift(problem, np.atleast_2d(X))["g"]
+    joint = np.max(np.stack([v[:, 1:, :].max(axis=2) for v in per.values()]), axis=0)
+    return np.mean(joint < 0.0, axis=1)
 
 
 def _evaluate_chunk(job):
@@ -484,8 +546,9 @@ def _per_shift(problem, X):
     g = {k: np.where(np.isnan(v), fail, np.broadcast_to(v, shape)) for k, v in g.items()}
     P = shape[0]
     area = area_mm2[:, 0, 0]                 # the nominal design's (corner 0 is the nominal one)
-    obj = {"area": area, "shift_time": t_eff.reshape(P, -1).max(axis=1) * 1e3,
-           "specific_power": sp.reshape(P, -1).max(axis=1)}
+    over = slice(None) if problem.reliability is None else slice(0, 1)     # with a reliability: the nominal
+    obj = {"area": area, "shift_time": t_eff[:, over, :].reshape(P, -1).max(axis=1) * 1e3,
+           "specific_power": sp[:, over, :].reshape(P, -1).max(axis=1)}
     objectives = np.column_stack([obj[k] for k in problem.objectives])
     detail = {"t_sync_max_ms": obj["shift_time"], "specific_power_max_w_mm2": obj["specific_power"],
               "area_mm2": obj["area"]}
@@ -514,7 +577,7 @@ def worst_case_checks(problem: DesignProblem, x) -> list:
     from .design_checks import design_checks
 
     out = []
-    for corner in problem.corners:
+    for corner in problem.check_corners:
         ps, F, mu = design_params(problem, x, corner)
         try:
             checks = design_checks(ps, fork_force_n=F, mu_cone=mu, delta_rpm=problem.delta_rpm,
@@ -530,7 +593,8 @@ def _passes(problem, x) -> bool:
     for _, checks in worst_case_checks(problem, x):
         if isinstance(checks, Exception) or any(c.status == "FAIL" for c in checks):
             return False
-    if math.isfinite(problem.max_shift_time_s) or math.isfinite(problem.max_specific_power_w_mm2):
+    if math.isfinite(problem.max_shift_time_s) or math.isfinite(problem.max_specific_power_w_mm2) or \
+            problem.reliability is not None:
         ev = evaluate_designs(problem, np.atleast_2d(x))
         return bool(ev.feasible[0])
     return True
@@ -544,7 +608,7 @@ def _pymoo_problem(problem, client, counter):
     class _P(Problem):
         def __init__(self):
             n_g = len(problem.checks) + math.isfinite(problem.max_shift_time_s) + \
-                math.isfinite(problem.max_specific_power_w_mm2)
+                math.isfinite(problem.max_specific_power_w_mm2) + (problem.reliability is not None)
             super().__init__(n_var=len(problem.free), n_obj=len(problem.objectives), n_ieq_constr=int(n_g),
                              xl=np.array(problem.lower), xu=np.array(problem.upper))
 
@@ -635,7 +699,11 @@ def _refine(problem, x0):
         key = tuple(np.round(z, 14))
         if key not in cache:
             p = _per_shift(problem, full(z)[None, :])
-            gs = np.concatenate([v.reshape(-1) for v in p["g"].values()]) if p["g"] else np.zeros(0)
+            if problem.reliability is None:        # every (check, corner, shift) apart: smooth constraints
+                gs = np.concatenate([v.reshape(-1) for v in p["g"].values()]) if p["g"] else np.zeros(0)
+            else:                                  # the nominal design's apart, and the reliability
+                gs = np.concatenate([v[:, 0, :].reshape(-1) for v in p["g"].values()]
+                                    + [_aggregate(problem, p["g"])["reliability"]])
             cache[key] = (float(p["objectives"][0, 0]), np.nan_to_num(gs, nan=1e3, posinf=1e3, neginf=-1e3))
         return cache[key]
 
@@ -645,7 +713,8 @@ def _refine(problem, x0):
     try:
         r = sp_minimize(lambda z: per(z)[0] / scale, z0, method="SLSQP", bounds=[(0.0, 1.0)] * int(cont.sum()),
                         constraints=[{"type": "ineq", "fun": lambda z: -per(z)[1] - 1e-9}],
-                        options={"maxiter": 200, "ftol": 1e-12, "eps": 1e-7})
+                        options={"maxiter": 100 if problem.reliability is None else 30, "ftol": 1e-12,
+                                 "eps": 1e-7})
     except (ValueError, FloatingPointError):
         return x0
     x1 = full(r.x)
@@ -751,6 +820,8 @@ class OptimizationResult:
     message: str = ""
     #: The parameter set as given (a built-in name or a file's path), the base of the written file.
     source: object = None
+    #: With a reliability: the probability required and reached (:func:`optimize`).
+    reliability: dict = None
 
     def to_json(self) -> dict:
         p = self.problem
@@ -770,6 +841,7 @@ class OptimizationResult:
             "fixed": dict(p.fixed),
             "binding": self.binding, "limited_by": self.limited_by,
             "pareto_front": self.front, "evaluations": self.evaluations, "seconds": self.seconds,
+            "reliability": self.reliability,
         }
 
     def write(self, path, base=None) -> None:
@@ -834,7 +906,8 @@ def _binding(problem, x) -> list:
 
 def optimize(params=None, *, fork_force_n=None, delta_rpm=None, mu_cone=None, objective="area", tolerances=(),
              bounds=(), fix=(), max_shift_time_ms=None, max_specific_power_w_mm2=None, pop_size=40,
-             generations=40, seed=1, client=None, progress=None, shifts=None, initial=None) -> OptimizationResult:
+             generations=40, seed=1, client=None, progress=None, shifts=None, initial=None, reliability=None,
+             samples=512, sigmas=3.0) -> OptimizationResult:
     """Optimize the synchronizer (module docstring). ``objective``: a name of :data:`OBJECTIVES` or several
     ("area,shift_time"). Returns an :class:`OptimizationResult`; raises :class:`InputError` for bad inputs.
 
@@ -842,14 +915,31 @@ def optimize(params=None, *, fork_force_n=None, delta_rpm=None, mu_cone=None, ob
     objective is where a check (or its bound) stops it, and :func:`design_checks` passes it at every
     tolerance corner. ``progress(generation, generations, best)`` is called after every generation.
     ``initial``: designs (rows of the free variables' display values) to start the population from, e.g. an
-    earlier optimum (the rest of the first population is a Latin hypercube)."""
+    earlier optimum (the rest of the first population is a Latin hypercube).
+
+    ``reliability``: instead of the worst case, each toleranced quantity is a normal whose standard deviation
+    is its half-width / ``sigmas`` (3: the half-width is three standard deviations), and the design must pass
+    every check of every shift with at least this probability over ``samples`` common samples (scrambled
+    Sobol'), and every check at its nominal values (which ``check`` judges). The result's ``reliability``
+    gives the probability reached and an independent estimate from 4096 fresh random samples with its 95 %
+    Wilson interval."""
     t0 = time.perf_counter()
     problem = design_problem(params, fork_force_n=fork_force_n, delta_rpm=delta_rpm, mu_cone=mu_cone,
                              objectives=objective, tolerances=tolerances, bounds=bounds, fix=fix,
                              max_shift_time_ms=max_shift_time_ms, max_specific_power_w_mm2=max_specific_power_w_mm2,
-                             shifts=shifts)
+                             shifts=shifts, reliability=reliability, samples=samples, sigmas=sigmas, seed=seed)
     pop_size = int(check_scalar("pop_size", pop_size, lo=4, hi=10_000, integer=True))
     generations = int(check_scalar("generations", generations, lo=1, hi=100_000, integer=True))
+    if problem.reliability is not None and initial is None and len(problem.objectives) == 1 and \
+            len(problem.tolerances) <= 6:
+        # start from the worst case's optimum: it passes nearly every sample, so the search begins feasible
+        # and ends no larger than the worst case (the more demanding requirement)
+        worst = optimize(params, fork_force_n=fork_force_n, delta_rpm=delta_rpm, mu_cone=mu_cone, objective=objective,
+                         tolerances=tolerances, bounds=bounds, fix=fix, max_shift_time_ms=max_shift_time_ms,
+                         max_specific_power_w_mm2=max_specific_power_w_mm2, pop_size=pop_size,
+                         generations=generations, seed=seed, client=client, shifts=shifts)
+        if worst.feasible:
+            initial = [worst.x]
     res, n_eval, history = _search(problem, pop_size, generations, seed, client, progress, initial)
     front = []
     if res.X is None:
@@ -881,11 +971,36 @@ def optimize(params=None, *, fork_force_n=None, delta_rpm=None, mu_cone=None, ob
     for k, key in (("area", "area_mm2"), ("shift_time", "t_sync_max_ms"), ("specific_power", "specific_power_max_w_mm2")):
         objs.setdefault(k, float(ev.detail[key][0]))
     checks = worst_case_checks(problem, x)
+    rel = _reliability_report(problem, x, seed) if problem.reliability is not None else None
     return OptimizationResult(problem=problem, x=x, design=_display(problem, x), params=ps, objectives=objs,
                               feasible=bool(feasible), binding=_binding(problem, x) if feasible else [],
                               limited_by=limited, checks=checks, front=front, history=history, evaluations=int(n_eval),
                               seconds=time.perf_counter() - t0, message=message,
-                              source=params if isinstance(params, (str, os.PathLike)) else None)
+                              source=params if isinstance(params, (str, os.PathLike)) else None, reliability=rel)
+
+
+#: Fresh random samples of the independent estimate of a design's reliability.
+RELIABILITY_CHECK_SAMPLES = 4096
+
+
+def _reliability_report(problem, x, seed) -> dict:
+    """The probability that design x passes every check: over the problem's samples, and over
+    :data:`RELIABILITY_CHECK_SAMPLES` fresh ones (plain random, another seed) with its Wilson interval."""
+    import dataclasses
+
+    from .robust import wilson_interval
+
+    on = float(passing_fraction(problem, x)[0])
+    rng = np.random.default_rng(int(seed) + 7919)
+    names = list(problem.tolerances)
+    z = rng.standard_normal((RELIABILITY_CHECK_SAMPLES, len(names))) / problem.sigmas
+    fresh = dataclasses.replace(problem, corners=({},) + tuple({k: float(z[i, j]) for j, k in enumerate(names)}
+                                                               for i in range(z.shape[0])))
+    k = int(round(float(passing_fraction(fresh, x)[0]) * RELIABILITY_CHECK_SAMPLES))
+    lo, hi = wilson_interval(k, RELIABILITY_CHECK_SAMPLES)
+    return {"required": problem.reliability, "sigmas": problem.sigmas, "samples": len(problem.corners) - 1,
+            "achieved_on_samples": on, "independent_estimate": k / RELIABILITY_CHECK_SAMPLES,
+            "independent_ci95": [lo, hi], "independent_samples": RELIABILITY_CHECK_SAMPLES}
 
 
 def _display(problem, x) -> dict:

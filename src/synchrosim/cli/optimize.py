@@ -31,6 +31,13 @@ def add_optimize_parser(sub) -> None:
     p.add_argument("--tolerance", action="append", default=[], metavar="NAME=HALF_WIDTH",
                    help="judge every check at both ends of NAME +- HALF_WIDTH (its unit, or P%%): mu_cone, mu_flank, "
                         "fork_force_n, cone_angle_deg, flank_angle_deg, cone_diameter_mm, cone_width_mm (repeat)")
+    p.add_argument("--reliability", type=float, metavar="P",
+                   help="instead of the worst case: the tolerances as normals (half-width = --sigmas standard "
+                        "deviations) and every check of every shift passing with probability P, e.g. 0.99")
+    p.add_argument("--samples", type=int, default=512, metavar="N",
+                   help="with --reliability: the common samples each design is judged over (default 512)")
+    p.add_argument("--sigmas", type=float, default=3.0, metavar="K",
+                   help="with --reliability: standard deviations in a tolerance's half-width (default 3)")
     p.add_argument("--bound", action="append", default=[], metavar="NAME=LOW:HIGH",
                    help="a design variable's bounds in its unit, e.g. cone_diameter_mm=60:110 (repeat)")
     p.add_argument("--fix", action="append", default=[], metavar="NAME=VALUE",
@@ -64,6 +71,8 @@ def _cmd_optimize(args) -> int:
     for path in (args.out, args.front):
         if path:
             check_output_path(path)
+    if args.reliability is None and (args.samples != 512 or args.sigmas != 3.0):
+        raise InputError("--samples and --sigmas go with --reliability P")
     if args.front and "," not in args.objective:
         raise InputError("--front: the Pareto front needs two or more objectives, e.g. --objective area,shift_time")
     bar = None
@@ -84,7 +93,8 @@ def _cmd_optimize(args) -> int:
                          objective=args.objective, tolerances=args.tolerance, bounds=args.bound, fix=args.fix,
                          max_shift_time_ms=args.max_shift_time_ms,
                          max_specific_power_w_mm2=args.max_specific_power_w_mm2, pop_size=args.pop_size,
-                         generations=args.generations, seed=args.seed, client=client, progress=progress)
+                         generations=args.generations, seed=args.seed, client=client, progress=progress,
+                         reliability=args.reliability, samples=args.samples, sigmas=args.sigmas)
     finally:
         if bar is not None:
             bar.close()
@@ -145,6 +155,13 @@ def _print(r, d) -> None:
                 continue
             seen.add(key)
             print(f"  {b['check']:<18} {b['relative_margin'] * 100:8.2g} % margin at {corner}: {', '.join(shifts)}")
+    rel = d["reliability"]
+    if rel:
+        lo, hi = rel["independent_ci95"]
+        print(f"reliability: {rel['achieved_on_samples']:.4f} of the {rel['samples']} samples pass every check "
+              f"(required {rel['required']:g}; tolerances as normals of half-width {rel['sigmas']:g} sigma); "
+              f"{rel['independent_samples']} fresh samples: {rel['independent_estimate']:.4f} "
+              f"(95 % interval {lo:.4f}-{hi:.4f})")
     if d["pareto_front"]:
         print(f"Pareto front: {len(d['pareto_front'])} designs (--front FILE.csv, --plot FILE.png)")
 
