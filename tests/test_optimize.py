@@ -266,3 +266,40 @@ def test_a_reliability_design_reaches_its_probability_and_passes_check_at_nomina
     assert rc == 0, out
     worst = optimize(fork_force_n=3000, delta_rpm=100, tolerances=["mu_cone=0.02"], generations=20)
     assert d["objectives"]["area"] <= worst.objectives["area"] * (1 + 1e-6)
+
+
+def test_a_material_adds_its_limits_and_several_make_it_a_design_variable(tmp_path, capsys):
+    """--material carbon: its sliding coefficient is the nominal mu and its limits (surface temperature) are
+    checks; the written design passes `check --material carbon --strict`. Several materials: one search each,
+    the smallest kept; a material without a friction coefficient is reported, not fatal."""
+    best = tmp_path / "best.toml"
+    rc, out, err = call(capsys, "optimize", "--force", 3000, "--delta-rpm", 100, "--material", "carbon",
+                        "--generations", 10, "--pop-size", 20, "--out", best, "--json")
+    assert rc == 0, err
+    d = json.loads(out)
+    assert d["material"] == "carbon" and d["conditions"]["mu_cone"] == 0.085      # materials.toml: carbon 0.085
+    rc, out, _ = call(capsys, "check", "--params", best, "--force", 3000, "--delta-rpm", 100, "--material", "carbon",
+                      "--strict")
+    assert rc == 0, out
+    assert "surface_temperature" in out
+    r = optimize(fork_force_n=3000, delta_rpm=100, material=["brass", "carbon", "sintered"], pop_size=20,
+                 generations=10)
+    table = {m["material"]: m for m in r.materials}
+    assert table["brass"]["feasible"] and table["carbon"]["feasible"]
+    assert not table["sintered"]["feasible"] and "mu_dynamic" in table["sintered"]["message"]
+    assert r.problem.material.name == min(("brass", "carbon"), key=lambda k: table[k]["objectives"]["area"])
+
+
+def test_the_temperature_objective_is_the_batch_loads_peak_surface_temperature():
+    """--objective temperature: the objective is the highest peak surface temperature over every shift, as
+    solve_batch(loads=True) gives it for the design's own parameter set."""
+    from synchrosim import solve_batch
+
+    r = optimize(fork_force_n=3000, delta_rpm=100, objective="temperature", pop_size=12, generations=4)
+    assert r.feasible
+    p = r.problem
+    cases = {"shift_from": [a for a, _ in p.shifts], "shift_to": [b for _, b in p.shifts],
+             "engine_rpm": [(9000.0 if b > a else 2000.0) for a, b in p.shifts], "delta_rpm": 100.0,
+             "fork_force_n": 3000.0}
+    df = solve_batch(cases, params=r.params, loads=True)
+    assert r.objectives["temperature"] == pytest.approx(df["peak_surface_temperature_c"].max(), rel=1e-9)

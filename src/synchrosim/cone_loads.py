@@ -134,7 +134,7 @@ def shift_loads(result, thermal=None) -> dict:
 
 
 def batch_loads(cols, results, params, *, table=None, material=None, power_start=None,
-                ring_temperature_end=None) -> dict:
+                ring_temperature_end=None, area=None, sin_cone_angle=None) -> dict:
     """The cone loads of every row of a batch (:data:`LOAD_KEYS`), from its inputs ``cols`` (the
     scenario's columns in their display units, arrays of the batch's length) and its ``results``
     (:func:`synchrosim.api.solve_arrays`'s columns), without traces:
@@ -153,7 +153,10 @@ def batch_loads(cols, results, params, *, table=None, material=None, power_start
       the flash's peak (Duhamel's integral of a linear flux in closed form; the peak of the sum lies
       slightly later). NaN for a ramp or a table.
 
-    Rows that are invalid or not synced get the values their run supports (NaN where none)."""
+    Rows that are invalid or not synced get the values their run supports (NaN where none).
+
+    ``area`` [m^2] and ``sin_cone_angle`` (arrays of the batch's length) give each row its own friction
+    area and cone angle instead of the parameter set's (the optimizer's designs)."""
     from .model import shift_coefficients
     from .physics.heat import node_step
     from .status import INVALID
@@ -164,7 +167,8 @@ def batch_loads(cols, results, params, *, table=None, material=None, power_start
     n = len(results["t_sync_s"])
     syn = params.synchronizer
     n_cones = np.asarray(si["n_cones"], dtype=float)
-    area = syn.area(si["n_cones"], si["cone_diameter"])
+    if area is None:
+        area = syn.area(si["n_cones"], si["cone_diameter"])
     nan = np.full(n, np.nan)
     if area is None:
         out = {k: nan.copy() for k in LOAD_KEYS}
@@ -179,7 +183,8 @@ def batch_loads(cols, results, params, *, table=None, material=None, power_start
         fmax = force
         step = rise == 0.0
     fmax = np.broadcast_to(np.asarray(fmax, dtype=float), (n,))
-    pressure = fmax / (np.sin(syn.cone_angle) * area / n_cones)
+    sin_a = np.sin(syn.cone_angle) if sin_cone_angle is None else np.asarray(sin_cone_angle, dtype=float)
+    pressure = fmax / (sin_a * area / n_cones)
     energy = np.asarray(results["cone_friction_energy_j"], dtype=float)
     t_end = np.asarray(results["t_end_s"], dtype=float)
     th = thermal_for(material)

@@ -85,11 +85,19 @@ VARIABLES = {v.name: v for v in (
 #: The objectives: (what it is, unit).
 OBJECTIVES = {"area": ("friction area n_cones pi D_m b_w", "mm^2"),
               "shift_time": ("longest synchronization time over every shift", "ms"),
-              "specific_power": ("highest specific power E_dis / (A t_sync) over every shift (Eq. 20)", "W/mm^2")}
+              "specific_power": ("highest specific power E_dis / (A t_sync) over every shift (Eq. 20)", "W/mm^2"),
+              "temperature": ("highest peak surface temperature of the ring over every shift (bulk plus flash)",
+                              "degC")}
 
 #: Each objective's column (with its unit) in the Pareto front's CSV.
 OBJECTIVE_COLUMNS = {"area": "friction_area_mm2", "shift_time": "shift_time_ms",
-                     "specific_power": "specific_power_w_mm2"}
+                     "specific_power": "specific_power_w_mm2", "temperature": "peak_surface_temperature_c"}
+
+#: A material's limits the batched evaluation judges (check name: the Material's field); its
+#: ``ring_temperature`` (a duty cycle) is judged by :func:`design_checks` alone, when the design is pushed
+#: to its constraints and verified.
+MATERIAL_LIMITS = {"cone_pressure": "max_pressure", "friction_energy_per_area": "max_specific_energy",
+                   "surface_temperature": "max_surface_temperature"}
 
 #: The quantities a tolerance may be put on, and their units.
 TOLERANCES = {"mu_cone": "-", "mu_flank": "-", "fork_force_n": "N", "cone_angle_deg": "deg",
@@ -195,6 +203,9 @@ class DesignProblem:
     #: samples of normals whose standard deviations are each half-width / ``sigmas``.
     reliability: float = None
     sigmas: float = 3.0
+    #: The ring's friction material (:class:`synchrosim.params.materials.Material`) or None; its limits
+    #: are checks too, and its sliding coefficient is the nominal mu_cone unless one is given.
+    material: object = None
 
     @property
     def check_corners(self) -> tuple:
@@ -223,7 +234,7 @@ def _range_of(section, key):
 
 def design_problem(params=None, *, fork_force_n=None, delta_rpm=None, mu_cone=None, objectives=("area",),
                    tolerances=(), bounds=(), fix=(), max_shift_time_ms=None, max_specific_power_w_mm2=None,
-                   shifts=None, reliability=None, samples=512, sigmas=3.0, seed=1) -> DesignProblem:
+                   shifts=None, reliability=None, samples=512, sigmas=3.0, seed=1, material=None) -> DesignProblem:
     """Check and assemble a :class:`DesignProblem` (module docstring). ``tolerances``, ``bounds`` and
     ``fix``: texts as :func:`parse_tolerance`, :func:`parse_bound`, :func:`parse_fix` take them, or
     tuples already parsed."""
@@ -283,6 +294,13 @@ def design_problem(params=None, *, fork_force_n=None, delta_rpm=None, mu_cone=No
         raise InputError("optimize: every design variable is fixed; free at least one")
 
     delta = params.scenario.speed_deficit / RPM if delta_rpm is None else condition("delta_rpm", delta_rpm)
+    mat = None
+    if material is not None:
+        from ..params.materials import material_and_mu
+
+        mat, mu_cone = material_and_mu(material, mu_cone)
+        if mu_cone is None:
+            raise InputError(f"material {mat.name!r} gives no sliding coefficient (mu_dynamic): give --mu")
     mu = syn.mu_cone if mu_cone is None else condition("mu_cone", mu_cone)
     shifts = tuple(gearbox_shifts(params) if shifts is None else validate_shifts(shifts, params.gearbox.n_gears))
     starts = tuple(des.upshift_engine_speed if b > a else des.downshift_engine_speed for a, b in shifts)
@@ -310,6 +328,8 @@ def design_problem(params=None, *, fork_force_n=None, delta_rpm=None, mu_cone=No
     skip = unavailable_checks(params)
     checks = tuple(c for c in ("self_locking", "blocking_safety", "full_engagement", "engine_idle", "tire_slip",
                                "ring_yield", "specific_power") if c not in skip)
+    if mat is not None:
+        checks += tuple(k for k, f in MATERIAL_LIMITS.items() if getattr(mat, f) is not None)
     cap_t = math.nan if max_shift_time_ms is None else \
         check_scalar("max_shift_time_ms", max_shift_time_ms, lo=0.0, lo_open=True, unit="ms") * 1e-3
     cap_p = math.nan if max_specific_power_w_mm2 is None else \
@@ -319,7 +339,8 @@ def design_problem(params=None, *, fork_force_n=None, delta_rpm=None, mu_cone=No
                          delta_rpm=float(delta), mu_cone=float(mu), shifts=shifts, starts=starts,
                          corners=tuple(corners), tolerances=tol, objectives=objectives, checks=checks,
                          max_shift_time_s=cap_t, max_specific_power_w_mm2=cap_p,
-                         reliability=None if reliability is None else float(reliability), sigmas=float(sigmas))
+                         reliability=None if reliability is None else float(reliability), sigmas=float(sigmas),
+                         material=mat)
 
 
 def _normal_samples(tol, n, sigmas, seed) -> list:
@@ -441,8 +462,16 @@ def _solve(problem, q, shape):
             "fork_force_n": q["fork_force"].reshape(n), "mu_cone": q["mu_equivalent"].reshape(n),
             "cone_diameter_mm": q["cone_diameter"].reshape(n) * 1e3, "n_cones": q["n_cones"].reshape(n)}
     res = solve_arrays(cols, horizon_s=10.0, params=problem.params)
-    return {k: np.asarray(v).reshape(shape) for k, v in res.items()
-            if k in ("status", "t_sync_s", "energy_dissipated_j", "engine_rpm_min")}
+    out = {k: np.asarray(v).reshape(shape) for k, v in res.items()
+           if k in ("status", "t_sync_s", "energy_dissipated_j", "engine_rpm_min")}
+    if problem.material is not None or "temperature" in problem.objectives:
+        from ..cone_loads import batch_loads
+
+        area = (q["n_cones"] * math.pi * q["cone_diameter"] * q["cone_width"]).reshape(n)
+        loads = batch_loads(cols, res, problem.params, material=problem.material, area=area,
+                            sin_cone_angle=np.sin(q["cone_angle"]).reshape(n))
+        out.update({k: np.asarray(v, dtype=float).reshape(shape) for k, v in loads.items()})
+    return out
 
 
 def evaluate_designs(problem: DesignProblem, X, client=None, chunks=None) -> DesignEvaluation:
@@ -539,6 +568,15 @@ def _per_shift(problem, X):
             g["ring_yield"] = np.asarray(physics.ring_stress(F, syn.ring_stress_per_force)) / syn.ring_yield_strength - 1.0
         if "specific_power" in problem.checks:
             g["specific_power"] = np.where(np.isfinite(sp), sp / des.specific_power_max - 1.0, fail)
+        mat = problem.material
+        if "cone_pressure" in problem.checks:
+            g["cone_pressure"] = r["max_cone_pressure_mpa"] / (mat.max_pressure / 1e6) - 1.0
+        if "friction_energy_per_area" in problem.checks:
+            g["friction_energy_per_area"] = np.where(
+                synced, r["friction_energy_per_area_j_mm2"] / (mat.max_specific_energy / 1e6) - 1.0, fail)
+        if "surface_temperature" in problem.checks:
+            g["surface_temperature"] = np.where(
+                synced, r["peak_surface_temperature_c"] / mat.max_surface_temperature - 1.0, fail)
         if math.isfinite(problem.max_shift_time_s):
             g["shift_time"] = np.where(np.isfinite(t_eff), t_eff / problem.max_shift_time_s - 1.0, fail)
         if math.isfinite(problem.max_specific_power_w_mm2):
@@ -549,9 +587,14 @@ def _per_shift(problem, X):
     over = slice(None) if problem.reliability is None else slice(0, 1)     # with a reliability: the nominal
     obj = {"area": area, "shift_time": t_eff[:, over, :].reshape(P, -1).max(axis=1) * 1e3,
            "specific_power": sp[:, over, :].reshape(P, -1).max(axis=1)}
+    if "peak_surface_temperature_c" in r:
+        temp = np.where(synced, r["peak_surface_temperature_c"], np.inf)
+        obj["temperature"] = temp[:, over, :].reshape(P, -1).max(axis=1)
     objectives = np.column_stack([obj[k] for k in problem.objectives])
     detail = {"t_sync_max_ms": obj["shift_time"], "specific_power_max_w_mm2": obj["specific_power"],
               "area_mm2": obj["area"]}
+    if "temperature" in obj:
+        detail["peak_surface_temperature_c"] = obj["temperature"]
     return {"g": g, "objectives": objectives, "detail": detail}
 
 
@@ -571,9 +614,10 @@ def design_params(problem: DesignProblem, x, corner=None):
     return problem.params.replace(synchronizer=syn, scenario={"fork_force": F}), F, mu
 
 
-def worst_case_checks(problem: DesignProblem, x) -> list:
-    """:func:`design_checks` of design x at the nominal values and at every tolerance corner: a list of
-    (corner, checks)."""
+def worst_case_checks(problem: DesignProblem, x, material=True) -> list:
+    """:func:`design_checks` of design x at the nominal values and at every tolerance corner (with a
+    reliability, at the nominal values only): a list of (corner, checks). ``material=False`` leaves the
+    material's checks out (they are the slow ones: a traced shift each, and a duty cycle)."""
     from .design_checks import design_checks
 
     out = []
@@ -581,23 +625,46 @@ def worst_case_checks(problem: DesignProblem, x) -> list:
         ps, F, mu = design_params(problem, x, corner)
         try:
             checks = design_checks(ps, fork_force_n=F, mu_cone=mu, delta_rpm=problem.delta_rpm,
-                                   shifts=list(problem.shifts))
+                                   shifts=list(problem.shifts), material=problem.material if material else None)
         except InputError as exc:          # a corner outside a parameter's range: the design fails there
             checks = exc
         out.append((corner, checks))
     return out
 
 
-def _passes(problem, x) -> bool:
-    """Whether design x passes every check at every corner, and the bounds on the results."""
-    for _, checks in worst_case_checks(problem, x):
+def _passes(problem, x, full=True) -> bool:
+    """Whether design x passes every check at every corner, and the bounds on the results. ``full=False``
+    (the bisection's many trials): the material's checks from the batched evaluation instead of
+    :func:`design_checks`' traced shifts, the duty cycle's ring temperature left to the final verification."""
+    for _, checks in worst_case_checks(problem, x, material=full):
         if isinstance(checks, Exception) or any(c.status == "FAIL" for c in checks):
             return False
     if math.isfinite(problem.max_shift_time_s) or math.isfinite(problem.max_specific_power_w_mm2) or \
-            problem.reliability is not None:
+            problem.reliability is not None or (problem.material is not None and not full):
         ev = evaluate_designs(problem, np.atleast_2d(x))
         return bool(ev.feasible[0])
     return True
+
+
+#: With a material, the verification's steps back from the bisection's boundary (each 0.1 % of a value).
+VERIFY_STEPS = 30
+
+
+def _verified(problem, x, limited) -> tuple:
+    """x itself if it passes every check (the material's too); otherwise x stepped back, 0.1 % at a time,
+    along the variables the bisection pushed, until it does (at most :data:`VERIFY_STEPS` steps)."""
+    if _passes(problem, x):
+        return x, True
+    pushed = [j for j, k in enumerate(problem.free) if not VARIABLES[k].integer and k in limited
+              and not limited[k].startswith(("its ", "at its", NO_DIRECT_EFFECT))]
+    y = np.array(x, dtype=float)
+    for _ in range(VERIFY_STEPS):
+        for j in pushed:
+            s = _direction(problem, y, j)
+            y[j] = float(np.clip(y[j] * (1.0 - 1e-3 * s), problem.lower[j], problem.upper[j]))
+        if _passes(problem, y):
+            return y, True
+    return x, False
 
 
 # --------------------------------------------------------------------------- the search
@@ -758,7 +825,7 @@ def _to_boundary(problem, x):
             bound = problem.lower[j] if s < 0 else problem.upper[j]
             far = x.copy()
             far[j] = bound
-            if _passes(problem, far):
+            if _passes(problem, far, full=False):
                 x = far
                 limited[name] = f"its {'lower' if s < 0 else 'upper'} bound {bound:g} {VARIABLES[name].unit}"
                 continue
@@ -767,7 +834,7 @@ def _to_boundary(problem, x):
                 mid = 0.5 * (good + bad)
                 trial = x.copy()
                 trial[j] = mid
-                if _passes(problem, trial):
+                if _passes(problem, trial, full=False):
                     good = mid
                 else:
                     bad = mid
@@ -822,6 +889,8 @@ class OptimizationResult:
     source: object = None
     #: With a reliability: the probability required and reached (:func:`optimize`).
     reliability: dict = None
+    #: With several materials: each one's result ({material, mu_cone, feasible, objectives, message}).
+    materials: list = None
 
     def to_json(self) -> dict:
         p = self.problem
@@ -842,6 +911,7 @@ class OptimizationResult:
             "binding": self.binding, "limited_by": self.limited_by,
             "pareto_front": self.front, "evaluations": self.evaluations, "seconds": self.seconds,
             "reliability": self.reliability,
+            "material": None if p.material is None else p.material.name, "materials": self.materials,
         }
 
     def write(self, path, base=None) -> None:
@@ -907,7 +977,7 @@ def _binding(problem, x) -> list:
 def optimize(params=None, *, fork_force_n=None, delta_rpm=None, mu_cone=None, objective="area", tolerances=(),
              bounds=(), fix=(), max_shift_time_ms=None, max_specific_power_w_mm2=None, pop_size=40,
              generations=40, seed=1, client=None, progress=None, shifts=None, initial=None, reliability=None,
-             samples=512, sigmas=3.0) -> OptimizationResult:
+             samples=512, sigmas=3.0, material=None) -> OptimizationResult:
     """Optimize the synchronizer (module docstring). ``objective``: a name of :data:`OBJECTIVES` or several
     ("area,shift_time"). Returns an :class:`OptimizationResult`; raises :class:`InputError` for bad inputs.
 
@@ -917,6 +987,11 @@ def optimize(params=None, *, fork_force_n=None, delta_rpm=None, mu_cone=None, ob
     ``initial``: designs (rows of the free variables' display values) to start the population from, e.g. an
     earlier optimum (the rest of the first population is a Latin hypercube).
 
+    ``material``: a friction material (name or file, :func:`synchrosim.params.load_material`): its limits are
+    checks too (``check --material``), and its sliding coefficient is mu_cone unless ``mu_cone`` is given. A
+    list (or "a,b") makes the material a design variable: one search per material, the best returned with
+    every material's result in ``materials``.
+
     ``reliability``: instead of the worst case, each toleranced quantity is a normal whose standard deviation
     is its half-width / ``sigmas`` (3: the half-width is three standard deviations), and the design must pass
     every check of every shift with at least this probability over ``samples`` common samples (scrambled
@@ -924,10 +999,43 @@ def optimize(params=None, *, fork_force_n=None, delta_rpm=None, mu_cone=None, ob
     gives the probability reached and an independent estimate from 4096 fresh random samples with its 95 %
     Wilson interval."""
     t0 = time.perf_counter()
+    if isinstance(material, str) and "," in material:
+        material = [m.strip() for m in material.split(",") if m.strip()]
+    if isinstance(material, (list, tuple)):
+        # the ring material as a design variable: one search per material, the best kept
+        if not material:
+            raise InputError("material: give at least one material")
+        kw = dict(fork_force_n=fork_force_n, delta_rpm=delta_rpm, mu_cone=mu_cone, objective=objective,
+                  tolerances=tolerances, bounds=bounds, fix=fix, max_shift_time_ms=max_shift_time_ms,
+                  max_specific_power_w_mm2=max_specific_power_w_mm2, pop_size=pop_size, generations=generations,
+                  seed=seed, client=client, progress=progress, shifts=shifts, initial=initial,
+                  reliability=reliability, samples=samples, sigmas=sigmas)
+        results, table = [], []
+        for m in material:
+            try:
+                r = optimize(params, material=m, **kw)
+            except InputError as exc:          # e.g. a material without a friction coefficient: say so, go on
+                table.append({"material": str(getattr(m, "name", m)), "mu_cone": None, "feasible": False,
+                              "objectives": None, "message": str(exc)})
+                continue
+            results.append(r)
+            table.append({"material": r.problem.material.name, "mu_cone": r.problem.mu_cone, "feasible": r.feasible,
+                          "objectives": r.objectives if r.feasible else None, "message": r.message})
+        if not results:
+            raise InputError("material: " + "; ".join(f"{t['material']}: {t['message']}" for t in table))
+        ok = [r for r in results if r.feasible]
+        best = min(ok, key=lambda r: r.objectives[r.problem.objectives[0]]) if ok else results[0]
+        best.materials = table
+        best.seconds = time.perf_counter() - t0
+        if not ok:
+            best.message = "no material gives a design that passes every check: " + "; ".join(
+                f"{t['material']}: {t['message']}" for t in table)
+        return best
     problem = design_problem(params, fork_force_n=fork_force_n, delta_rpm=delta_rpm, mu_cone=mu_cone,
                              objectives=objective, tolerances=tolerances, bounds=bounds, fix=fix,
                              max_shift_time_ms=max_shift_time_ms, max_specific_power_w_mm2=max_specific_power_w_mm2,
-                             shifts=shifts, reliability=reliability, samples=samples, sigmas=sigmas, seed=seed)
+                             shifts=shifts, reliability=reliability, samples=samples, sigmas=sigmas, seed=seed,
+                             material=material)
     pop_size = int(check_scalar("pop_size", pop_size, lo=4, hi=10_000, integer=True))
     generations = int(check_scalar("generations", generations, lo=1, hi=100_000, integer=True))
     if problem.reliability is not None and initial is None and len(problem.objectives) == 1 and \
@@ -937,7 +1045,7 @@ def optimize(params=None, *, fork_force_n=None, delta_rpm=None, mu_cone=None, ob
         worst = optimize(params, fork_force_n=fork_force_n, delta_rpm=delta_rpm, mu_cone=mu_cone, objective=objective,
                          tolerances=tolerances, bounds=bounds, fix=fix, max_shift_time_ms=max_shift_time_ms,
                          max_specific_power_w_mm2=max_specific_power_w_mm2, pop_size=pop_size,
-                         generations=generations, seed=seed, client=client, shifts=shifts)
+                         generations=generations, seed=seed, client=client, shifts=shifts, material=material)
         if worst.feasible:
             initial = [worst.x]
     res, n_eval, history = _search(problem, pop_size, generations, seed, client, progress, initial)
@@ -958,7 +1066,7 @@ def optimize(params=None, *, fork_force_n=None, delta_rpm=None, mu_cone=None, ob
             x = _refine(problem, x)
             n_eval += 1
         x, limited = _to_boundary(problem, x) if len(problem.objectives) == 1 else (x, {})
-        feasible = _passes(problem, x)
+        x, feasible = _verified(problem, x, limited) if problem.material is not None else (x, _passes(problem, x))
         message = "" if feasible else "the best design found fails a check: " + _first_failure(problem, x)
         if len(problem.objectives) > 1:
             ev = evaluate_designs(problem, X[order])
@@ -968,8 +1076,10 @@ def optimize(params=None, *, fork_force_n=None, delta_rpm=None, mu_cone=None, ob
     ev = evaluate_designs(problem, x[None, :])
     ps, F, mu = design_params(problem, x)
     objs = {o: float(v) for o, v in zip(problem.objectives, ev.objectives[0])}
-    for k, key in (("area", "area_mm2"), ("shift_time", "t_sync_max_ms"), ("specific_power", "specific_power_max_w_mm2")):
-        objs.setdefault(k, float(ev.detail[key][0]))
+    for k, key in (("area", "area_mm2"), ("shift_time", "t_sync_max_ms"), ("specific_power", "specific_power_max_w_mm2"),
+                   ("temperature", "peak_surface_temperature_c")):
+        if key in ev.detail:
+            objs.setdefault(k, float(ev.detail[key][0]))
     checks = worst_case_checks(problem, x)
     rel = _reliability_report(problem, x, seed) if problem.reliability is not None else None
     return OptimizationResult(problem=problem, x=x, design=_display(problem, x), params=ps, objectives=objs,
@@ -1037,6 +1147,8 @@ def write_design(result: OptimizationResult, path, base=None) -> None:
         f"# objective: {', '.join(p.objectives)}; fork force {d['fork_force_n']:g} N; deficit {p.delta_rpm:g} rpm; "
         f"mu_cone {p.mu_cone:g}; tolerances: {tol or 'none'}",
         f"# binding checks: {binding}",
+        *([f"# the ring's material: {p.material.name} (judge it with `synchrosim check --material {p.material.name}`)"]
+          if p.material is not None else []),
         f"base = {_toml_str(str(base))}",
         "",
         "[source]",

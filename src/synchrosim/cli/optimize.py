@@ -26,11 +26,14 @@ def add_optimize_parser(sub) -> None:
     p.add_argument("--delta-rpm", type=float, metavar="RPM", help="speed deficit [rpm] (default: the set's)")
     p.add_argument("--mu", type=float, dest="mu_cone", metavar="MU", help="nominal cone friction coefficient [-]")
     p.add_argument("--objective", default="area", metavar="NAME[,NAME]",
-                   help="area [mm^2], shift_time [ms] or specific_power [W/mm^2]; two or more give the Pareto "
-                        "front (default area)")
+                   help="area [mm^2], shift_time [ms], specific_power [W/mm^2] or temperature (the ring's peak "
+                        "surface temperature [degC]); two or more give the Pareto front (default area)")
     p.add_argument("--tolerance", action="append", default=[], metavar="NAME=HALF_WIDTH",
                    help="judge every check at both ends of NAME +- HALF_WIDTH (its unit, or P%%): mu_cone, mu_flank, "
                         "fork_force_n, cone_angle_deg, flank_angle_deg, cone_diameter_mm, cone_width_mm (repeat)")
+    p.add_argument("--material", metavar="NAME[,NAME...]",
+                   help="the ring's friction material (a preset or a TOML file): its limits become checks and its "
+                        "mu the nominal mu_cone; several (brass,molybdenum,carbon) make it a design variable")
     p.add_argument("--reliability", type=float, metavar="P",
                    help="instead of the worst case: the tolerances as normals (half-width = --sigmas standard "
                         "deviations) and every check of every shift passing with probability P, e.g. 0.99")
@@ -94,7 +97,8 @@ def _cmd_optimize(args) -> int:
                          max_shift_time_ms=args.max_shift_time_ms,
                          max_specific_power_w_mm2=args.max_specific_power_w_mm2, pop_size=args.pop_size,
                          generations=args.generations, seed=args.seed, client=client, progress=progress,
-                         reliability=args.reliability, samples=args.samples, sigmas=args.sigmas)
+                         reliability=args.reliability, samples=args.samples, sigmas=args.sigmas,
+                         material=args.material)
     finally:
         if bar is not None:
             bar.close()
@@ -155,6 +159,16 @@ def _print(r, d) -> None:
                 continue
             seen.add(key)
             print(f"  {b['check']:<18} {b['relative_margin'] * 100:8.2g} % margin at {corner}: {', '.join(shifts)}")
+    if d["materials"]:
+        print("materials (one search each):")
+        for m in d["materials"]:
+            o = m["objectives"]
+            first = d["objective"][0]
+            print(f"  {m['material']:<12} " + (f"mu {m['mu_cone']:g}: {first} {o[first]:.6g} {OBJECTIVES[first][1]}"
+                                              if m["feasible"] else f"no design: {m['message']}")
+                  + ("   <- the design written" if m["material"] == d["material"] else ""))
+    elif d["material"]:
+        print(f"material: {d['material']} (its limits are checks; judge the file with check --material {d['material']})")
     rel = d["reliability"]
     if rel:
         lo, hi = rel["independent_ci95"]
