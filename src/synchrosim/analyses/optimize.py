@@ -650,13 +650,12 @@ def _passes(problem, x, full=True) -> bool:
 VERIFY_STEPS = 30
 
 
-def _verified(problem, x, limited) -> tuple:
+def _verified(problem, x) -> tuple:
     """x itself if it passes every check (the material's too); otherwise x stepped back, 0.1 % at a time,
-    along the variables the bisection pushed, until it does (at most :data:`VERIFY_STEPS` steps)."""
+    along the variables the objective depends on, until it does (at most :data:`VERIFY_STEPS` steps)."""
     if _passes(problem, x):
         return x, True
-    pushed = [j for j, k in enumerate(problem.free) if not VARIABLES[k].integer and k in limited
-              and not limited[k].startswith(("its ", "at its", NO_DIRECT_EFFECT))]
+    pushed = [j for j, k in enumerate(problem.free) if not VARIABLES[k].integer]
     y = np.array(x, dtype=float)
     for _ in range(VERIFY_STEPS):
         for j in pushed:
@@ -806,28 +805,21 @@ def _direction(problem, x, j):
 
 def _to_boundary(problem, x):
     """Each continuous variable pushed, by bisection with :func:`design_checks`, as far as every check at
-    every corner allows in the direction that lowers the first objective. Returns (x, {variable: what stops
-    it}), the design feasible throughout."""
+    every corner allows in the direction that lowers the first objective (or to its bound), twice over.
+    Returns x, feasible throughout."""
     x = np.array(x, dtype=float)
-    limited = {}
     for sweep in range(2):
         for j, name in enumerate(problem.free):
             if VARIABLES[name].integer:
-                limited[name] = WHOLE_NUMBER
                 continue
             s = _direction(problem, x, j)
             if s == 0:
-                at = [side for side, b in (("lower", problem.lower[j]), ("upper", problem.upper[j]))
-                      if abs(x[j] - b) <= 1e-9 * max(1.0, abs(b))]
-                limited[name] = (f"at its {at[0]} bound {x[j]:g} {VARIABLES[name].unit}; " if at else "") + \
-                    NO_DIRECT_EFFECT
                 continue
             bound = problem.lower[j] if s < 0 else problem.upper[j]
             far = x.copy()
             far[j] = bound
             if _passes(problem, far, full=False):
                 x = far
-                limited[name] = f"its {'lower' if s < 0 else 'upper'} bound {bound:g} {VARIABLES[name].unit}"
                 continue
             good, bad = x[j], bound
             while abs(bad - good) > BOUNDARY_TOLERANCE * max(abs(good), 1e-9):
@@ -839,16 +831,46 @@ def _to_boundary(problem, x):
                 else:
                     bad = mid
             x[j] = good
-            trial = x.copy()
-            trial[j] = bad
-            limited[name] = _first_failure(problem, trial) or "the checks"
-    return x, limited
+    return x
 
 
-def _first_failure(problem, x) -> str:
-    """The checks that fail at design x (name and shift, worst corner first), as a text."""
+#: The step, as a fraction of a variable's value, at which :func:`_limits` looks for the check that fails.
+LIMIT_STEP = 2e-3
+
+
+def _limits(problem, x) -> dict:
+    """{variable: what holds it where it is}: a bound it sits on, and the checks that fail a step of
+    :data:`LIMIT_STEP` further in the direction that lowers the first objective."""
+    out = {}
+    for j, name in enumerate(problem.free):
+        var = VARIABLES[name]
+        if var.integer:
+            out[name] = WHOLE_NUMBER
+            continue
+        at = {side: b for side, b in (("lower", problem.lower[j]), ("upper", problem.upper[j]))
+              if abs(x[j] - b) <= 1e-9 * max(1.0, abs(b))}
+        bound = "; ".join(f"at its {side} bound {b:g} {var.unit}" for side, b in at.items())
+        s = _direction(problem, x, j)
+        if s == 0:
+            out[name] = (bound + "; " if bound else "") + NO_DIRECT_EFFECT
+            continue
+        if ("lower" if s < 0 else "upper") in at:
+            out[name] = bound                 # the bound, not a check, stops it
+            continue
+        trial = np.array(x, dtype=float)
+        trial[j] = float(np.clip(x[j] * (1.0 + s * LIMIT_STEP), problem.lower[j], problem.upper[j]))
+        fails = _first_failure(problem, trial, full=False)
+        what = f"{'smaller' if s < 0 else 'larger'} fails {fails}" if fails else \
+            f"no check fails {LIMIT_STEP:.1%} {'smaller' if s < 0 else 'larger'}"
+        out[name] = (bound + "; " if bound else "") + what
+    return out
+
+
+def _first_failure(problem, x, full=True) -> str:
+    """The checks that fail at design x (name and shift, worst corner first), as a text. ``full=False``: the
+    material's checks from the batched evaluation (:func:`_passes`)."""
     fails = []
-    for corner, checks in worst_case_checks(problem, x):
+    for corner, checks in worst_case_checks(problem, x, material=full):
         where = "" if not corner else " at " + ", ".join(f"{k} {'+' if s > 0 else '-'}" for k, s in corner.items())
         if isinstance(checks, Exception):
             fails.append(f"{checks}{where}")
@@ -1065,8 +1087,10 @@ def optimize(params=None, *, fork_force_n=None, delta_rpm=None, mu_cone=None, ob
         if len(problem.objectives) == 1:
             x = _refine(problem, x)
             n_eval += 1
-        x, limited = _to_boundary(problem, x) if len(problem.objectives) == 1 else (x, {})
-        x, feasible = _verified(problem, x, limited) if problem.material is not None else (x, _passes(problem, x))
+        if len(problem.objectives) == 1:
+            x = _to_boundary(problem, x)
+        x, feasible = _verified(problem, x) if problem.material is not None else (x, _passes(problem, x))
+        limited = _limits(problem, x) if len(problem.objectives) == 1 else {}
         message = "" if feasible else "the best design found fails a check: " + _first_failure(problem, x)
         if len(problem.objectives) > 1:
             ev = evaluate_designs(problem, X[order])

@@ -124,7 +124,7 @@ def _cmd_optimize(args) -> int:
 
 
 def _print(r, d) -> None:
-    from ..analyses.optimize import NO_DIRECT_EFFECT, OBJECTIVES, VARIABLES, WHOLE_NUMBER
+    from ..analyses.optimize import OBJECTIVES, VARIABLES
 
     c = d["conditions"]
     tol = ", ".join(f"{k} {v}" for k, v in d["tolerances"].items()) or "none"
@@ -140,8 +140,7 @@ def _print(r, d) -> None:
         v = r.design[k]
         where = "free" if k in r.problem.free else "fixed"
         stop = r.limited_by.get(k)
-        why = "" if not stop else f"; {stop}" if stop.endswith(NO_DIRECT_EFFECT) or stop == WHOLE_NUMBER \
-            else f"; limited by {stop}"
+        why = f"; {stop}" if stop else ""
         print(f"  {k:<18}{v:>12.6g} {var.unit:<4} ({where}{why})")
     print(f"  {'friction_area_mm2':<18}{r.design['friction_area_mm2']:>12.6g} mm^2")
     print("objectives:")
