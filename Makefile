@@ -35,6 +35,7 @@ bench: $(STAMP)
 	$(PY) benchmarks/bench_sweep.py
 	$(PY) benchmarks/bench_rig.py
 	$(PY) benchmarks/bench_app.py
+	$(PY) benchmarks/bench_optimize.py
 
 clean:
 	rm -rf $(VENV) $(OUT) build src/*.egg-info

@@ -1,4 +1,4 @@
-"""The user guides' Python examples (docs/friction.md, docs/assist.md, docs/robust.md) run in order, as a reader would run
+"""The user guides' Python examples (docs/friction.md, docs/assist.md, docs/robust.md, docs/optimize.md) run in order, as a reader would run
 them, and give the values the guide quotes beside them (a comment after an expression: a number, a tuple
 or a dict, to the digits shown)."""
 
@@ -12,7 +12,7 @@ from pathlib import Path
 import pytest
 
 DOCS = Path(__file__).resolve().parents[1] / "docs"
-GUIDES = ("friction.md", "assist.md", "robust.md")
+GUIDES = ("friction.md", "assist.md", "robust.md", "optimize.md")
 
 
 def _blocks(name):
@@ -61,7 +61,8 @@ def test_the_guide_has_examples(name):
     assert len(_blocks(name)) >= 1
 
 
-@pytest.mark.parametrize("name, n_checks", [("friction.md", 8), ("assist.md", 3), ("robust.md", 3)])
+@pytest.mark.parametrize("name, n_checks", [("friction.md", 8), ("assist.md", 3), ("robust.md", 3),
+                                            ("optimize.md", 5)])
 def test_the_examples_run_and_give_the_quoted_values(name, n_checks, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     monkeypatch.syspath_prepend(str(tmp_path))
