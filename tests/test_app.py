@@ -1082,7 +1082,7 @@ def test_robust_tolerance_inputs_have_units():
 def test_robust_page_is_registered():
     from synchrosim.app import ui
 
-    assert list(ui.PAGES) == ["shift", "sweep", "check", "rig", "engagement", "robust", "compare"]
+    assert list(ui.PAGES) == ["shift", "sweep", "check", "rig", "engagement", "robust", "optimize", "compare"]
     assert ui._TITLES["robust"] == "Robust design"
 
 

@@ -303,3 +303,22 @@ def test_the_temperature_objective_is_the_batch_loads_peak_surface_temperature()
              "fork_force_n": 3000.0}
     df = solve_batch(cases, params=r.params, loads=True)
     assert r.objectives["temperature"] == pytest.approx(df["peak_surface_temperature_c"].max(), rel=1e-9)
+
+
+def test_the_command_on_a_local_dask_cluster_gives_the_same_design_to_the_bit(tmp_path):
+    """`optimize --dask local:2` in a fresh process writes the same design, to the last bit, as without it (the
+    cluster's thread settings must not reach this process's own SLSQP)."""
+    pytest.importorskip("dask.distributed")
+    import os
+    import subprocess
+    import sys
+
+    def run(*extra):
+        out = subprocess.run([sys.executable, "-m", "synchrosim.cli", "optimize", "--force", "3000", "--delta-rpm",
+                              "100", "--generations", "10", "--json", *extra], capture_output=True, text=True,
+                             cwd=tmp_path, env={**os.environ}, timeout=300)
+        assert out.returncode == 0, out.stderr
+        d = json.loads(out.stdout)
+        return d["design"], d["objectives"]
+
+    assert run() == run("--dask", "local:2")

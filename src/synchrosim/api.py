@@ -742,6 +742,13 @@ def _solve_vector(cols, n, *, horizon_s, params, copies=()):
     return {k: res[k] for k in OUTPUT_COLUMNS}
 
 
+def _per_row(params) -> bool:
+    """Whether ``params`` holds per-row values (arrays of the batch's length) in its synchronizer or vehicle,
+    as :func:`synchrosim.analyses.robust.row_params` builds them for parameter tolerances: such a set is
+    solved on the exact path (the SIMD lanes take the set's scalars)."""
+    return any(isinstance(v, np.ndarray) for sec in (params.synchronizer, params.vehicle) for v in vars(sec).values())
+
+
 def solve_arrays(cols: dict, *, horizon_s: float, params: ParameterSet, messages=None, force_table=None,
                  copies=(), _vector=True, friction=None) -> dict:
     """Solve numeric scenario columns; return result arrays keyed like :data:`OUTPUT_COLUMNS`.
@@ -776,7 +783,8 @@ def solve_arrays(cols: dict, *, horizon_s: float, params: ParameterSet, messages
     if not arrays:
         raise InputError("solve_arrays needs at least one column given as an array (the number of rows)")
     n = len(arrays[0])
-    if _vector and messages is None and force_table is None and friction is None:
+    per_row = _per_row(params)
+    if _vector and not per_row and messages is None and force_table is None and friction is None:
         missing = {k: float(v) for k, v in scenario.defaults(params).items() if k not in cols}
         res = _solve_vector({**cols, **missing}, n, horizon_s=horizon_s, params=params, copies=copies)
         if res is not None:
@@ -785,7 +793,7 @@ def solve_arrays(cols: dict, *, horizon_s: float, params: ParameterSet, messages
         dst[...] = src
     cols = {k: (np.asarray(v, dtype=np.float64) if isinstance(v, np.ndarray) else np.full(n, float(v)))
             for k, v in cols.items()}
-    if n > CHUNK_ROWS and friction is None and all(isinstance(v, np.ndarray) and v.shape == (n,)
+    if n > CHUNK_ROWS and friction is None and not per_row and all(isinstance(v, np.ndarray) and v.shape == (n,)
                                                    for v in cols.values()):
         return _solve_chunks(cols, n, horizon_s=horizon_s, params=params, messages=messages,
                              force_table=force_table)
@@ -962,7 +970,7 @@ def _engagement_batch(cases, data, n, horizon_s, params, force_table, design, fr
 
 
 def solve_batch(cases, *, horizon_s=None, params=None, force_table=None, force_table_scale=None, model="cone",
-                design=None, friction_law=None, friction_parameters=None, loads=False, material=None):
+                design=None, friction_law=None, friction_parameters=None, loads=False, material=None, client=None):
     """Solve many shifts at once; one output row per case.
 
     Parameters
@@ -1009,6 +1017,10 @@ def solve_batch(cases, *, horizon_s=None, params=None, force_table=None, force_t
         and the temperatures of a step; NaN where they are not known, e.g. a ramp's peak power).
     material : str, path or Material, optional
         The ring's friction material for ``loads`` (its lining sets the heat's split and the flash).
+    client : dask.distributed.Client, optional
+        Solve pieces of rows on the cluster's workers (four per worker, :func:`synchrosim.cluster.solve_rows`;
+        on the command line ``--dask local:N`` or ``--scheduler ADDRESS``): the same frame, in the same
+        order and bit for bit, as without it (every row is solved on its own).
 
     Returns
     -------
@@ -1035,6 +1047,23 @@ def solve_batch(cases, *, horizon_s=None, params=None, force_table=None, force_t
         horizon_s = 1.0 if model == "engagement" else 10.0
     horizon_s = check_scalar("horizon_s", _real("horizon_s", horizon_s, "s"), lo=0.0, lo_open=True, unit="s")
     data, n = _columns_from_cases(cases)
+    if client is not None:          # pieces of rows on a Dask cluster, each solved by this function
+        from .cluster import solve_rows
+
+        if force_table is not None:
+            force_table, force_table_scale = force_table_from(force_table, force_table_scale), None
+        from .params.materials import Material, load_material
+
+        if material is not None and not isinstance(material, Material):
+            material = load_material(material)      # a file read here, not on the workers
+        if isinstance(design, (str, bytes)) or hasattr(design, "__fspath__"):
+            from .params.phase_sets import load_engagement_design
+
+            design = load_engagement_design(design)
+        return solve_rows(solve_batch, cases if isinstance(cases, pd.DataFrame) else data, n, client, dict(
+            horizon_s=horizon_s, params=params, force_table=force_table, force_table_scale=force_table_scale,
+            model=model, design=design, friction_law=friction_law, friction_parameters=friction_parameters,
+            loads=loads, material=material))
     missing = [c for c in REQUIRED_COLUMNS if c not in data]
     if missing:
         raise InputError(f"cases lack the required column(s) {', '.join(missing)}; "

@@ -968,8 +968,8 @@ class OptimizationResult:
             o = p.objectives[0]
             ax.set_ylabel(f"best feasible {o} [{OBJECTIVES[o][1]}]")
         tol = ", ".join(f"{k} +-{w:g}{' %' if rel else ''}" for k, (w, rel) in p.tolerances.items()) or "none"
-        ax.set_title(f"synchrosim optimize: F = {p.fixed.get('fork_force_n', 'free')} N, deficit "
-                     f"{p.delta_rpm:g} rpm, tolerances {tol}", fontsize=8)
+        force = f"F = {p.fixed['fork_force_n']:g} N" if "fork_force_n" in p.fixed else "fork force free"
+        ax.set_title(f"synchrosim optimize: {force}, deficit {p.delta_rpm:g} rpm, tolerances {tol}", fontsize=8)
         ax.grid(alpha=0.3)
         if path is not None:
             from ..io import atomic_savefig

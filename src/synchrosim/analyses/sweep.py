@@ -42,7 +42,7 @@ from ..params.sets import check_field_range
 from ..params.units import factor
 
 __all__ = ["sweep", "parse_range", "sweep_to_frame", "write_sweep", "checkpoint_for", "memory_needed",
-           "RESULT_VARIABLES", "UNITS"]
+           "RESULT_VARIABLES", "UNITS", "zarr_chunks"]
 
 #: Units of the batch columns when swept (the display units of :data:`synchrosim.scenario.INPUTS`).
 UNITS = {i.name: i.unit for i in scenario.INPUTS}
@@ -208,7 +208,7 @@ def memory_needed(n_points: int, n_dims: int, chunk_points: int, output_suffix=N
     per = BYTES_PER_POINT
     if output_suffix == ".csv":      # the tidy table: coordinates, results, status as float64 (built twice)
         per += 2 * 8 * (len(RESULT_VARIABLES) + 1 + n_dims)
-    elif output_suffix == ".nc":     # one variable made contiguous at a time
+    elif output_suffix in (".nc", ".zarr"):     # one variable made contiguous at a time
         per += 8
     return n_points * per + chunk_points * _BYTES_PER_CHUNK_POINT
 
@@ -231,13 +231,40 @@ def _check_chunk_size(chunk_size) -> int:
 
 
 def check_output(output) -> Path:
-    """The sweep output ``output`` as a Path, refused unless it is a writable .nc or .csv file name."""
+    """The sweep output ``output`` as a Path, refused unless it is a writable .nc or .csv file name or a
+    .zarr store name (a new folder, or a Zarr store it replaces)."""
     from ..io import check_output_path
 
-    check_output_path(output, example="sweep.nc")
     path = Path(output)
+    if path.suffix == ".zarr":
+        return _check_zarr_output(path)
+    check_output_path(output, example="sweep.nc")
     if path.suffix not in (".nc", ".csv"):
-        raise InputError(f"output '{output}': use a .nc or .csv file name")
+        raise InputError(f"output '{output}': use a .nc or .csv file name (or a .zarr store)")
+    return path
+
+
+def _is_zarr_store(path: Path) -> bool:
+    return any((path / n).is_file() for n in ("zarr.json", ".zgroup", ".zarray"))
+
+
+def _check_zarr_output(path: Path) -> Path:
+    """A .zarr output: the zarr package present, and the name free or a Zarr store (never another folder)."""
+    import importlib.util
+
+    if importlib.util.find_spec("zarr") is None:
+        raise InputError(f"output '{path}': writing a Zarr store needs the zarr package (pip install zarr); "
+                         f"or use a .nc or .csv name")
+    if os.path.lexists(path):
+        if not path.is_dir():
+            raise InputError(f"output '{path}': it exists and is not a folder, so not a Zarr store: remove it "
+                             f"or choose another name")
+        if any(path.iterdir()) and not _is_zarr_store(path):
+            raise InputError(f"output '{path}': it is a folder that is not a Zarr store (it would be replaced): "
+                             f"remove it or choose another name")
+    parent = path.parent if str(path.parent) else Path(".")
+    if parent.exists() and not os.access(parent, os.W_OK | os.X_OK):
+        raise InputError(f"output '{path}': the folder '{parent}' is not writable")
     return path
 
 
@@ -510,8 +537,102 @@ def _jobs(done, n_col, chunk_size):
             pos = v * n_col + hi
 
 
+class _Grid:
+    """What solving a piece of the grid needs: the parameter set, the axes and the fixed inputs.
+
+    Flat order is (parameter dims..., column dims...): point ``v * n_col + i`` is column point ``i`` of
+    parameter variant ``v``. Small enough to send with every piece a cluster solves.
+    """
+
+    def __init__(self, params, kinds, values, par_dims, col_dims, fixed, horizon_s, table):
+        self.params, self.fixed, self.horizon_s, self.table = params, fixed, horizon_s, table
+        self.par = [(kinds[k][1], kinds[k][2], kinds[k][3], values[k]) for k in par_dims]
+        self.col = [(kinds[k][1], values[k]) for k in col_dims]
+        self.par_shape = tuple(values[k].size for k in par_dims)
+        self.col_shape = tuple(values[k].size for k in col_dims)
+        self.n_col = math.prod(self.col_shape)
+        self._cache = {}
+
+    def __getstate__(self):
+        return {**self.__dict__, "_cache": {}}
+
+    def variant(self, v) -> ParameterSet:
+        """The parameter set of variant ``v`` (the last one is kept: the flat order runs through each)."""
+        if v not in self._cache:
+            self._cache.clear()
+            ps = self.params
+            for (section, key, field, vals), idx in zip(self.par, np.unravel_index(v, self.par_shape)
+                                                        if self.par else ()):
+                ps = _param_variant(ps, section, key, field, vals[int(idx)])
+            self._cache[v] = ps
+        return self._cache[v]
+
+    def solve(self, v, lo, hi) -> dict:
+        """:func:`solve_arrays` of column points ``lo..hi-1`` of variant ``v``."""
+        idx = np.unravel_index(np.arange(lo, hi), self.col_shape) if self.col else ()
+        # an input the grid does not vary is one number for the whole chunk (the solver fills it)
+        cols = {k: (float(self.fixed[k]) if self.col else np.full(hi - lo, self.fixed[k])) for k in INPUT_COLUMNS}
+        for d, (column, vals) in enumerate(self.col):
+            cols[column] = vals[idx[d]]
+        return solve_arrays(cols, horizon_s=self.horizon_s, params=self.variant(v), force_table=self.table)
+
+
+def _tasks(jobs, n_col, points):
+    """The jobs grouped into pieces of consecutive points, at most ``points`` each (a list of jobs each)."""
+    task, size, stop = [], 0, None
+    for v, lo, hi in jobs:
+        start = v * n_col + lo
+        if task and (start != stop or size + hi - lo > points):
+            yield task
+            task, size = [], 0
+        task.append((v, lo, hi))
+        size += hi - lo
+        stop = v * n_col + hi
+    if task:
+        yield task
+
+
+def _solve_task(grid, jobs):
+    """On a worker: solve the jobs of one piece; ``(start, stop, results, status, examples)`` of it."""
+    start = jobs[0][0] * grid.n_col + jobs[0][1]
+    res, st, examples = {k: [] for k in RESULT_VARIABLES}, [], []
+    for v, lo, hi in jobs:
+        r = grid.solve(v, lo, hi)
+        first = v * grid.n_col + lo
+        for k in RESULT_VARIABLES:
+            res[k].append(r[k])
+        st.append(r["status"])
+        bad = np.flatnonzero(r["status"] == 3)
+        examples.extend((first + int(i), f"point {first + int(i)}: {r['error'][i]}") for i in bad[:5])
+        examples = sorted(examples)[:5]
+    stop = jobs[-1][0] * grid.n_col + jobs[-1][2]
+    return start, stop, {k: np.concatenate(a) for k, a in res.items()}, np.concatenate(st), examples
+
+
+def _on_cluster(client, grid, done, n_todo, chunk_size, out, status, examples, ck, bar) -> None:
+    """Solve the unfinished points on ``client``'s workers, each piece stored (and checkpointed) as it
+    arrives. Pieces of at most ``chunk_size`` points, at least four per worker."""
+    from ..cluster import stream_chunks, workers_of
+
+    points = min(chunk_size, max(1, -(-n_todo // (4 * workers_of(client)))))
+    tasks = _tasks(_jobs(done, grid.n_col, points), grid.n_col, points)
+    for _, (start, stop, res, st, msgs) in stream_chunks(_solve_task, tasks, client, shared=grid):
+        for k in RESULT_VARIABLES:
+            out[k][start:stop] = res[k]
+        status[start:stop] = st
+        done[start:stop] = True
+        examples.extend(msgs)
+        if len(examples) > 64:
+            examples[:] = sorted(examples)[:5]
+        if ck is not None:
+            ck.save(start, stop, out, status, msgs)
+        if bar is not None:
+            bar.update(stop - start)
+
+
 def sweep(base=None, vary=None, *, params=None, horizon_s=10.0, progress=None, checkpoint=None,
-          chunk_size=_CHUNK, restart=False, output=None, notes=None, force_table=None, force_table_scale=None):
+          chunk_size=_CHUNK, restart=False, output=None, notes=None, force_table=None, force_table_scale=None,
+          client=None):
     """Solve a grid of shifts; return an xarray Dataset labelled by the varied inputs.
 
     Parameters
@@ -544,7 +665,7 @@ def sweep(base=None, vary=None, *, params=None, horizon_s=10.0, progress=None, c
     restart : bool
         Discard what ``checkpoint`` holds and solve every point.
     output : path, optional
-        Also write the result (``.nc`` or ``.csv``, see :func:`write_sweep`),
+        Also write the result (``.nc``, ``.csv`` or ``.zarr``, see :func:`write_sweep`),
         before the checkpoint is removed: an interrupted write keeps it.
     notes : callable, optional
         Called with each message about the checkpoint (resumed points, damaged
@@ -557,6 +678,15 @@ def sweep(base=None, vary=None, *, params=None, horizon_s=10.0, progress=None, c
         ``fork_force_n``. ``force_rise_ms`` (a ramp, which may be varied
         without a table) must then stay 0. The table is part of the
         checkpoint's specification.
+    client : dask.distributed.Client, optional
+        Solve the chunks on the cluster's workers (:mod:`synchrosim.cluster`;
+        on the command line ``--dask local:N`` or ``--scheduler ADDRESS``).
+        The grid is cut into pieces of at most ``chunk_size`` points, at
+        least four per worker; each finished piece goes into the checkpoint
+        as it arrives (so an interrupted cluster sweep resumes like a local
+        one, on a cluster or not), and a piece whose worker is lost is solved
+        again on another. The result is the same, bit for bit, as without a
+        cluster: every point is solved on its own.
 
     Returns
     -------
@@ -587,6 +717,10 @@ def sweep(base=None, vary=None, *, params=None, horizon_s=10.0, progress=None, c
     params = load_params(params)
     horizon_s = check_scalar("horizon_s", horizon_s, lo=0.0, lo_open=True, unit="s")
     chunk_size = _check_chunk_size(chunk_size)
+    if client is not None:
+        from ..cluster import check_client
+
+        check_client(client)
     if output is not None:
         output = check_output(output)
     if not vary:
@@ -654,18 +788,7 @@ def sweep(base=None, vary=None, *, params=None, horizon_s=10.0, progress=None, c
         _, section, key, field = kinds[k]
         for x in values[k]:
             _param_variant(params, section, key, field, x)
-    par_shape = tuple(values[k].size for k in par_dims)
-    cache = {}
-
-    def variant(v):
-        if v not in cache:
-            cache.clear()
-            ps = params
-            for k, idx in zip(par_dims, np.unravel_index(v, par_shape) if par_dims else ()):
-                _, section, key, field = kinds[k]
-                ps = _param_variant(ps, section, key, field, values[k][int(idx)])
-            cache[v] = ps
-        return cache[v]
+    grid = _Grid(params, kinds, values, par_dims, col_dims, fixed, horizon_s, table)
 
     spec = _spec_hash(fixed, values, params, horizon_s, table)
     out = {k: np.empty(n_total) for k in RESULT_VARIABLES}
@@ -699,16 +822,14 @@ def sweep(base=None, vary=None, *, params=None, horizon_s=10.0, progress=None, c
             buf.update(start=None, stop=None, examples=[], saved=time.monotonic())
 
         try:
+            if client is not None:      # the chunks on the cluster's workers, stored as they arrive
+                jobs = ()
+                _on_cluster(client, grid, done, n_total - n_done, chunk_size, out, status, examples, ck, bar)
             for v, lo, hi in jobs:
                 start, stop = v * n_col + lo, v * n_col + hi
                 if buf["start"] is not None and start != buf["stop"]:
                     flush()
-                idx = np.unravel_index(np.arange(lo, hi), col_shape) if col_dims else ()
-                # an input the grid does not vary is one number for the whole chunk (the solver fills it)
-                cols = {k: (float(fixed[k]) if col_dims else np.full(hi - lo, fixed[k])) for k in INPUT_COLUMNS}
-                for d, k in enumerate(col_dims):
-                    cols[kinds[k][1]] = values[k][idx[d]]
-                res = solve_arrays(cols, horizon_s=horizon_s, params=variant(v), force_table=table)
+                res = grid.solve(v, lo, hi)
                 for k in RESULT_VARIABLES:
                     out[k][start:stop] = res[k]
                 status[start:stop] = res["status"]
@@ -789,16 +910,72 @@ def sweep_to_frame(ds):
     return frame
 
 
+#: Elements per chunk of each variable of a Zarr store (8 MiB of float64).
+ZARR_CHUNK_ELEMENTS = 2**20
+
+
+def zarr_chunks(shape, elements=ZARR_CHUNK_ELEMENTS) -> tuple:
+    """Chunk shape of a Zarr variable of ``shape``: whole trailing dimensions, the leading ones cut, about
+    ``elements`` elements a chunk.
+
+    >>> zarr_chunks((10, 3000, 1000))
+    (1, 1048, 1000)
+    """
+    chunks = []
+    room = max(1, int(elements))
+    for n in reversed(shape):
+        c = max(1, min(int(n), room))
+        chunks.append(c)
+        room = max(1, room // c)
+    return tuple(reversed(chunks))
+
+
+def _write_zarr(ds, path: Path) -> None:
+    """Write ``ds`` as a Zarr store at ``path``, atomically: into a hidden folder beside it, then renamed
+    onto it (a store already there is moved aside first and removed after)."""
+    import tempfile
+
+    folder = path.parent if str(path.parent) else Path(".")
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        tmp = Path(tempfile.mkdtemp(prefix=f".{path.name}.", suffix=".tmp", dir=folder))
+    except OSError as e:
+        raise InputError(f"cannot write '{path}': {e.strerror or e}") from None
+    old = None
+    try:
+        encoding = {k: {"chunks": zarr_chunks(ds[k].shape, ZARR_CHUNK_ELEMENTS)} for k in ds.data_vars}
+        with warnings.catch_warnings():     # every chunk written, NaN-only ones too: read back to the bit
+            warnings.filterwarnings("ignore", message=".*[Cc]onsolidated metadata.*")
+            ds.to_zarr(tmp / "store", mode="w", encoding=encoding, consolidated=True, write_empty_chunks=True)
+        if os.path.lexists(path):
+            old = Path(tempfile.mkdtemp(prefix=f".{path.name}.", suffix=".old", dir=folder))
+            os.replace(path, old / "store")
+        os.replace(tmp / "store", path)
+    except OSError as e:
+        if old is not None and not os.path.lexists(path) and os.path.lexists(old / "store"):
+            os.replace(old / "store", path)          # put the earlier store back
+        raise InputError(f"cannot write '{path}': {e.strerror or e}") from None
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+        if old is not None:
+            shutil.rmtree(old, ignore_errors=True)
+
+
 def write_sweep(ds, path) -> None:
-    """Write a sweep atomically: ``.nc`` (NetCDF4 via h5netcdf) or ``.csv`` (tidy).
+    """Write a sweep atomically: ``.nc`` (NetCDF4 via h5netcdf), ``.csv`` (tidy) or ``.zarr`` (a Zarr
+    store, for results too large for one file: each variable in chunks of :func:`zarr_chunks`, consolidated
+    metadata; read it with ``xarray.open_zarr``).
 
     ``path`` names a file (a link is written through; a folder or device is
-    refused), see :mod:`synchrosim.io`.
+    refused), see :mod:`synchrosim.io`; a ``.zarr`` store is a folder, written
+    beside and renamed into place.
     """
     from ..io import atomic_path, atomic_to_csv
 
     path = check_output(path)
-    if path.suffix == ".nc":
+    if path.suffix == ".zarr":
+        _write_zarr(ds, path)
+    elif path.suffix == ".nc":
         with atomic_path(path) as tmp:
             ds.to_netcdf(tmp, engine="h5netcdf")
     else:

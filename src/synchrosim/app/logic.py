@@ -51,6 +51,11 @@ __all__ = [
     "design_overrides", "design_params", "compare_condition_defaults", "overrides_text", "DesignOutcome",
     "Comparison", "compare_designs", "compare_summary", "compare_summary_frame", "status_differences",
     "compare_figure", "compare_png", "compare_json",
+    "MAX_OPTIMIZE_DESIGNS", "MAX_OPTIMIZE_WORK", "OPTIMIZE_TOLERANCE_DEFAULTS", "OPTIMIZE_SEARCH_DEFAULTS",
+    "OPTIMIZE_RELIABILITY_DEFAULTS", "optimize_variables", "optimize_objectives", "optimize_tolerances",
+    "optimize_set_values", "optimize_arguments", "OptimizeOutcome", "optimize_work", "run_optimize",
+    "optimize_toml", "optimize_json", "optimize_design_frame", "optimize_objectives_frame",
+    "optimize_binding_frame", "optimize_nominal_checks", "optimize_png",
 ]
 
 RPM = 2.0 * math.pi / 60.0
@@ -2223,3 +2228,268 @@ def compare_json(cmp: Comparison) -> str:
            "designs": {d.label: d.to_dict() for d in cmp.designs},
            "summary": compare_summary(cmp), "status_differences": status_differences(cmp)}
     return json.dumps(doc, indent=2, default=_json_default)
+
+
+# --------------------------------------------------------------------------- optimize page
+
+#: Most designs (population x generations) of one search of the explorer (`synchrosim optimize` has no such bound).
+MAX_OPTIMIZE_DESIGNS = 20_000
+#: Most judged points (designs x tolerance corners or reliability samples) of one search of the explorer.
+MAX_OPTIMIZE_WORK = 2_000_000
+#: A tolerance row's starting half-width, in the quantity's unit (mu: the thesis's 0.10 +- 0.02).
+OPTIMIZE_TOLERANCE_DEFAULTS = {"mu_cone": 0.02, "mu_flank": 0.02, "fork_force_n": 50.0, "cone_angle_deg": 0.1,
+                               "flank_angle_deg": 0.5, "cone_diameter_mm": 0.05, "cone_width_mm": 0.05}
+#: The search's defaults (`synchrosim optimize`'s): population, generations, seed.
+OPTIMIZE_SEARCH_DEFAULTS = {"pop_size": 40, "generations": 40, "seed": 1}
+#: The reliability's defaults: probability, standard deviations per half-width, samples.
+OPTIMIZE_RELIABILITY_DEFAULTS = {"reliability": 0.99, "sigmas": 3.0, "samples": 512}
+
+
+def optimize_variables() -> dict:
+    """{design variable: (label, unit, default low, default high, whole number)} in display units
+    (:data:`synchrosim.analyses.optimize.VARIABLES`)."""
+    from ..analyses.optimize import VARIABLES
+
+    return {k: (v.label, pretty_units(v.unit), float(v.lo), float(v.hi), bool(v.integer)) for k, v in VARIABLES.items()}
+
+
+def optimize_objectives() -> dict:
+    """{objective: (what it is, unit)} (:data:`synchrosim.analyses.optimize.OBJECTIVES`), units the page's way."""
+    from ..analyses.optimize import OBJECTIVES
+
+    return {k: (pretty_units(what), "°C" if unit == "degC" else pretty_units(unit)) for k, (what, unit) in OBJECTIVES.items()}
+
+
+def optimize_tolerances() -> dict:
+    """{quantity: unit} of the quantities that take a tolerance (:data:`synchrosim.analyses.optimize.TOLERANCES`)."""
+    from ..analyses.optimize import TOLERANCES
+
+    return {k: pretty_units(u) for k, u in TOLERANCES.items()}
+
+
+def optimize_set_values(params: ParameterSet) -> dict:
+    """The parameter set's value of every design variable, in its display unit (a fixed variable's start)."""
+    from ..analyses.optimize import VARIABLES
+
+    out = {}
+    for k, v in VARIABLES.items():
+        x = float(getattr(getattr(params, v.section), v.key)) / v.factor
+        out[k] = int(round(x)) if v.integer else float(f"{x:.6g}")
+    return out
+
+
+def optimize_arguments(*, fork_force_n=None, delta_rpm=None, mu_cone=None, objectives=("area",), tolerances=(),
+                       bounds=None, fix=None, max_shift_time_ms=None, max_specific_power_w_mm2=None,
+                       reliability=None, samples=512, sigmas=3.0, pop_size=40, generations=40, seed=1) -> dict:
+    """The page's inputs as :func:`synchrosim.analyses.optimize.optimize`'s keywords, the texts the command line
+    takes (``--tolerance mu_cone=0.02``, ``--bound cone_diameter_mm=60:110``, ``--fix n_cones=3``), so that the
+    library judges them. ``tolerances``: [(quantity, half-width, relative)], a relative one in % ; ``bounds``:
+    {variable: (low, high)} of the free variables; ``fix``: {variable: value}; display units throughout.
+    ``fork_force_n`` None: the fork force is a design variable."""
+    def num(x):
+        return repr(float(x)) if x is not None else "nan"
+
+    tol = [f"{name}={num(w)}{'%' if rel else ''}" for name, w, rel in tolerances]
+    fixed = dict(fix or {})
+    bound = [f"{name}={num(lo)}:{num(hi)}" for name, (lo, hi) in (bounds or {}).items() if name not in fixed]
+    return dict(fork_force_n=fork_force_n, delta_rpm=delta_rpm, mu_cone=mu_cone,
+                objective=",".join(objectives) if objectives else (), tolerances=tol, bounds=bound,
+                fix=[f"{name}={num(v)}" for name, v in fixed.items()],
+                max_shift_time_ms=max_shift_time_ms, max_specific_power_w_mm2=max_specific_power_w_mm2,
+                pop_size=pop_size, generations=generations, seed=seed, reliability=reliability,
+                samples=samples, sigmas=sigmas)
+
+
+@dataclass(frozen=True)
+class OptimizeOutcome:
+    """The optimizer's answer (an OptimizationResult) with its downloads, or why it could not run."""
+
+    result: object = None
+    error: Optional[str] = None
+    toml: Optional[str] = None          # the parameter file of the optimum (a feasible design only)
+    json: Optional[str] = None
+
+
+def _cli_words(text: str) -> str:
+    """A library message about an option, in the page's words (``--bound X`` -> ``bound X``)."""
+    for flag in ("tolerance", "bound", "fix"):
+        text = text.replace(f"--{flag} ", f"{flag} ")
+    return text
+
+
+def optimize_work(arguments: dict) -> Optional[str]:
+    """Why a search is too large for the explorer (:data:`MAX_OPTIMIZE_DESIGNS`, :data:`MAX_OPTIMIZE_WORK`), or
+    None. Numbers that are not whole or out of range are left to the library's message."""
+    try:
+        pop, gens = int(arguments["pop_size"]), int(arguments["generations"])
+        points = (int(arguments["samples"]) + 1 if arguments.get("reliability") is not None
+                  else 2 ** len([t for t in arguments["tolerances"]]) + 1)
+    except (TypeError, ValueError, OverflowError):
+        return None
+    if pop * gens > MAX_OPTIMIZE_DESIGNS:
+        return (f"population x generations = {pop:,} x {gens:,} = {pop * gens:,} designs: the explorer searches at "
+                f"most {MAX_OPTIMIZE_DESIGNS:,} designs per request (`synchrosim optimize` takes more)")
+    if pop * gens * points > MAX_OPTIMIZE_WORK:
+        return (f"{pop * gens:,} designs x {points:,} tolerance points = {pop * gens * points:,}: the explorer judges "
+                f"at most {MAX_OPTIMIZE_WORK:,} per request; use fewer samples or designs (`synchrosim optimize` "
+                f"takes more)")
+    return None
+
+
+def run_optimize(params: ParameterSet, arguments: dict, progress=None, parameter_file: Optional[tuple] = None,
+                 base=None) -> OptimizeOutcome:
+    """The Optimize page's search: :func:`synchrosim.analyses.optimize.optimize` of the set in use with
+    ``arguments`` (:func:`optimize_arguments`), ``progress(generation, generations, best)`` after each
+    generation. An error is the library's message; a feasible answer comes with its parameter file
+    (:func:`optimize_toml`) and JSON (:func:`optimize_json`)."""
+    from ..analyses.optimize import optimize
+
+    too_large = optimize_work(arguments)
+    if too_large:
+        return OptimizeOutcome(error=too_large)
+    try:
+        r = optimize(params, progress=progress, **arguments)
+    except SynchrosimError as e:
+        return OptimizeOutcome(error=_cli_words(str(e)))
+    toml = optimize_toml(r, parameter_file=parameter_file, base=base) if r.feasible else None
+    return OptimizeOutcome(result=r, toml=toml, json=optimize_json(params, r))
+
+
+def optimize_toml(result, parameter_file: Optional[tuple] = None, base=None) -> str:
+    """The optimum as the parameter file ``synchrosim optimize --out`` writes (:meth:`OptimizationResult.write`),
+    as text. ``parameter_file``: ``(file name, TOML text)`` of an uploaded set: the file is then that text with
+    the optimizer's values over it (its own ``base``, a built-in set, kept), so that it stands alone.
+    ``base``: the set's file or built-in name, as ``write`` takes it."""
+    with tempfile.TemporaryDirectory(prefix="synchrosim-optimize-") as d:
+        path = Path(d) / "optimum.toml"
+        result.write(path, base=base)
+        text = path.read_text(encoding="utf-8")
+    if parameter_file is None:
+        return text
+    own = tomllib.loads(str(parameter_file[1]).lstrip("\ufeff"))
+    written = tomllib.loads(text)
+    written.pop("base", None)
+    for section, table in written.items():
+        if isinstance(table, dict) and isinstance(own.get(section), dict):
+            own[section] = {**own[section], **table}
+        else:
+            own[section] = table
+    head = [line for line in text.splitlines() if line.startswith("#")]
+    head.append(f"# over the uploaded parameter file '{parameter_file[0]}' (its values, with the optimizer's "
+                f"synchronizer and scenario)")
+    return "\n".join(head) + "\n" + _toml_text(own)
+
+
+def _toml_value(v) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, str):
+        return json.dumps(v)
+    if isinstance(v, (int, float)):
+        return repr(v) if math.isfinite(v) or isinstance(v, int) else ("nan" if v != v else ("inf" if v > 0 else "-inf"))
+    if isinstance(v, list):
+        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
+    if isinstance(v, dict):
+        return "{" + ", ".join(f"{_toml_key(k)} = {_toml_value(x)}" for k, x in v.items()) + "}"
+    if hasattr(v, "isoformat"):
+        return v.isoformat()
+    raise ParameterError(f"a value of type {type(v).__name__} cannot be written to a parameter file")
+
+
+def _toml_key(k: str) -> str:
+    """A key bare when TOML allows it (letters, digits, _ and -), quoted otherwise."""
+    k = str(k)
+    return k if k and all(ch.isascii() and (ch.isalnum() or ch in "_-") for ch in k) else json.dumps(k)
+
+
+def _toml_text(raw: dict, prefix: str = "") -> str:
+    """A parsed TOML document written back (tables as [section], values as TOML writes them)."""
+    lines = [f"{_toml_key(k)} = {_toml_value(v)}" for k, v in raw.items() if not isinstance(v, dict)]
+    for k, v in raw.items():
+        if isinstance(v, dict):
+            name = f"{prefix}{_toml_key(k)}"
+            lines += ["", f"[{name}]", _toml_text(v, prefix=name + ".").strip("\n")]
+    return "\n".join(lines) + "\n"
+
+
+def optimize_json(params: ParameterSet, result) -> str:
+    """:meth:`OptimizationResult.to_json` with the parameter set's name, as text."""
+    return json.dumps({"parameter_set": params.name, **result.to_json()}, indent=2, default=_json_default)
+
+
+def optimize_design_frame(result):
+    """One row per design variable and the friction area: variable, value, unit, role (free, fixed, condition)
+    and what stops it (:attr:`OptimizationResult.limited_by`)."""
+    import pandas as pd
+
+    from ..analyses.optimize import VARIABLES
+
+    p = result.problem
+    rows = []
+    for k, var in VARIABLES.items():
+        if k in p.free:
+            role = "free"
+        elif k == "fork_force_n":
+            role = "condition"          # given, as `check --force` takes it
+        else:
+            role = "fixed"
+        v = result.design[k]
+        rows.append({"variable": f"{k}: {var.label}", "value": f"{v:d}" if var.integer else f"{v:.6g}",
+                     "unit": pretty_units(var.unit), "role": role,
+                     "limited by": pretty_units(result.limited_by.get(k, "") or "—")})
+    rows.append({"variable": "friction_area_mm2: n_cones π D_m b_w", "value": f"{result.design['friction_area_mm2']:.6g}",
+                 "unit": "mm²", "role": "result", "limited by": "—"})
+    return pd.DataFrame(rows)
+
+
+def optimize_objectives_frame(result):
+    """One row per objective: objective, value, unit, what it is, and whether the search minimized it."""
+    import pandas as pd
+
+    objectives = optimize_objectives()
+    chosen = result.problem.objectives
+    return pd.DataFrame([{"objective": k, "value": f"{v:.6g}", "unit": objectives[k][1],
+                          "minimized": "yes" if k in chosen else "no (a result)", "what": objectives[k][0]}
+                         for k, v in result.objectives.items()])
+
+
+def optimize_binding_frame(result):
+    """The checks within 1 % of their limits (:attr:`OptimizationResult.binding`), one row per check and
+    tolerance corner: check, corner, shifts, smallest margin [%] (as ``synchrosim optimize`` prints them)."""
+    import pandas as pd
+
+    groups = {}
+    for b in result.binding:
+        corner = ", ".join(f"{k} {s}" for k, s in b["corner"].items()) or "nominal"
+        g = groups.setdefault((b["check"], corner), {"shifts": [], "margin": b["relative_margin"]})
+        g["shifts"].append(b["shift"])
+        g["margin"] = min(g["margin"], b["relative_margin"])
+    return pd.DataFrame([{"check": CHECK_LABELS.get(c, c), "corner": corner, "shifts": ", ".join(g["shifts"]),
+                          "margin [%]": g["margin"] * 100} for (c, corner), g in groups.items()],
+                        columns=["check", "corner", "shifts", "margin [%]"])
+
+
+def optimize_nominal_checks(result) -> list:
+    """The design checks of the optimum at the nominal values (the first of :attr:`OptimizationResult.checks`),
+    as ``synchrosim check`` judges the written file; an exception if they could not run."""
+    for corner, checks in result.checks:
+        if not corner:
+            return checks
+    return []
+
+
+def optimize_png(result, dpi: int = 100) -> bytes:
+    """The search's figure (:meth:`OptimizationResult.plot`: the Pareto front, or the best objective per
+    generation), as PNG bytes."""
+    import matplotlib.pyplot as plt
+
+    fig = result.plot()
+    try:
+        _pretty_figure(fig)
+        for ax in fig.axes:
+            ax.set_title(pretty_units(ax.get_title()), fontsize=8)
+            ax.set_xlabel(ax.get_xlabel().replace("[degC]", "[°C]"))
+            ax.set_ylabel(ax.get_ylabel().replace("[degC]", "[°C]"))
+        return _png(fig, dpi)
+    finally:
+        plt.close(fig)

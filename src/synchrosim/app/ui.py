@@ -1,6 +1,6 @@
 """The explorer's pages (Streamlit). Thin: every number comes from :mod:`synchrosim.app.logic`.
 
-Pages: Shift, Sweep, Design check, Rig, Engagement, Robust design and Compare designs, in one
+Pages: Shift, Sweep, Design check, Rig, Engagement, Robust design, Optimize and Compare designs, in one
 navigation bar at the top; each page keeps its inputs in the sidebar and its results in the main area.
 The Shift page's inputs are the scenario of the other pages too, and the
 parameter set in use (built-in or uploaded on the Design check page) is
@@ -32,7 +32,7 @@ from . import logic
 from .server import MAX_UPLOAD_MB
 
 __all__ = ["main", "shift_page", "sweep_page", "check_page", "rig_page", "engagement_page", "robust_page",
-           "compare_page", "PAGES"]
+           "optimize_page", "compare_page", "PAGES"]
 
 _HASH = {ParameterSet: repr}
 _KEEP = "session"        # persist_state: inputs survive a visit to another page
@@ -124,6 +124,15 @@ def _check_defaults(ps: ParameterSet) -> dict:
             "ck_delta": round(sc.speed_deficit / logic.RPM, 6)}
 
 
+def _optimize_defaults(ps: ParameterSet) -> dict:
+    """The Optimize page's conditions (the set's scenario and mu_cone) and each variable's value when fixed."""
+    sc = ps.scenario
+    out = {"op_force": float(sc.fork_force), "op_mu": float(ps.synchronizer.mu_cone),
+           "op_delta": round(sc.speed_deficit / logic.RPM, 6)}
+    out.update({f"op_fixv_{k}": v for k, v in logic.optimize_set_values(ps).items()})
+    return out
+
+
 def _set_input(key: str, value) -> None:
     """Move a widget (its key) to ``value``: the field shows it at the next run."""
     ss = st.session_state
@@ -143,7 +152,7 @@ def _use_params(ps: ParameterSet, origin: str, text=None) -> None:
     ss["ps_text"] = text
     ss["ps_warnings"] = logic.upload_warnings(ps)
     _apply_values(logic.input_defaults(ps))
-    for key, value in _check_defaults(ps).items():
+    for key, value in {**_check_defaults(ps), **_optimize_defaults(ps)}.items():
         _set_input(key, value)
 
 
@@ -1322,6 +1331,296 @@ def robust_page() -> None:
                        help="`MonteCarloResult.to_json()`: inputs, varied inputs, quantiles, failure probabilities.")
 
 
+# --------------------------------------------------------------------------- optimize page
+
+def _op_add_tolerance() -> None:
+    ss = st.session_state
+    ss["op_rows"] = ss.get("op_rows", [0]) + [ss.get("op_next", 1)]
+    ss["op_next"] = ss.get("op_next", 1) + 1
+
+
+def _op_remove_tolerance(row: int) -> None:
+    ss = st.session_state
+    ss["op_rows"] = [r for r in ss.get("op_rows", [0]) if r != row]
+
+
+def _op_tolerance_row(row: int, quantities: dict, taken: list) -> tuple:
+    """One tolerance: the quantity, its half-width and whether that is in the quantity's unit or in %."""
+    names = list(quantities)
+    default = next((k for k in names if k not in taken), names[0])
+    c1, c2, c3, c4 = st.columns([1.6, 0.9, 1.1, 0.8])
+    with c1:
+        name = st.selectbox("Quantity", names, index=names.index(default), key=f"op_{row}_tol",
+                            format_func=lambda k: f"{k} [{quantities[k]}]", persist_state=_KEEP,
+                            help="Every check is judged at both ends of each toleranced quantity (worst case: every "
+                                 "corner of the box), as `synchrosim optimize --tolerance NAME=HALF_WIDTH`.")
+    unit = quantities[name]
+    with c3:
+        kind = st.selectbox("Half-width in", [unit, "%"], key=f"op_{row}_{name}_in", persist_state=_KEEP,
+                            format_func=lambda k: "% of the nominal value" if k == "%" else f"its unit [{k}]",
+                            help="In the quantity's unit, or in % of its nominal value (NAME=P%).")
+    rel = kind == "%"
+    with c2:
+        start = 5.0 if rel else logic.OPTIMIZE_TOLERANCE_DEFAULTS.get(name, 1.0)
+        width = st.number_input(f"Half-width ± [{'%' if rel else unit}]", value=start, step=None, format="%g",
+                                key=f"op_{row}_{name}_{'pct' if rel else 'abs'}", persist_state=_KEEP)
+    with c4:
+        st.write("")
+        st.button("Remove", key=f"op_{row}_remove", on_click=_op_remove_tolerance, args=(row,),
+                  icon=":material/delete:", help="Drop this tolerance.")
+    return (name, width, rel)
+
+
+def _op_variable_rows(force_free: bool) -> tuple:
+    """The design variables: bounds (display units) and a fix checkbox with the held value, one row each.
+    Returns (bounds {variable: (low, high)}, fix {variable: value})."""
+    bounds, fix = {}, {}
+    for k, (label, unit, lo, hi, integer) in logic.optimize_variables().items():
+        if k == "fork_force_n" and not force_free:
+            continue
+        c0, c1, c2, c3, c4 = st.columns([2.0, 1, 1, 0.55, 1])
+        with c0:
+            st.markdown(f"**{_md(k)}**  \n{_md(label)} [{_md(unit)}]")
+        num = dict(step=1, format="%d") if integer else dict(step=_nice_step(lo, hi), format="%g")
+        cast = int if integer else float
+        can_fix = k != "fork_force_n"           # a held fork force is the condition (sidebar)
+        fixed = False
+        with c3:
+            if can_fix:
+                fixed = st.checkbox("Fix", key=f"op_fix_{k}", persist_state=_KEEP,
+                                    help=f"Hold {k} at the value to the right (`--fix {k}=VALUE`).")
+        with c1:
+            low = st.number_input(f"Low [{unit}]", value=cast(lo), key=f"op_lo_{k}", persist_state=_KEEP,
+                                  disabled=fixed, **num)
+        with c2:
+            high = st.number_input(f"High [{unit}]", value=cast(hi), key=f"op_hi_{k}", persist_state=_KEEP,
+                                   disabled=fixed, **num)
+        with c4:
+            if can_fix:
+                value = st.number_input(f"Fixed at [{unit}]", key=f"op_fixv_{k}", persist_state=_KEEP,
+                                        disabled=not fixed, **num)
+        if fixed:
+            fix[k] = value
+        else:
+            bounds[k] = (low, high)
+    return bounds, fix
+
+
+def _op_progress(bar, unit: str):
+    def progress(gen, total, best):
+        text = f"Generation {gen} of {total}: " + (f"best {best:.6g} {unit}" if best == best else
+                                                   "no feasible design yet")
+        bar.progress(min(max(gen / max(total, 1), 0.0), 1.0), text=text)
+    return progress
+
+
+def _op_params_file():
+    """(parameter_file, base) for the written design: the uploaded set's text, or the file the explorer started
+    with (``synchrosim serve --params FILE``), or neither (a built-in set)."""
+    ss = st.session_state
+    if ss.get("ps_text"):
+        return ss["ps_text"], None
+    source = os.environ.get("SYNCHROSIM_APP_PARAMS")
+    if ss.get("ps_origin") == "start-up" and source and source not in logic.shift_param_sets() \
+            and Path(source).exists():
+        return None, source
+    return None, None
+
+
+def _op_to_compare(toml: str) -> None:
+    """Design A: the set in use; design B: the optimum's parameter file, pasted (the Compare designs page)."""
+    ss = st.session_state
+    ss["cmp_a_source"], ss["cmp_b_source"], ss["cmp_b_text"] = _IN_USE, _PASTE, toml
+    for x in ("a", "b"):
+        _clear_overrides(x)
+    ss.pop("cmp_request", None)
+
+
+def optimize_page() -> None:
+    """Page 7: the optimizer (`synchrosim.analyses.optimize.optimize`, as `synchrosim optimize`): the design
+    that passes every design check of every shift at the worst case of the tolerances (or with a probability)
+    and minimizes the objective; its table, the binding checks, the search's figure, the checks of the optimum
+    and its parameter file."""
+    ss = st.session_state
+    ps = _ps()
+    objectives = logic.optimize_objectives()
+    with st.sidebar:
+        st.markdown("**Conditions**")
+        free = st.checkbox("Fork force free: a design variable", value=True, key="op_force_free",
+                           persist_state=_KEEP,
+                           help="Checked: the fork force is searched within its bounds (below). Unchecked: the force "
+                                "of the field is a condition, as `synchrosim check --force` takes it.")
+        force = None
+        if not free:
+            force = _number("Fork force [N]", "op_force", float(ps.scenario.fork_force), step=50.0, fmt="%g",
+                            rule=_schema_rule("fork_force_n"))
+        delta = _number("Speed deficit [rpm]", "op_delta", round(ps.scenario.speed_deficit / logic.RPM, 6),
+                        step=10.0, fmt="%g", rule=_schema_rule("delta_rpm"),
+                        help="The deficit of the specific-power check, as `synchrosim check --delta-rpm`.")
+        mu = _number("Nominal cone friction coefficient [-]", "op_mu", float(ps.synchronizer.mu_cone), step=0.005,
+                     fmt="%g", rule=_schema_rule("mu_cone"))
+        st.caption("Upshifts start at the design upshift speed, downshifts at the downshift one "
+                   f"({ps.design.upshift_engine_speed / logic.RPM:g} / {ps.design.downshift_engine_speed / logic.RPM:g}"
+                   " rpm), as `synchrosim check` does.")
+        st.markdown("**Objective**")
+        chosen = st.multiselect("Objective (two: the Pareto front)", list(objectives), default=["area"],
+                                max_selections=2, key="op_objectives", persist_state=_KEEP,
+                                format_func=lambda k: f"{k} [{objectives[k][1]}]",
+                                help="; ".join(f"{k}: {what} [{unit}]" for k, (what, unit) in objectives.items())
+                                     + ". With two, NSGA-II's Pareto front; the written design is its best for the "
+                                       "first.")
+        max_t = st.number_input("Max shift time [ms]", value=None, step=5.0, format="%g",
+                                key="op_max_t", persist_state=_KEEP, placeholder="no bound",
+                                help="Also require every shift to synchronize within this time (`--max-shift-time-ms`).")
+        max_p = st.number_input("Max specific power [W/mm²]", value=None, step=0.05, format="%g", key="op_max_p",
+                                persist_state=_KEEP, placeholder="no bound",
+                                help="Also require every shift's specific power below this (`--max-specific-power`).")
+        st.markdown("**Search**")
+        d = logic.OPTIMIZE_SEARCH_DEFAULTS
+        pop = st.number_input("Population [-]", value=d["pop_size"], step=10, key="op_pop", persist_state=_KEEP,
+                              help="Designs per generation of the genetic algorithm (pymoo).")
+        gens = st.number_input("Generations [-]", value=d["generations"], step=10, key="op_gens", persist_state=_KEEP,
+                               help=f"At most {logic.MAX_OPTIMIZE_DESIGNS:,} designs (population × generations) per "
+                                    f"request; `synchrosim optimize` takes more.")
+        seed = st.number_input("Random seed [-]", value=d["seed"], step=1, key="op_seed", persist_state=_KEEP)
+    st.subheader("Optimize")
+    _page_caption(("fork force free" if free else f"fork force {force:g} N") + f", deficit {delta:g} rpm, "
+                  f"μ = {mu:g}")
+    st.caption("The synchronizer that passes every design check of every shift, up and down, at the conditions of "
+               "`synchrosim check`, at the nominal values and at every corner of the tolerances (or with a given "
+               "probability), and minimizes the objective (`synchrosim.analyses.optimize.optimize`, as "
+               "`synchrosim optimize`; docs/optimize.md). Press **Run** to search.")
+    _rejections("op_")
+    st.markdown("#### Tolerances")
+    quantities = logic.optimize_tolerances()
+    tolerances = []
+    for row in ss.setdefault("op_rows", [0]):
+        tolerances.append(_op_tolerance_row(row, quantities, [t[0] for t in tolerances]))
+    st.button("Add a tolerance", key="op_add", on_click=_op_add_tolerance, icon=":material/add:",
+              help="Another quantity with its half-width (each quantity at most once).")
+    mode = st.radio("Judge the checks", ["worst", "reliability"], horizontal=True, key="op_mode",
+                    persist_state=_KEEP,
+                    format_func={"worst": "at the worst case (every corner of the tolerances)",
+                                 "reliability": "with a probability (normal tolerances, sampled)"}.get)
+    rd = logic.OPTIMIZE_RELIABILITY_DEFAULTS
+    reliability, samples, sigmas = None, rd["samples"], rd["sigmas"]
+    if mode == "reliability":
+        c1, c2, c3 = st.columns(3)
+        with c1:
+            reliability = st.number_input("Probability of passing P [-]", value=rd["reliability"], step=0.005,
+                                          format="%g", key="op_p", persist_state=_KEEP,
+                                          help="Every check of every shift passes together with at least this "
+                                               "probability, and every check at the nominal values.")
+        with c2:
+            sigmas = st.number_input("Half-width in standard deviations [-]", value=rd["sigmas"], step=0.5,
+                                     format="%g", key="op_sigmas", persist_state=_KEEP,
+                                     help="Each toleranced quantity is a normal with SD = half-width / this.")
+        with c3:
+            samples = st.number_input("Samples [-]", value=rd["samples"], step=128, key="op_samples",
+                                      persist_state=_KEEP, help="Common samples (scrambled Sobol') of the search.")
+    st.markdown("#### Design variables")
+    st.caption("Bounds in each variable's unit; a fixed variable is held at its value (it starts at the set's). "
+               + ("The fork force is a design variable (sidebar)." if free else
+                  "The fork force is the condition in the sidebar."))
+    bounds, fix = _op_variable_rows(free)
+    arguments = logic.optimize_arguments(
+        fork_force_n=force, delta_rpm=delta, mu_cone=mu, objectives=tuple(chosen), tolerances=tolerances,
+        bounds=bounds, fix=fix, max_shift_time_ms=max_t, max_specific_power_w_mm2=max_p, reliability=reliability,
+        samples=samples, sigmas=sigmas, pop_size=pop, generations=gens, seed=seed)
+    run = st.button("Run", key="op_run", type="primary", icon=":material/play_arrow:",
+                    help="Search the design variables; the progress bar follows the generations.")
+    if run:
+        unit = objectives[chosen[0]][1] if chosen else ""
+        bar = st.progress(0.0, text="Starting the search…")
+        parameter_file, base = _op_params_file()
+        out = logic.run_optimize(ps, arguments, progress=_op_progress(bar, unit), parameter_file=parameter_file,
+                                 base=base)
+        bar.empty()
+        ss["op_held"] = (ps, arguments, out)
+    held = ss.get("op_held")
+    if held is None or held[0] is not ps:
+        st.caption("Press **Run** for the optimum, the checks that bind it and its parameter file.")
+        return
+    if held[1] != arguments:
+        st.caption("The inputs changed since this search ran: press **Run** to update.")
+    _op_results(ps, held[2])
+
+
+def _op_results(ps, out) -> None:
+    """The optimum: status, design, objectives, binding checks, figure, the checks at the nominal values,
+    downloads."""
+    if out.error:
+        st.error(f"Cannot optimize: {_msg(out.error)}", icon=":material/error:")
+        return
+    r = out.result
+    p = r.problem
+    st.markdown("#### Optimum")
+    if r.feasible:
+        rel = r.reliability
+        judged = (f"with probability {rel['achieved_on_samples']:.4g} over {rel['samples']} samples (required "
+                  f"{rel['required']:g}; an independent estimate {rel['independent_estimate']:.4g}, 95 % "
+                  f"{rel['independent_ci95'][0]:.4g} to {rel['independent_ci95'][1]:.4g}) and at the nominal values"
+                  if rel else "at the nominal values and at every tolerance corner")
+        st.markdown(f":green-badge[Feasible] &nbsp; every design check of every shift passes {_md(judged)}")
+    else:
+        st.error(f"No feasible design: {_msg(r.message)}", icon=":material/block:")
+    st.caption(f"{r.evaluations:,} designs evaluated in {r.seconds:.1f} s; objective {', '.join(p.objectives)}; "
+               f"{len(p.shifts)} shifts.")
+    png = logic.optimize_png(r)
+    if not r.feasible:
+        st.image(png, width="stretch")
+        st.download_button("Optimization JSON", out.json, "optimize.json", "application/json", key="op_json",
+                           icon=":material/download:", on_click="ignore")
+        return
+    left, right = st.columns([1.35, 1], gap="large")
+    with left:
+        st.markdown("**Design**")
+        with st.container(key="op_design"):
+            st.table(logic.optimize_design_frame(r).style.hide(axis="index"))
+    with right:
+        st.markdown("**Objectives**")
+        st.table(logic.optimize_objectives_frame(r).drop(columns=["what"]).style.hide(axis="index"))
+        st.markdown("**Binding checks** (within 1 % of their limits)")
+        binding = logic.optimize_binding_frame(r)
+        if len(binding):
+            st.table(binding.style.hide(axis="index").format({"margin [%]": "{:.2g}"}))
+        else:
+            st.caption("None within 1 %.")
+    with st.container(key="op_figure"):
+        st.image(png, width=720, caption="The Pareto front and the written design" if r.front else
+                 "The best feasible objective of each generation")
+    st.markdown("#### Design checks of the optimum at the nominal values")
+    checks = logic.optimize_nominal_checks(r)
+    if isinstance(checks, Exception):
+        st.warning(f"Design checks unavailable: {_msg(checks)}")
+    else:
+        counts = {s: sum(c.status == s for c in checks) for s in ("PASS", "WARN", "FAIL")}
+        st.markdown(f":green-badge[{counts['PASS']} PASS] :orange-badge[{counts['WARN']} WARN] "
+                    f":red-badge[{counts['FAIL']} FAIL] &nbsp; over {len({c.shift for c in checks})} shifts, as "
+                    f"`synchrosim check --params optimum.toml` judges the file")
+        matrix = logic.checks_matrix(checks)
+        with st.container(key="op_checks"):
+            st.dataframe(matrix.style.map(_status_style), width="stretch", height=35 * (len(matrix) + 1) + 3)
+        with st.expander("Every check with its value, limit and margin", expanded=False):
+            st.dataframe(logic.checks_frame(checks).style.map(_status_style, subset=["status"]).format(
+                {"value": _num, "limit": _num, "margin": _num}), width="stretch", hide_index=True, height=420)
+    d1, d2, d3, _ = st.columns([1, 1, 1.3, 1])
+    d1.download_button("Parameter file (TOML)", out.toml, "optimum.toml", "application/toml", key="op_toml",
+                       icon=":material/download:", on_click="ignore",
+                       help="The design as `synchrosim optimize --out` writes it: `synchrosim check --params "
+                            "optimum.toml --strict` passes it at these conditions.")
+    d2.download_button("Optimization JSON", out.json, "optimize.json", "application/json", key="op_json",
+                       icon=":material/download:", on_click="ignore",
+                       help="`OptimizationResult.to_json()`: design, objectives, conditions, tolerances, bounds, "
+                            "binding checks, the Pareto front.")
+    if d3.button("Compare with the set in use", key="op_compare", icon=":material/compare_arrows:",
+                 help="Open the Compare designs page with the set in use as design A and this optimum as design B."):
+        _op_to_compare(out.toml)
+        nav = st.session_state.get("_nav", {})
+        if "compare" in nav:
+            st.switch_page(nav["compare"])
+
+
 # --------------------------------------------------------------------------- compare designs page
 
 @st.cache_data(max_entries=16, show_spinner="Solving both designs…", hash_funcs=_HASH)
@@ -1489,7 +1788,7 @@ _CHECK_SHORT_OF = {logic.CHECK_LABELS.get(k, k): v for k, v in logic.CHECK_SHORT
 
 
 def compare_page() -> None:
-    """Page 7: two designs side by side (a parameter set each, with optional synchronizer overrides) at the
+    """Page 8: two designs side by side (a parameter set each, with optional synchronizer overrides) at the
     same shift: both shifts' traces overlaid, the two design-check tables next to each other, the differences
     in a few rows, the JSON of both."""
     ss = st.session_state
@@ -1549,7 +1848,7 @@ def compare_page() -> None:
 
 
 PAGES = {"shift": shift_page, "sweep": sweep_page, "check": check_page, "rig": rig_page,
-         "engagement": engagement_page, "robust": robust_page, "compare": compare_page}
+         "engagement": engagement_page, "robust": robust_page, "optimize": optimize_page, "compare": compare_page}
 
 # Static page style (no user input): less empty space above the content, compact check cards (and the
 # Compare designs page's check tables), and no uploader size hint (it shows the server's bound; each label
@@ -1567,7 +1866,7 @@ _CSS = """<style>
 
 # No page icons: Streamlit turns a page's icon into the favicon, fetched from a font CDN.
 _TITLES = {"shift": "Shift", "sweep": "Sweep", "check": "Design check", "rig": "Rig", "engagement": "Engagement",
-           "robust": "Robust design", "compare": "Compare designs"}
+           "robust": "Robust design", "optimize": "Optimize", "compare": "Compare designs"}
 
 
 def main(start_page: str = "shift") -> None:
@@ -1577,5 +1876,6 @@ def main(start_page: str = "shift") -> None:
     _init_state()
     st.html(_CSS)
     pages = [st.Page(PAGES[k], title=t, url_path=k, default=(k == start_page)) for k, t in _TITLES.items()]
+    st.session_state["_nav"] = dict(zip(_TITLES, pages))       # for st.switch_page
     page = st.navigation(pages, position="top")
     page.run()

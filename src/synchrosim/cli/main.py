@@ -78,6 +78,13 @@ def _add_run_options(p, horizon=True):
     p.add_argument("--params", metavar="FILE", help="parameter file (TOML) or built-in set name")
 
 
+def _add_cluster_options(p, what):
+    p.add_argument("--dask", metavar="local:N", help=f"solve the {what} on a local Dask cluster of N worker "
+                                                     f"processes (127.0.0.1); the results are the same to the bit")
+    p.add_argument("--scheduler", metavar="ADDRESS", help=f"solve the {what} on an existing Dask cluster, e.g. "
+                                                         f"tcp://host:8786 (docs/cluster.md)")
+
+
 def _add_assist_options(p):
     g = p.add_argument_group("clutchless shift with speed control (docs/assist.md)")
     g.add_argument("--assist", choices=("motor", "engine"),
@@ -156,6 +163,7 @@ def build_parser() -> argparse.ArgumentParser:
                         "peak_surface_temperature_c (docs/heat.md)")
     p.add_argument("--material", metavar="NAME|FILE", help="with --cone-loads: the ring's friction material, whose "
                                                           "lining sets the heat's split and the flash temperature")
+    _add_cluster_options(p, "rows")
     p.set_defaults(func=_cmd_batch, horizon=None)     # --horizon: 10 s for the cone phase, 1 s for engagements
 
     p = sub.add_parser("sweep", help="solve a grid of shifts over any inputs",
@@ -169,8 +177,9 @@ def build_parser() -> argparse.ArgumentParser:
     _add_shared_table_options(p)
     p.add_argument("--vary", action="append", default=[], metavar="NAME=RANGE", required=True,
                    help="input to vary, e.g. fork_force_n=0:3000:7 (repeat for more dimensions)")
-    p.add_argument("-o", "--output", required=True, metavar="FILE.nc|FILE.csv",
-                   help="results: NetCDF (.nc) or tidy CSV (.csv), written atomically (a file name, not a folder)")
+    p.add_argument("-o", "--output", required=True, metavar="FILE.nc|FILE.csv|FILE.zarr",
+                   help="results: NetCDF (.nc), tidy CSV (.csv) or a chunked Zarr store (.zarr, for results too "
+                        "large for one file), written atomically")
     p.add_argument("--plot", metavar="FILE.png", help="plot t_sync over the sweep (1-D or 2-D sweeps only)")
     p.add_argument("--plot-variable", default=None, metavar="NAME",
                    help="output to plot (default t_sync_s)")
@@ -178,6 +187,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-progress", action="store_true", help="hide the progress bar")
     p.add_argument("--restart", action="store_true",
                    help="discard the checkpoint (OUTPUT.partial) of an earlier run and solve every point")
+    _add_cluster_options(p, "sweep's chunks")
     p.set_defaults(func=_cmd_sweep)
 
     p = sub.add_parser("check", help="design checks of every shift (PASS/WARN/FAIL)",
@@ -348,8 +358,11 @@ def _cmd_batch(args) -> int:
         raise InputError("--cone-loads and --material are the cone phase's: use --model cone")
     if args.material and not args.cone_loads:
         raise InputError("--material sets the heat of the cone loads: give --cone-loads with it")
-    out = solve_batch(cases, horizon_s=args.horizon, params=args.params, force_table=table, model=args.model,
-                      design=args.design, loads=args.cone_loads, material=args.material, **extra)
+    from ..cluster import cluster_client
+
+    with cluster_client(args.dask, args.scheduler) as client:
+        out = solve_batch(cases, horizon_s=args.horizon, params=args.params, force_table=table, model=args.model,
+                          design=args.design, loads=args.cone_loads, material=args.material, client=client, **extra)
     atomic_to_csv(out, args.output)
     if args.model == "cone":
         STATUS_NAMES = CONE_STATUS_NAMES         # noqa: N806 - the cone phase's four
@@ -426,10 +439,13 @@ def _cmd_sweep(args) -> int:
     # a table in N is checked at the force it ends on and holds (the one that engages the sleeve), as shift does
     checked = base if table is None or table.scaled else {**base, "fork_force_n": float(table.force[-1])}
     ckpt = checkpoint_for(out)
+    from ..cluster import cluster_client
+
     try:
-        ds = sweep(base, vary, params=args.params, horizon_s=args.horizon, force_table=table,
-                   progress=False if args.no_progress else None, checkpoint=ckpt, restart=args.restart,
-                   output=out, notes=lambda m: print(f"synchrosim: {m}", file=sys.stderr))
+        with cluster_client(args.dask, args.scheduler) as client:
+            ds = sweep(base, vary, params=args.params, horizon_s=args.horizon, force_table=table,
+                       progress=False if args.no_progress else None, checkpoint=ckpt, restart=args.restart,
+                       output=out, notes=lambda m: print(f"synchrosim: {m}", file=sys.stderr), client=client)
     except KeyboardInterrupt:
         print(f"synchrosim: interrupted; finished chunks are kept in {ckpt}: run the same command to resume",
               file=sys.stderr)

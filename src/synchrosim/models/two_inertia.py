@@ -403,7 +403,12 @@ class TwoInertiaConePhase(Model):
             gear_drag_constant=c.gear_drag_constant, hub_inertia=c.hub_inertia,
             hub_drag_quadratic=c.hub_drag_quadratic, hub_drag_linear=c.hub_drag_linear,
             hub_drag_constant=c.hub_drag_constant, sync_lever=lever, fork_torque_per_force=c.fork_torque_per_force,
-            normal_force_per_force=1.0 / math.sin(float(cone_angle)), friction_area=area, **contact, **cols)
+            normal_force_per_force=1.0 / _sin(cone_angle), friction_area=area, **contact, **cols)
+
+
+def _sin(angle):
+    """sin of an angle [rad]: math's for a number, numpy's for a value per row (parameter tolerances)."""
+    return math.sin(float(angle)) if np.ndim(angle) == 0 else np.sin(np.asarray(angle, dtype=np.float64))
 
 
 def contact_columns(cone_angle, cone_diameter, cone_width, thermal=None) -> dict:
@@ -416,11 +421,12 @@ def contact_columns(cone_angle, cone_diameter, cone_width, thermal=None) -> dict
 
     th = load_thermal() if thermal is None else thermal
     d = np.asarray(cone_diameter, dtype=np.float64)
-    width = math.nan if cone_width is None else float(cone_width)
+    width = (math.nan if cone_width is None else float(cone_width) if np.ndim(cone_width) == 0
+             else np.asarray(cone_width, dtype=np.float64))
     share = ring_share(effusivity(th["ring_conductivity"], th["ring_density"], th["ring_specific_heat"]),
                        effusivity(th["cone_conductivity"], th["cone_density"], th["cone_specific_heat"]))
     oil = th["oil_temperature"]
-    return dict(sliding_radius=d / 2.0, pressure_per_force=1.0 / (math.sin(float(cone_angle)) * math.pi * d * width),
+    return dict(sliding_radius=d / 2.0, pressure_per_force=1.0 / (_sin(cone_angle) * math.pi * d * width),
                 oil_temperature=oil, ring_temperature0=th.get("ring_temperature0", oil),
                 cone_temperature0=th.get("cone_temperature0", oil), ring_share=float(share),
                 ring_capacity=th["ring_capacity"], ring_cooling=th["ring_cooling"],

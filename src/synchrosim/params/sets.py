@@ -132,8 +132,8 @@ class Synchronizer:
         """
         if self.friction_area:
             return self.friction_area
-        if not self.cone_width:
-            return None
+        if self.cone_width is None or (not hasattr(self.cone_width, "shape") and not self.cone_width):
+            return None            # (an array: a width per row, parameter tolerances)
         from ..physics import cone_friction_area
 
         a = cone_friction_area(self.n_cones if n_cones is None else n_cones,
