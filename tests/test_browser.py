@@ -33,12 +33,14 @@ ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-f
         "--disable-background-networking", "--disable-component-update", "--disable-sync",
         "--disable-default-apps", "--disable-extensions", "--metrics-recording-only", "--no-pings"]
 
-pytestmark = [
+#: The marks of every real-browser test file: ``browser``, and skipped, with the reason, without Chromium.
+BROWSER_MARKS = [
     pytest.mark.browser,
     pytest.mark.skipif(not Path(CHROMIUM).exists(), reason=f"{CHROMIUM} is absent: install Debian's chromium "
                                                            "(apt-get install chromium; .ci/run does) to run "
                                                            "the real-browser tests"),
 ]
+pytestmark = BROWSER_MARKS
 
 NAV = {"shift": "Shift", "sweep": "Sweep", "check": "Design check", "rig": "Rig", "robust": "Robust design"}
 

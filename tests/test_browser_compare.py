@@ -10,18 +10,12 @@ reason, when /usr/bin/chromium is absent (`.ci/run` installs it).
 
 from __future__ import annotations
 
-from pathlib import Path
 
 import pytest
 
-from test_browser import CHROMIUM, context, page, screenshot, server, settle, type_number  # noqa: F401
+from test_browser import BROWSER_MARKS, context, page, screenshot, server, settle, type_number  # noqa: F401
 
-pytestmark = [
-    pytest.mark.browser,
-    pytest.mark.skipif(not Path(CHROMIUM).exists(), reason=f"{CHROMIUM} is absent: install Debian's chromium "
-                                                           "(apt-get install chromium; .ci/run does) to run "
-                                                           "the real-browser tests"),
-]
+pytestmark = BROWSER_MARKS
 
 SCENARIO = dict(engine_rpm=9000, delta_rpm=500, fork_force_n=1500)
 

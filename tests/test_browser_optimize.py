@@ -11,18 +11,13 @@ file must pass `design_checks` at those conditions. Skipped, with the reason, wh
 
 from __future__ import annotations
 
-from pathlib import Path
 
 import pytest
 
-from test_browser import CHROMIUM, context, page, screenshot, server, settle, type_number  # noqa: F401
+from test_browser import (BROWSER_MARKS, context, page, screenshot, server, settle,  # noqa: F401
+                          sidebar_number, type_number)
 
-pytestmark = [
-    pytest.mark.browser,
-    pytest.mark.skipif(not Path(CHROMIUM).exists(), reason=f"{CHROMIUM} is absent: install Debian's chromium "
-                                                           "(apt-get install chromium; .ci/run does) to run "
-                                                           "the real-browser tests"),
-]
+pytestmark = BROWSER_MARKS
 
 SEARCH = dict(delta_rpm=500.0, mu_cone=0.1, tolerances=["mu_cone=0.02"], pop_size=20, generations=10, seed=1)
 
@@ -31,10 +26,6 @@ def open_optimize(pg):
     pg.get_by_role("link", name="Optimize", exact=True).click()
     pg.get_by_role("heading", name="Optimize", exact=True).wait_for()
     settle(pg)
-
-
-def sidebar_number(pg, label):
-    return pg.locator('[data-testid="stSidebar"] [data-testid="stNumberInput"]').filter(has_text=label).locator("input")
 
 
 def test_optimize_shows_the_librarys_design_and_its_file_passes_check(page, tmp_path):
