@@ -116,8 +116,8 @@ def test_the_page_search_is_the_librarys(direct, page_outcome):
 
 def test_the_downloaded_file_passes_check_and_a_smaller_cone_fails(direct, page_outcome, tmp_path):
     out, _ = page_outcome
-    written = tmp_path / "cli.toml"
-    direct.write(written)                                     # what `synchrosim optimize --out` writes
+    written = tmp_path / "optimum.toml"
+    direct.write(written, base="antonini2016")                # what `synchrosim optimize --out` writes
     assert out.toml == written.read_text(encoding="utf-8")
     path = tmp_path / "optimum.toml"
     path.write_text(out.toml, encoding="utf-8")
@@ -142,11 +142,11 @@ def test_an_uploaded_set_gives_a_file_that_stands_alone(tmp_path):
     ps = logic.load_uploaded_params("heavy.toml", text.encode())
     r = optimize(ps, **ISSUE)
     assert r.feasible
-    # written over the set's name alone, the file names a base that is neither built in nor a file
+    # with no file to name as its base the library writes the whole set, which stands alone too
     bare = logic.optimize_toml(r)
-    assert 'base = "heavy"' in bare
-    with pytest.raises(Exception, match="heavy"):
-        logic.load_uploaded_params("bare.toml", bare.encode())
+    assert "base =" not in bare
+    whole = logic.load_uploaded_params("bare.toml", bare.encode())
+    assert whole.vehicle.mass == 1500.0 and whole.synchronizer == r.params.synchronizer
     own = logic.optimize_toml(r, parameter_file=("heavy.toml", text))
     back = logic.load_uploaded_params("optimum.toml", own.encode())       # as the Compare page's paste loads it
     assert back.vehicle.mass == 1500.0 != load_params().vehicle.mass
@@ -159,7 +159,7 @@ def test_an_uploaded_set_gives_a_file_that_stands_alone(tmp_path):
     (dict(bounds={"cone_diameter_mm": (110.0, 60.0)}), "bound 'cone_diameter_mm=110.0:60.0': give "
                                                        "cone_diameter_mm=LOW:HIGH with LOW < HIGH in mm"),
     (dict(bounds={"cone_width_mm": (10.0, 10.0)}), "with LOW < HIGH in mm"),
-    (dict(tolerances=[("mu_cone", -0.01, False)]), "tolerance mu_cone=-0.01: the half-width must be >= 0"),
+    (dict(tolerances=[("mu_cone", -0.01, False)]), "tolerance mu_cone=-0.01: the half-width must be in [0, inf)"),
     (dict(tolerances=[("mu_cone", 0.02, False), ("mu_cone", 0.01, False)]), "tolerance mu_cone is given twice"),
     (dict(fix={"n_cones": 2.5}), "n_cones = 2.5 is not a whole number"),
     (dict(objectives=()), "objective: give one or more of area, shift_time, specific_power"),     # each once
@@ -261,7 +261,7 @@ def test_a_bad_bound_shows_the_librarys_message():
     at.number_input(key="op_lo_cone_width_mm").set_value(4.0).run()
     at.number_input(key="op_0_mu_cone_abs").set_value(-0.02).run()
     at.button(key="op_run").click().run()
-    assert any("tolerance mu_cone=-0.02: the half-width must be >= 0" in plain(e.value) for e in at.error)
+    assert any("tolerance mu_cone=-0.02: the half-width must be in [0, inf)" in plain(e.value) for e in at.error)
     assert not at.exception
 
 

@@ -74,8 +74,8 @@ def test_engagement_page(page, expected):
     settle(pg)
     pg.get_by_text("Dog angle at start [deg] = 400 was not applied").first.wait_for()
     expect(angle).to_have_value("0")
-    assert pg.locator('[data-testid="stMain"] [data-testid="stAlert"]').filter(
-        has_text="Input not applied").is_visible()
+    expect(pg.locator('[data-testid="stMain"] [data-testid="stAlert"]').filter(
+        has_text="Input not applied")).to_be_visible()                # waits for the rerun to draw it
     assert metric(pg, "Engaged at t_engaged") == f"{expected.t_engaged_s:.5f}"
     screenshot(pg, "engagement_rejected_angle")
 

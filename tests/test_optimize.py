@@ -116,7 +116,7 @@ def test_every_continuous_variable_that_changes_the_area_is_stopped_by_a_check()
     p = r.problem
     for name in ("cone_diameter_mm", "cone_width_mm"):
         j = p.free.index(name)
-        if r.limited_by[name].startswith("its "):           # on its bound instead
+        if "bound" in r.limited_by[name] and "fails" not in r.limited_by[name]:     # its bound stops it instead
             continue
         x = r.x.copy()
         x[j] *= 0.999
@@ -172,9 +172,12 @@ def test_integers_fixes_and_bounds_are_kept():
     assert r.design["n_cones"] == 2 and isinstance(r.design["n_cones"], int)
     assert 6.0 <= r.design["cone_angle_deg"] <= 8.0
     assert "n_cones" not in r.problem.free
-    r = optimize(delta_rpm=300, pop_size=16, generations=8)             # no --force: the force is a design variable
-    assert "fork_force_n" in r.problem.free
-    assert VARIABLES["fork_force_n"].lo <= r.design["fork_force_n"] <= VARIABLES["fork_force_n"].hi
+    r = optimize(delta_rpm=300, pop_size=24, generations=25)            # no --force: the force is a design variable
+    assert r.feasible
+    assert "fork_force_n" in r.problem.free and "fork_force_n" in r.limited_by
+    assert r.to_json()["conditions"]["fork_force_n"] is None
+    # the design's own force is what check needs: the written file's scenario holds it
+    assert r.params.scenario.fork_force == r.design["fork_force_n"]
 
 
 def test_no_feasible_design_says_what_fails_and_writes_nothing(tmp_path, capsys):
@@ -189,7 +192,7 @@ def test_no_feasible_design_says_what_fails_and_writes_nothing(tmp_path, capsys)
 
 @pytest.mark.parametrize("args, parts", [
     (("--tolerance", "mu_con=0.02"), ("--tolerance 'mu_con'", "mu_cone")),
-    (("--tolerance", "mu_cone=-1"), ("mu_cone=-1", ">= 0")),
+    (("--tolerance", "mu_cone=-1"), ("mu_cone=-1", "[0, inf)")),
     (("--bound", "cone_diameter_mm=90:80"), ("--bound", "LOW < HIGH", "mm")),
     (("--fix", "n_cone=3"), ("--fix 'n_cone'", "n_cones")),
     (("--objective", "weight"), ("objective 'weight'",)),
@@ -261,7 +264,8 @@ def test_a_reliability_design_reaches_its_probability_and_passes_check_at_nomina
     d = json.loads(out)
     rel = d["reliability"]
     assert rel["achieved_on_samples"] >= 0.99 and rel["samples"] == 512
-    assert rel["independent_estimate"] >= 0.99 - 4 * math.sqrt(0.99 * 0.01 / 512)
+    assert rel["independent_estimate"] >= 0.99            # stepped back until the fresh samples reach it
+    assert rel["independent_ci95"][0] < rel["independent_estimate"] < rel["independent_ci95"][1]
     rc, out, _ = call(capsys, "check", "--params", best, "--force", 3000, "--delta-rpm", 100, "--strict")
     assert rc == 0, out
     worst = optimize(fork_force_n=3000, delta_rpm=100, tolerances=["mu_cone=0.02"], generations=20)
@@ -322,3 +326,96 @@ def test_the_command_on_a_local_dask_cluster_gives_the_same_design_to_the_bit(tm
         return d["design"], d["objectives"]
 
     assert run() == run("--dask", "local:2")
+
+
+@pytest.mark.parametrize("tol, parts", [
+    ("mu_cone=0.2", ("--tolerance mu_cone=0.2", "-0.1", "below 0.1")),
+    ("mu_flank=0.2", ("--tolerance mu_flank=0.2", ">= 0")),
+    ("fork_force_n=4000", ("--tolerance fork_force_n=4000", "below 3000")),
+])
+def test_a_tolerance_whose_end_leaves_the_range_is_refused(capsys, tol, parts):
+    rc, out, err = call(capsys, "optimize", "--force", 3000, "--delta-rpm", 100, "--tolerance", tol,
+                        "--generations", 2, "--pop-size", 8)
+    assert_user_error(rc, err, *parts)
+
+
+def test_a_design_whose_tolerance_corner_leaves_a_range_fails_there():
+    """cone_width_mm +- 30 mm takes every width of its bounds (4-25 mm) below 0 at one corner: no design is
+    feasible, in the batch as in design_checks (a negative area is not a passing specific power)."""
+    p = design_problem(fork_force_n=3000, delta_rpm=100, tolerances=["cone_width_mm=30"])
+    x = np.array([3, 105.04, 25.0, 12.0, 35.9])
+    assert not evaluate_designs(p, x[None, :]).feasible[0]
+    assert any(isinstance(checks, Exception) for _, checks in worst_case_checks(p, x))
+
+
+def test_the_written_file_names_the_check_that_judges_it_with_a_material_and_its_own_mu(tmp_path, capsys):
+    """--material carbon --mu 0.12: the file's header gives the check command (with --mu: check --material
+    otherwise takes the material's 0.085); that command passes."""
+    best = tmp_path / "best.toml"
+    rc, out, err = call(capsys, "optimize", "--force", 2000, "--delta-rpm", 300, "--material", "carbon", "--mu", 0.12,
+                        "--generations", 10, "--pop-size", 16, "--out", best, "--json")
+    assert rc == 0, err
+    cmd = json.loads(out)["check_command"]
+    assert "--material carbon" in cmd and "--mu 0.12" in cmd
+    header = [ln for ln in best.read_text().splitlines() if ln.startswith("# judge it with: ")][0]
+    assert "--mu 0.12" in header
+    argv = cmd.split()[1:]
+    rc, out, _ = call(capsys, *argv)
+    assert rc == 0, out
+
+
+def test_a_set_without_a_cone_width_is_refused(tmp_path, capsys):
+    from pathlib import Path
+
+    src = Path(__file__).resolve().parents[1] / "src" / "synchrosim" / "params" / "data" / "antonini2016.toml"
+    f = tmp_path / "nowidth.toml"
+    f.write_text("\n".join(ln for ln in src.read_text().splitlines() if not ln.startswith("cone_width")) + "\n")
+    rc, out, err = call(capsys, "optimize", "--params", f, "--force", 3000)
+    assert_user_error(rc, err, "synchronizer.cone_width")
+
+
+def test_a_parameter_set_object_is_written_whole_and_loads(tmp_path, capsys):
+    """optimize(ParameterSet) has no file to name as base: the whole set is written, in SI to the last digit, and
+    check passes it."""
+    ps = load_params().replace(vehicle={"engine_inertia": 0.12})
+    r = optimize(ps, fork_force_n=3000, delta_rpm=100, pop_size=16, generations=8)
+    assert r.feasible
+    path = tmp_path / "whole.toml"
+    r.write(path)
+    assert "base =" not in path.read_text()
+    back = load_params(str(path))
+    assert back.vehicle == r.params.vehicle and back.synchronizer == r.params.synchronizer
+    assert back.gearbox == ps.gearbox and back.design == ps.design
+    rc, out, _ = call(capsys, "check", "--params", path, "--force", 3000, "--delta-rpm", 100, "--strict")
+    assert rc == 0, out
+
+
+def test_no_design_gives_valid_json_and_writes_nothing(tmp_path, capsys):
+    """A search with no feasible design: valid JSON (no Infinity), exit 1, neither the file nor the front written
+    nor claimed; the API refuses to write it."""
+    best, front = tmp_path / "best.toml", tmp_path / "front.csv"
+    rc, out, err = call(capsys, "optimize", "--force", 3000, "--delta-rpm", 1000, "--fix", "cone_width_mm=4",
+                        "--fix", "n_cones=1", "--fix", "cone_angle_deg=5", "--bound", "cone_diameter_mm=40:45",
+                        "--objective", "area,shift_time", "--generations", 2, "--pop-size", 8, "--out", best,
+                        "--front", front, "--json")
+    assert rc == 1
+    d = json.loads(out, parse_constant=lambda c: pytest.fail(f"{c} in the JSON"))
+    assert not d["feasible"] and d["written"] == {"out": None, "front": None, "plot": None}
+    assert not best.exists() and not front.exists()
+    r = optimize(fork_force_n=3000, delta_rpm=1000, fix=["cone_width_mm=4", "n_cones=1"],
+                 bounds=["cone_diameter_mm=40:45"], pop_size=8, generations=2)
+    with pytest.raises(Exception, match="not written"):
+        r.write(best)
+    assert not best.exists()
+
+
+@pytest.mark.parametrize("args, parts", [
+    (("--fix", "cone_width_mm=9", "--bound", "cone_width_mm=5:10"), ("cone_width_mm", "both bounded")),
+    (("--bound", "fork_force_n=100:200"), ("--bound fork_force_n", "without --force")),
+    (("--bound", "n_cones=1.2:1.8"), ("n_cones", "1.2:1.8", "no whole number")),
+    (("--samples", 64), ("--samples", "--reliability")),
+    (("--reliability", 1.0, "--tolerance", "mu_cone=0.01"), ("reliability", "1")),
+])
+def test_more_bad_inputs_exit_2(capsys, args, parts):
+    rc, out, err = call(capsys, "optimize", "--force", 3000, "--delta-rpm", 100, "--generations", 2, *args)
+    assert_user_error(rc, err, *parts)

@@ -301,7 +301,9 @@ def test_report_without_optional_data_skips_what_needs_it(minimal_report):
     out, summary, html = minimal_report
     skipped = {e["item"]: e for e in summary["skipped"]}
     assert set(skipped) == {"fig6_2", "fig6_3", "table4", "case_study", "heat_shifts", "heat_friction_laws",
-                            "assist_case_study"}
+                            "assist_case_study", "robust_optimum"}
+    assert skipped["robust_optimum"]["missing"] == ["synchronizer.cone_width"]      # the optimizer sizes the width
+    assert not (out / "figures" / "robust_pareto_front.png").exists()
     assert skipped["heat_shifts"]["missing"] == ["synchronizer.friction_area"]     # the cone loads are per area
     assert skipped["fig6_2"]["missing"] == ["synchronizer.ring_stress_per_force", "synchronizer.ring_yield_strength"]
     assert "vehicle.tire_slip_wheel_torque" in skipped["fig6_3"]["missing"]

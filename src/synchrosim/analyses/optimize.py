@@ -5,11 +5,12 @@ at the worst case of the given tolerances, and is the smallest (or the fastest, 
 ``n_cones`` (a whole number), ``cone_diameter_mm`` (mean diameter D_m), ``cone_width_mm`` (b_w),
 ``cone_angle_deg`` (alpha_c), ``flank_angle_deg`` (the chamfer's beta_s) and ``fork_force_n`` (a variable
 only when no fork force is given: with ``fork_force_n=`` the force is a condition, as ``check --force``
-takes it).
+takes it), and the ring's material when several are given (one search per material).
 
 **Objectives** (:data:`OBJECTIVES`): ``area`` (the friction area n_cones pi D_m b_w [mm^2]),
-``shift_time`` (the longest synchronization time over every shift and tolerance corner [ms]) and
-``specific_power`` (the highest Eq. 20 specific power [W/mm^2]). One objective: a genetic algorithm
+``shift_time`` (the longest synchronization time over every shift and tolerance corner [ms]),
+``specific_power`` (the highest Eq. 20 specific power [W/mm^2]) and ``temperature`` (the ring's highest
+peak surface temperature [degC]). One objective: a genetic algorithm
 (pymoo's GA) then a local refinement (scipy's SLSQP on the continuous variables, every shift's
 constraint kept apart so that they are smooth), then each continuous variable pushed, by bisection, as far
 as the checks allow in the direction that lowers the objective, judged by :func:`design_checks` itself.
@@ -46,7 +47,8 @@ from ..errors import InputError, check_scalar
 
 __all__ = ["DesignVariable", "VARIABLES", "OBJECTIVES", "OBJECTIVE_COLUMNS", "TOLERANCES", "parse_tolerance", "parse_bound",
            "parse_fix", "DesignProblem", "design_problem", "evaluate_designs", "passing_fraction", "design_params", "optimize",
-           "OptimizationResult", "worst_case_checks", "write_design", "NO_DIRECT_EFFECT", "WHOLE_NUMBER", "BOUNDARY_TOLERANCE"]
+           "OptimizationResult", "worst_case_checks", "write_design", "NO_DIRECT_EFFECT", "WHOLE_NUMBER", "BOUNDARY_TOLERANCE",
+           "check_command"]
 
 _DEG = math.pi / 180.0
 
@@ -141,8 +143,9 @@ def parse_tolerance(text) -> tuple:
         raise InputError(f"--tolerance {name}={value}: the half-width must be a number"
                          + ("" if TOLERANCES[name] == "-" else f" in {TOLERANCES[name]}") + " or a percentage") from None
     if not math.isfinite(w) or not w >= 0 or (rel and w >= 100):
-        raise InputError(f"--tolerance {name}={value}: the half-width must be >= 0"
-                         + (" and below 100 %" if rel else "") + ", allowed range [0, inf)")
+        raise InputError(f"--tolerance {name}={value}: the half-width must be in "
+                         + ("[0, 100) %" if rel else "[0, inf)" + ("" if TOLERANCES[name] == "-" else
+                                                                 f" {TOLERANCES[name]}")))
     return name, (w / 100.0 if rel else w), rel
 
 
@@ -251,6 +254,10 @@ def design_problem(params=None, *, fork_force_n=None, delta_rpm=None, mu_cone=No
     if syn.flank_angle is None or syn.mu_flank is None:
         raise InputError("optimize: the blocking and engagement checks need synchronizer.flank_angle and "
                          "mu_flank, which the parameter set lacks")
+    if syn.cone_width is None:
+        raise InputError("optimize: the friction area (the area objective and the specific_power check) needs "
+                         "synchronizer.cone_width, which the parameter set lacks: give it (e.g. cone_width = "
+                         "\"9 mm\")")
     objectives = tuple(objectives if not isinstance(objectives, str) else objectives.split(","))
     objectives = tuple(o.strip() for o in objectives)
     for o in objectives:
@@ -262,20 +269,26 @@ def design_problem(params=None, *, fork_force_n=None, delta_rpm=None, mu_cone=No
     lo = {k: v.lo for k, v in VARIABLES.items()}
     hi = {k: v.hi for k, v in VARIABLES.items()}
     fixed = {}
+    bounded = set()
     for b in bounds:
         name, a, z = parse_bound(b) if isinstance(b, str) else b
         lo[name], hi[name] = float(a), float(z)
+        bounded.add(name)
     for f in fix:
         name, v = parse_fix(f) if isinstance(f, str) else f
+        if name in bounded:
+            raise InputError(f"{name} is both bounded (--bound) and fixed (--fix); give one")
         fixed[name] = float(v)
     if fork_force_n is not None:
         if "fork_force_n" in fixed:
             raise InputError("the fork force is given twice (fork_force_n and --fix fork_force_n)")
+        if "fork_force_n" in bounded:
+            raise InputError("--bound fork_force_n goes without --force: with a fork force given it is a condition, "
+                             "not a design variable")
         fixed["fork_force_n"] = condition("fork_force_n", fork_force_n)
     for name, var in VARIABLES.items():
-        f = _range_of(var.section, var.key)
-        flo = None if f.lo is None else f.lo / var.factor
-        fhi = None if f.hi is None else f.hi / var.factor
+        f = _range_of(var.section, var.key)          # the schema's range, in the display unit (= the variable's)
+        flo, fhi = f.lo, f.hi
         if name in fixed:
             check_scalar(name, fixed[name], lo=flo, hi=fhi, lo_open=f.lo_open, hi_open=f.hi_open, unit=var.unit,
                          integer=var.integer)
@@ -284,9 +297,11 @@ def design_problem(params=None, *, fork_force_n=None, delta_rpm=None, mu_cone=No
             check_scalar(f"{name} ({side} bound)", value, lo=flo, hi=fhi, lo_open=f.lo_open, hi_open=f.hi_open,
                          unit=var.unit)
         if var.integer:
+            given = (lo[name], hi[name])
             lo[name], hi[name] = math.ceil(lo[name]), math.floor(hi[name])
             if lo[name] > hi[name]:
-                raise InputError(f"{name}: the bounds hold no whole number")
+                raise InputError(f"{name}: the bounds {given[0]:g}:{given[1]:g} hold no whole number; allowed "
+                                 f"range [{f.lo:g}, {f.hi:g}]")
             if lo[name] == hi[name]:
                 fixed[name] = float(lo[name])
     free = tuple(k for k in VARIABLES if k not in fixed)
@@ -312,6 +327,7 @@ def design_problem(params=None, *, fork_force_n=None, delta_rpm=None, mu_cone=No
             raise InputError(f"--tolerance {name} is given twice")
         if w > 0:
             tol[name] = (float(w), bool(rel))
+    _check_condition_ends(tol, mu, float(syn.mu_flank), fixed.get("fork_force_n"))
     if reliability is None:
         if len(tol) > 6:
             raise InputError(f"{len(tol)} tolerances: at most 6 (the worst case is judged at every one of the "
@@ -341,6 +357,21 @@ def design_problem(params=None, *, fork_force_n=None, delta_rpm=None, mu_cone=No
                          max_shift_time_s=cap_t, max_specific_power_w_mm2=cap_p,
                          reliability=None if reliability is None else float(reliability), sigmas=float(sigmas),
                          material=mat)
+
+
+def _check_condition_ends(tol, mu, mu_flank, force):
+    """A tolerance on mu_cone, mu_flank or a given fork force must keep both ends of the box in range (> 0, >= 0);
+    the design variables' tolerances are judged per design (a corner outside its range fails it)."""
+    for name, nominal, what in (("mu_cone", mu, "> 0"), ("mu_flank", mu_flank, ">= 0"),
+                                ("fork_force_n", force, ">= 0")):
+        if name not in tol or nominal is None:
+            continue
+        w, rel = tol[name]
+        low = nominal * (1.0 - w) if rel else nominal - w
+        if not (low > 0 if what == "> 0" else low >= 0):
+            most = "100 %" if rel else f"{nominal:g}"
+            raise InputError(f"--tolerance {name}={w * 100 if rel else w:g}{' %' if rel else ''}: its lower end "
+                             f"{low:g} is outside {name}'s allowed range {what}; the half-width must be below {most}")
 
 
 def _normal_samples(tol, n, sigmas, seed) -> list:
@@ -533,7 +564,7 @@ def _per_shift(problem, X):
     synced = r["status"] == STATUS_NAMES.index("synced")
     t = np.asarray(r["t_sync_s"], dtype=float)
     F = q["fork_force"]
-    tau_s = np.abs(q["per_n"]) * F
+    tau_s = q["per_n"] * F
     tau_i = physics.index_torque(F, syn.sleeve_radius, q["flank_angle"], q["mu_flank"])
     area_mm2 = q["n_cones"] * math.pi * q["cone_diameter"] * q["cone_width"] * 1e6
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -581,7 +612,9 @@ def _per_shift(problem, X):
             g["shift_time"] = np.where(np.isfinite(t_eff), t_eff / problem.max_shift_time_s - 1.0, fail)
         if math.isfinite(problem.max_specific_power_w_mm2):
             g["max_specific_power"] = np.where(np.isfinite(sp), sp / problem.max_specific_power_w_mm2 - 1.0, fail)
-    g = {k: np.where(np.isnan(v), fail, np.broadcast_to(v, shape)) for k, v in g.items()}
+    # a tolerance corner (or sample) that takes a design quantity outside its allowed range fails every check
+    out_of_range = _outside_ranges(problem, q)
+    g = {k: np.where(np.isnan(v) | out_of_range, fail, np.broadcast_to(v, shape)) for k, v in g.items()}
     P = shape[0]
     area = area_mm2[:, 0, 0]                 # the nominal design's (corner 0 is the nominal one)
     over = slice(None) if problem.reliability is None else slice(0, 1)     # with a reliability: the nominal
@@ -596,6 +629,26 @@ def _per_shift(problem, X):
     if "temperature" in obj:
         detail["peak_surface_temperature_c"] = obj["temperature"]
     return {"g": g, "objectives": objectives, "detail": detail}
+
+
+#: The SI design quantities a tolerance can move, and their fields in the parameter schema.
+_RANGED = {"cone_diameter": ("synchronizer", "cone_diameter", 1e-3), "cone_width": ("synchronizer", "cone_width", 1e-3),
+           "cone_angle": ("synchronizer", "cone_angle", _DEG), "flank_angle": ("synchronizer", "flank_angle", _DEG),
+           "mu_cone": ("synchronizer", "mu_cone", 1.0), "mu_flank": ("synchronizer", "mu_flank", 1.0),
+           "fork_force": ("scenario", "fork_force", 1.0)}
+
+
+def _outside_ranges(problem, q) -> np.ndarray:
+    """Where a design quantity (at its corner) leaves the parameter schema's range (display units there)."""
+    bad = np.zeros(np.shape(q["cone_diameter"]), dtype=bool)
+    for key, (section, field_name, factor) in _RANGED.items():
+        f = _range_of(section, field_name)
+        v = np.asarray(q[key], dtype=float) / factor
+        if f.lo is not None:
+            bad |= (v <= f.lo) if f.lo_open else (v < f.lo)
+        if f.hi is not None:
+            bad |= (v >= f.hi) if f.hi_open else (v > f.hi)
+    return bad
 
 
 def design_params(problem: DesignProblem, x, corner=None):
@@ -620,13 +673,15 @@ def worst_case_checks(problem: DesignProblem, x, material=True) -> list:
     material's checks out (they are the slow ones: a traced shift each, and a duty cycle)."""
     from .design_checks import design_checks
 
+    from ..errors import SynchrosimError
+
     out = []
     for corner in problem.check_corners:
-        ps, F, mu = design_params(problem, x, corner)
         try:
+            ps, F, mu = design_params(problem, x, corner)
             checks = design_checks(ps, fork_force_n=F, mu_cone=mu, delta_rpm=problem.delta_rpm,
                                    shifts=list(problem.shifts), material=problem.material if material else None)
-        except InputError as exc:          # a corner outside a parameter's range: the design fails there
+        except SynchrosimError as exc:     # a corner outside a parameter's range: the design fails there
             checks = exc
         out.append((corner, checks))
     return out
@@ -915,6 +970,10 @@ class OptimizationResult:
     materials: list = None
 
     def to_json(self) -> dict:
+        """A JSON-ready dict (what ``--json`` prints); a number that is not finite is None."""
+        return _finite(self._json())
+
+    def _json(self) -> dict:
         p = self.problem
         return {
             "feasible": self.feasible, "message": self.message,
@@ -977,6 +1036,19 @@ class OptimizationResult:
             atomic_savefig(fig, path)
             plt.close(fig)
         return fig
+
+
+def _finite(v):
+    """``v`` with every float that is not finite replaced by None (JSON has no Infinity)."""
+    if isinstance(v, dict):
+        return {k: _finite(x) for k, x in v.items()}
+    if isinstance(v, (list, tuple)):
+        return [_finite(x) for x in v]
+    if isinstance(v, (float, np.floating)):
+        return float(v) if math.isfinite(v) else None
+    if isinstance(v, np.integer):
+        return int(v)
+    return v
 
 
 def _binding(problem, x) -> list:
@@ -1072,6 +1144,7 @@ def optimize(params=None, *, fork_force_n=None, delta_rpm=None, mu_cone=None, ob
             initial = [worst.x]
     res, n_eval, history = _search(problem, pop_size, generations, seed, client, progress, initial)
     front = []
+    rel = None
     if res.X is None:
         # nothing feasible: the least infeasible of the last population, and what it fails
         pop = res.pop
@@ -1090,8 +1163,13 @@ def optimize(params=None, *, fork_force_n=None, delta_rpm=None, mu_cone=None, ob
         if len(problem.objectives) == 1:
             x = _to_boundary(problem, x)
         x, feasible = _verified(problem, x) if problem.material is not None else (x, _passes(problem, x))
+        if problem.reliability is not None and feasible:
+            x, feasible, rel = _reliability_verified(problem, x, seed)
         limited = _limits(problem, x) if len(problem.objectives) == 1 else {}
         message = "" if feasible else "the best design found fails a check: " + _first_failure(problem, x)
+        if rel is not None and not feasible:
+            message = (f"the best design found passes every check with probability {rel['independent_estimate']:.4f} "
+                       f"on {rel['independent_samples']} fresh samples, below the {rel['required']:g} asked for")
         if len(problem.objectives) > 1:
             ev = evaluate_designs(problem, X[order])
             for i, xi in enumerate(X[order]):
@@ -1105,12 +1183,30 @@ def optimize(params=None, *, fork_force_n=None, delta_rpm=None, mu_cone=None, ob
         if key in ev.detail:
             objs.setdefault(k, float(ev.detail[key][0]))
     checks = worst_case_checks(problem, x)
-    rel = _reliability_report(problem, x, seed) if problem.reliability is not None else None
+    if problem.reliability is not None and rel is None:
+        rel = _reliability_report(problem, x, seed)
+    binding = _binding(problem, x) if feasible else []
+    if rel is not None and feasible:
+        est, want = rel["independent_estimate"], rel["required"]
+        if (est - want) / want < 0.01:
+            binding.insert(0, {"check": "reliability", "shift": "every shift", "corner": {}, "value": est,
+                               "limit": want, "unit": "-", "margin": est - want,
+                               "relative_margin": (est - want) / want})
     return OptimizationResult(problem=problem, x=x, design=_display(problem, x), params=ps, objectives=objs,
-                              feasible=bool(feasible), binding=_binding(problem, x) if feasible else [],
+                              feasible=bool(feasible), binding=binding,
                               limited_by=limited, checks=checks, front=front, history=history, evaluations=int(n_eval),
                               seconds=time.perf_counter() - t0, message=message,
-                              source=params if isinstance(params, (str, os.PathLike)) else None, reliability=rel)
+                              source=_source_of(params), reliability=rel)
+
+
+def _source_of(params):
+    """What a written file can name as its base: a built-in set's name or a file's path (None: a ParameterSet
+    object, whose values may differ from any file's)."""
+    if params is None:
+        from ..params.sets import DEFAULT_SET
+
+        return DEFAULT_SET
+    return params if isinstance(params, (str, os.PathLike)) else None
 
 
 #: Fresh random samples of the independent estimate of a design's reliability.
@@ -1137,6 +1233,27 @@ def _reliability_report(problem, x, seed) -> dict:
             "independent_ci95": [lo, hi], "independent_samples": RELIABILITY_CHECK_SAMPLES}
 
 
+def _reliability_verified(problem, x, seed) -> tuple:
+    """Design x checked on fresh samples (:func:`_reliability_report`): a search tuned to its own samples can
+    fall short on others. Short of the probability asked for, x steps back, 0.1 % at a time along the
+    continuous variables the objective depends on, until the fresh estimate reaches it (at most
+    :data:`VERIFY_STEPS` steps; each step is judged at the nominal values by :func:`design_checks` too).
+    Returns (x, reached, the report with ``stepped_back_steps``)."""
+    rep = _reliability_report(problem, x, seed)
+    steps = 0
+    y = np.array(x, dtype=float)
+    cont = [j for j, k in enumerate(problem.free) if not VARIABLES[k].integer]
+    dirs = {j: _direction(problem, y, j) for j in cont}
+    while rep["independent_estimate"] < problem.reliability and steps < VERIFY_STEPS:
+        steps += 1
+        for j in cont:
+            y[j] = float(np.clip(y[j] * (1.0 - 1e-3 * dirs[j]), problem.lower[j], problem.upper[j]))
+        rep = _reliability_report(problem, y, seed)
+    ok = rep["independent_estimate"] >= problem.reliability and _passes(problem, y)
+    rep["stepped_back_steps"] = steps
+    return (y if ok else np.array(x, dtype=float)), bool(ok), rep
+
+
 def _display(problem, x) -> dict:
     v = problem.values(np.atleast_2d(x))
     base = _set_values(problem.params)
@@ -1148,52 +1265,111 @@ def _display(problem, x) -> dict:
     return out
 
 
+def check_command(result: OptimizationResult, path="best.toml") -> str:
+    """The ``synchrosim check`` command that judges the written design as the optimizer judged it."""
+    p = result.problem
+    cmd = f"synchrosim check --params {path} --force {result.design['fork_force_n']!r} --delta-rpm {p.delta_rpm:g}"
+    cmd += f" --mu {p.mu_cone!r}"
+    if p.material is not None:
+        cmd += f" --material {p.material.name}"
+    return cmd + " --strict"
+
+
 def write_design(result: OptimizationResult, path, base=None) -> None:
-    """The optimum as a parameter file over ``base`` (the parameter set's file or built-in name): the
-    synchronizer's geometry in SI to the last digit (so the file's design is the optimizer's, bit for bit),
-    with the display values as comments, and the fork force as the scenario's."""
+    """The optimum as a parameter file: over ``base`` (a built-in set's name or a parameter file's path; by
+    default the one the optimizer was given) or, when there is none (a ParameterSet built in Python), the
+    whole set written out. The synchronizer's geometry is written in SI to the last digit (so the file's design
+    is the optimizer's, bit for bit), with the display values as comments, the fork force and deficit as the
+    scenario's. Raises :class:`InputError` for a design that fails a check (nothing is written)."""
     from pathlib import Path
 
     from ..io import atomic_write_text, check_output_path
+    from ..model import RPM
 
+    if not result.feasible:
+        raise InputError(f"the design is not written: {result.message or 'it fails a check'}")
     path = check_output_path(path)
     p = result.problem
     if base is None:
-        base = result.source if result.source is not None else p.params.name
-    if base not in _builtins() and Path(str(base)).exists():
-        base = str(Path(str(base)).resolve())
-    syn = result.params.synchronizer
+        base = result.source
+    if base is not None and str(base) not in _builtins():
+        base = str(Path(str(base)).resolve()) if Path(str(base)).exists() else None
+    out = result.params.replace(scenario={"speed_deficit": p.delta_rpm * RPM})
     d = result.design
     tol = ", ".join(f"{k} +-{w * 100:g} %" if rel else f"{k} +-{w:g}" for k, (w, rel) in p.tolerances.items())
     binding = "; ".join(f"{b['check']} {b['shift']}" for b in result.binding[:6]) or "none within 1 %"
+    if p.reliability is None:
+        judged = ("at the nominal values and at every corner of the tolerances (" + tol + ")") if tol else \
+            "at the nominal values (no tolerances)"
+    else:
+        r = result.reliability or {}
+        judged = (f"at the nominal values, and all together with probability {r.get('independent_estimate', 0):.4f} "
+                  f"(asked: {p.reliability:g}) with the tolerances ({tol}) as normals of half-width "
+                  f"{p.sigmas:g} sigma")
     lines = [
         "# synchrosim parameter set written by `synchrosim optimize`",
         f"# objective: {', '.join(p.objectives)}; fork force {d['fork_force_n']:g} N; deficit {p.delta_rpm:g} rpm; "
-        f"mu_cone {p.mu_cone:g}; tolerances: {tol or 'none'}",
+        f"mu_cone {p.mu_cone:g}; tolerances: {tol or 'none'}"
+        + ("" if p.reliability is None else f"; reliability {p.reliability:g}"),
         f"# binding checks: {binding}",
-        *([f"# the ring's material: {p.material.name} (judge it with `synchrosim check --material {p.material.name}`)"]
-          if p.material is not None else []),
-        f"base = {_toml_str(str(base))}",
-        "",
-        "[source]",
-        f"title = {_toml_str('Optimized synchronizer over ' + str(p.params.name))}",
-        f"notes = {_toml_str('Written by synchrosim optimize: every design check of every shift passes at the nominal values and at every tolerance corner (' + (tol or 'no tolerances') + ').')}",
-        "",
-        "[synchronizer]",
-        f"n_cones = {int(syn.n_cones)}",
-        f"cone_diameter = \"{syn.cone_diameter!r} m\"      # {d['cone_diameter_mm']:.4f} mm",
-        f"cone_width = \"{syn.cone_width!r} m\"         # {d['cone_width_mm']:.4f} mm "
-        f"(A = {d['friction_area_mm2']:.1f} mm^2)",
-        f"cone_angle = \"{syn.cone_angle!r} rad\"       # {d['cone_angle_deg']:.4f} deg",
-        f"flank_angle = \"{syn.flank_angle!r} rad\"      # {d['flank_angle_deg']:.4f} deg",
-        f"mu_cone = {p.mu_cone!r}",
-        "",
-        "[scenario]",
-        f"fork_force = \"{d['fork_force_n']!r} N\"",
-        f"speed_deficit = \"{p.delta_rpm!r} rpm\"",
-        "",
+        f"# judge it with: {check_command(result, Path(path).name)}",
     ]
+    if p.material is not None:
+        lines.append(f"# the ring's material: {p.material.name} (a parameter set does not carry it: give --material)")
+    notes = f"Written by synchrosim optimize: every design check of every shift passes {judged}."
+    if base is not None:
+        lines += [f"base = {_toml_str(str(base))}", "", "[source]",
+                  f"title = {_toml_str('Optimized synchronizer over ' + str(p.params.name))}",
+                  f"notes = {_toml_str(notes)}", ""]
+        syn = out.synchronizer
+        lines += [
+            "[synchronizer]",
+            f"n_cones = {int(syn.n_cones)}",
+            f"cone_diameter = \"{syn.cone_diameter!r} m\"      # {d['cone_diameter_mm']:.4f} mm",
+            f"cone_width = \"{syn.cone_width!r} m\"         # {d['cone_width_mm']:.4f} mm "
+            f"(A = {d['friction_area_mm2']:.1f} mm^2)",
+            f"cone_angle = \"{syn.cone_angle!r} rad\"       # {d['cone_angle_deg']:.4f} deg",
+            f"flank_angle = \"{syn.flank_angle!r} rad\"      # {d['flank_angle_deg']:.4f} deg",
+            f"mu_cone = {syn.mu_cone!r}",
+            "",
+            "[scenario]",
+            f"fork_force = \"{out.scenario.fork_force!r} N\"",
+            f"speed_deficit = \"{out.scenario.speed_deficit!r} rad/s\"     # {p.delta_rpm:g} rpm",
+            "",
+        ]
+    else:
+        lines += ["", "[source]", f"title = {_toml_str('Optimized synchronizer over ' + str(p.params.name))}",
+                  f"notes = {_toml_str(notes)}", ""] + _whole_set(out)
     atomic_write_text(path, "\n".join(lines))
+
+
+def _whole_set(ps) -> list:
+    """Every section of a parameter set as TOML lines, each value in its SI unit to the last digit."""
+    from ..params import schema
+
+    lines = []
+    for section, fields in schema.SECTIONS.items():
+        obj = getattr(ps, section)
+        lines.append(f"[{section}]")
+        for key, f in fields.items():
+            v = getattr(obj, key, None)
+            if v is None:
+                continue
+            if f.kind == "ratios":
+                text = "[" + ", ".join(repr(float(x)) for x in v) + "]"
+            elif f.kind == "pairs":
+                text = "[" + ", ".join(f"[{int(a)}, {int(b)}]" for a, b in v) + "]"
+            elif f.kind == "choice":
+                text = _toml_str(str(v))
+            elif f.kind == "int":
+                text = str(int(v))
+            else:
+                # in the SI unit, to the last digit; a ratio written with a unit (kg/Mg) as kg/kg
+                unit = f.si_unit or ("kg/kg" if f.display_unit else "")
+                text = f"\"{float(v)!r} {unit}\"" if unit else repr(float(v))
+            lines.append(f"{key} = {text}")
+        lines.append("")
+    return lines
 
 
 def _builtins():

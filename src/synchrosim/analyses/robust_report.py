@@ -84,7 +84,20 @@ def robust_step(ps, out, summary):
              "; ".join(f"{k}: S1 {v['S1']:.2f}, ST {v['ST']:.2f}" for k, v in st.items()),
              "The indices add to about 1 and ST is close to S1: the inputs act almost additively.", figure=f2,
              data=[d2])]
-    items.append(optimize_item(ps, out, summary))
+    syn = ps.synchronizer
+    needs = [k for k, v in (("synchronizer.cone_width", syn.cone_width), ("synchronizer.flank_angle", syn.flank_angle),
+                            ("synchronizer.mu_flank", syn.mu_flank)) if v is None]
+    if syn.friction_area:
+        needs.append("no synchronizer.friction_area (an area that does not follow the geometry)")
+    if needs:
+        summary.setdefault("skipped", []).append({
+            "item": "robust_optimum", "title": "Robust design: the smallest synchronizer for every shift at "
+                                              "mu = 0.10 +- 0.02",
+            "skipped": "the item", "missing": needs,
+            "reason": "the optimizer sizes the cones from their width and judges blocking and engagement by the "
+                      "chamfer: the parameter set lacks " + ", ".join(needs)})
+    else:
+        items.append(optimize_item(ps, out, summary))
     return items
 
 

@@ -102,24 +102,38 @@ def _cmd_optimize(args) -> int:
     finally:
         if bar is not None:
             bar.close()
+    written = {"out": None, "front": None, "plot": None}
     if args.out and r.feasible:
         r.write(args.out)
+        written["out"] = args.out
     if args.front and r.front:
         _write_front(r, args.front)
+        written["front"] = args.front
     if args.plot:
         r.plot(args.plot)
+        written["plot"] = args.plot
     d = r.to_json()
     if args.json:
-        d["written"] = {"out": args.out if (args.out and r.feasible) else None, "front": args.front,
-                        "plot": args.plot}
+        d["written"] = written
+        if written["out"]:
+            from ..analyses.optimize import check_command
+
+            d["check_command"] = check_command(r, args.out)
         print(json.dumps(d, indent=2))
         return 0 if r.feasible else 1
     _print(r, d)
     if args.out:
-        print(f"design written to {args.out}" if r.feasible else f"nothing written to {args.out}: no feasible design")
-    for what, path in (("Pareto front", args.front), ("plot", args.plot)):
-        if path:
-            print(f"{what} written to {path}")
+        if written["out"]:
+            from ..analyses.optimize import check_command
+
+            print(f"design written to {args.out}; judge it with: {check_command(r, args.out)}")
+        else:
+            print(f"nothing written to {args.out}: no feasible design")
+    if args.front and not written["front"]:
+        print(f"nothing written to {args.front}: no Pareto front")
+    for what, key in (("Pareto front", "front"), ("plot", "plot")):
+        if written[key]:
+            print(f"{what} written to {written[key]}")
     return 0 if r.feasible else 1
 
 
