@@ -1022,10 +1022,14 @@ class OptimizationResult:
         else:
             g = [h["generation"] for h in self.history]
             f = [h["best"] for h in self.history]
-            ax.plot(g, f, "-", color="tab:blue")
-            ax.set_xlabel("generation")
             o = p.objectives[0]
+            ax.plot(g, f, "-", color="tab:blue", label="the genetic algorithm's best feasible design")
+            if self.feasible:
+                ax.axhline(self.objectives[o], color="tab:red", ls="--",
+                           label=f"the answer, refined to its constraints: {self.objectives[o]:.6g} {OBJECTIVES[o][1]}")
+            ax.set_xlabel("generation")
             ax.set_ylabel(f"best feasible {o} [{OBJECTIVES[o][1]}]")
+            ax.legend(fontsize=8)
         tol = ", ".join(f"{k} +-{w:g}{' %' if rel else ''}" for k, (w, rel) in p.tolerances.items()) or "none"
         force = f"F = {p.fixed['fork_force_n']:g} N" if "fork_force_n" in p.fixed else "fork force free"
         ax.set_title(f"synchrosim optimize: {force}, deficit {p.delta_rpm:g} rpm, tolerances {tol}", fontsize=8)
