@@ -43,7 +43,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..errors import InputError, check_scalar
+from ..errors import InputError, check_scalar, nearest_key
 
 __all__ = ["DesignVariable", "VARIABLES", "OBJECTIVES", "OBJECTIVE_COLUMNS", "TOLERANCES", "parse_tolerance", "parse_bound",
            "parse_fix", "DesignProblem", "design_problem", "evaluate_designs", "passing_fraction", "design_params", "optimize",
@@ -116,12 +116,6 @@ WHOLE_NUMBER = "a whole number, chosen by the search"
 BOUNDARY_TOLERANCE = 1e-4
 
 
-def _nearest(name, choices):
-    from ..errors import nearest_key
-
-    return nearest_key(name, choices)
-
-
 def parse_tolerance(text) -> tuple:
     """``NAME=HALF_WIDTH`` or ``NAME=P%`` as (name, half-width in the unit, relative: bool).
 
@@ -134,7 +128,7 @@ def parse_tolerance(text) -> tuple:
         raise InputError(f"--tolerance {text!r}: give NAME=HALF_WIDTH (e.g. mu_cone=0.02) or NAME=P% "
                          f"(e.g. fork_force_n=5%)")
     if name not in TOLERANCES:
-        raise InputError(f"--tolerance {name!r} is not a quantity that takes a tolerance; {_nearest(name, TOLERANCES)}")
+        raise InputError(f"--tolerance {name!r} is not a quantity that takes a tolerance; {nearest_key(name, TOLERANCES)}")
     value = value.strip()
     rel = value.endswith("%")
     try:
@@ -154,7 +148,7 @@ def parse_bound(text) -> tuple:
     name, sep, value = str(text).partition("=")
     name = name.strip()
     if name not in VARIABLES:
-        raise InputError(f"--bound {name!r} is not a design variable; {_nearest(name, VARIABLES)}")
+        raise InputError(f"--bound {name!r} is not a design variable; {nearest_key(name, VARIABLES)}")
     lo, colon, hi = value.partition(":")
     try:
         lo, hi = float(lo), float(hi)
@@ -170,7 +164,7 @@ def parse_fix(text) -> tuple:
     name, sep, value = str(text).partition("=")
     name = name.strip()
     if name not in VARIABLES:
-        raise InputError(f"--fix {name!r} is not a design variable; {_nearest(name, VARIABLES)}")
+        raise InputError(f"--fix {name!r} is not a design variable; {nearest_key(name, VARIABLES)}")
     try:
         v = float(value)
     except ValueError:
@@ -262,7 +256,7 @@ def design_problem(params=None, *, fork_force_n=None, delta_rpm=None, mu_cone=No
     objectives = tuple(o.strip() for o in objectives)
     for o in objectives:
         if o not in OBJECTIVES:
-            raise InputError(f"objective {o!r} is not known; {_nearest(o, OBJECTIVES)}")
+            raise InputError(f"objective {o!r} is not known; {nearest_key(o, OBJECTIVES)}")
     if not objectives or len(set(objectives)) != len(objectives):
         raise InputError(f"objective: give one or more of {', '.join(OBJECTIVES)}, each once")
 
@@ -351,7 +345,7 @@ def design_problem(params=None, *, fork_force_n=None, delta_rpm=None, mu_cone=No
     cap_p = math.nan if max_specific_power_w_mm2 is None else \
         check_scalar("max_specific_power_w_mm2", max_specific_power_w_mm2, lo=0.0, lo_open=True, unit="W/mm^2")
     return DesignProblem(params=params, free=free, lower=tuple(float(lo[k]) for k in free),
-                         upper=tuple(float(hi[k]) for k in free), fixed=_fixed_values(params, fixed),
+                         upper=tuple(float(hi[k]) for k in free), fixed={k: float(v) for k, v in fixed.items()},
                          delta_rpm=float(delta), mu_cone=float(mu), shifts=shifts, starts=starts,
                          corners=tuple(corners), tolerances=tol, objectives=objectives, checks=checks,
                          max_shift_time_s=cap_t, max_specific_power_w_mm2=cap_p,
@@ -387,15 +381,6 @@ def _normal_samples(tol, n, sigmas, seed) -> list:
     z = norm.ppf(np.clip(u, 1e-12, 1.0 - 1e-12)) / float(sigmas)
     names = list(tol)
     return [{k: float(z[i, j]) for j, k in enumerate(names)} for i in range(int(n))]
-
-
-def _fixed_values(params, fixed):
-    """Every variable not free: the given value, else the parameter set's (display units)."""
-    out = {}
-    for name, var in VARIABLES.items():
-        if name in fixed:
-            out[name] = float(fixed[name])
-    return out
 
 
 def _set_values(params) -> dict:
@@ -1055,10 +1040,11 @@ def _finite(v):
     return v
 
 
-def _binding(problem, x) -> list:
-    """The checks within 1 % of their limits at design x: {check, shift, corner, margin, unit, relative}."""
+def _binding(corner_checks) -> list:
+    """The checks within 1 % of their limits in :func:`worst_case_checks`' (corner, checks) pairs:
+    {check, shift, corner, margin, unit, relative}."""
     out = []
-    for corner, checks in worst_case_checks(problem, x):
+    for corner, checks in corner_checks:
         if isinstance(checks, Exception):
             continue
         for c in checks:
@@ -1189,7 +1175,7 @@ def optimize(params=None, *, fork_force_n=None, delta_rpm=None, mu_cone=None, ob
     checks = worst_case_checks(problem, x)
     if problem.reliability is not None and rel is None:
         rel = _reliability_report(problem, x, seed)
-    binding = _binding(problem, x) if feasible else []
+    binding = _binding(checks) if feasible else []
     if rel is not None and feasible:
         est, want = rel["independent_estimate"], rel["required"]
         if (est - want) / want < 0.01:
@@ -1204,13 +1190,17 @@ def optimize(params=None, *, fork_force_n=None, delta_rpm=None, mu_cone=None, ob
 
 
 def _source_of(params):
-    """What a written file can name as its base: a built-in set's name or a file's path (None: a ParameterSet
-    object, whose values may differ from any file's)."""
-    if params is None:
-        from ..params.sets import DEFAULT_SET
+    """What a written file can name as its base: a built-in set's name or a file's path, also for a
+    ParameterSet equal to the built-in set it is named after (None: any other ParameterSet, whose values may
+    differ from any file's)."""
+    from ..params.sets import DEFAULT_SET, builtin_sets, load_params
 
+    if params is None:
         return DEFAULT_SET
-    return params if isinstance(params, (str, os.PathLike)) else None
+    if isinstance(params, (str, os.PathLike)):
+        return params
+    name = getattr(params, "name", None)
+    return name if name in builtin_sets() and params == load_params(name) else None
 
 
 #: Fresh random samples of the independent estimate of a design's reliability.
@@ -1289,6 +1279,7 @@ def write_design(result: OptimizationResult, path, base=None) -> None:
 
     from ..io import atomic_write_text, check_output_path
     from ..model import RPM
+    from ..params.sets import builtin_sets
 
     if not result.feasible:
         raise InputError(f"the design is not written: {result.message or 'it fails a check'}")
@@ -1296,7 +1287,7 @@ def write_design(result: OptimizationResult, path, base=None) -> None:
     p = result.problem
     if base is None:
         base = result.source
-    if base is not None and str(base) not in _builtins():
+    if base is not None and str(base) not in builtin_sets():
         base = str(Path(str(base)).resolve()) if Path(str(base)).exists() else None
     out = result.params.replace(scenario={"speed_deficit": p.delta_rpm * RPM})
     d = result.design
@@ -1374,12 +1365,6 @@ def _whole_set(ps) -> list:
             lines.append(f"{key} = {text}")
         lines.append("")
     return lines
-
-
-def _builtins():
-    from ..params.sets import builtin_sets
-
-    return builtin_sets()
 
 
 def _toml_str(s: str) -> str:

@@ -140,7 +140,7 @@ def optimize_item(ps, out, summary):
     d1 = write_csv(pd.DataFrame(rows), out, "robust_pareto_front")
     links = [d1]
     if best.feasible:
-        best.write(out / "data" / "robust_optimum.toml", base=ps.name if ps.name in _builtin_names() else None)
+        best.write(out / "data" / "robust_optimum.toml")
         atomic_write_text(out / "data" / "robust_optimum.json", json.dumps(best.to_json(), indent=2))
         links += ["data/robust_optimum.toml", "data/robust_optimum.json"]
     summary["optimize"] = {"tolerance": MU_WORST_CASE, "delta_rpm": delta, "feasible": best.feasible,
@@ -174,9 +174,3 @@ def optimize_item(ps, out, summary):
         "upper upshifts, whose speed change is largest, set the width, and blocking at mu = 0.08 the diameter.",
         figure=fig_link,
         table_html=html_table(["variable", "thesis", "optimum", "what stops it"], table), data=links)
-
-
-def _builtin_names():
-    from ..params.sets import builtin_sets
-
-    return builtin_sets()

@@ -2351,9 +2351,6 @@ def run_optimize(params: ParameterSet, arguments: dict, progress=None, parameter
         r = optimize(params, progress=progress, **arguments)
     except SynchrosimError as e:
         return OptimizeOutcome(error=_cli_words(str(e)))
-    if base is None and parameter_file is None:
-        if params.name in builtin_sets() and params == load_params(params.name):
-            base = params.name                # a built-in set as it is: the file names it as its base
     toml = optimize_toml(r, parameter_file=parameter_file, base=base) if r.feasible else None
     return OptimizeOutcome(result=r, toml=toml, json=optimize_json(params, r))
 

@@ -11,7 +11,7 @@ import argparse
 import json
 import sys
 
-__all__ = ["EXIT_USAGE", "Parser", "emit_result", "add_friction_options", "friction_args"]
+__all__ = ["EXIT_USAGE", "Parser", "emit_result", "add_friction_options", "friction_args", "add_cluster_options"]
 
 #: Exit code of a user's mistake (a one-line message, no traceback).
 EXIT_USAGE = 2
@@ -73,3 +73,12 @@ def friction_args(args) -> dict:
     from ..params.friction_laws import friction_spec
 
     return {"friction_law": friction_spec(args.friction_law, require_units=True, **values)}
+
+
+def add_cluster_options(p, what, verb="solve"):
+    """``--dask local:N`` and ``--scheduler ADDRESS``: ``what`` is done on a Dask cluster
+    (:func:`synchrosim.cluster.cluster_client`)."""
+    p.add_argument("--dask", metavar="local:N", help=f"{verb} the {what} on a local Dask cluster of N worker "
+                                                     f"processes (127.0.0.1); the results are the same to the bit")
+    p.add_argument("--scheduler", metavar="ADDRESS", help=f"{verb} the {what} on an existing Dask cluster, e.g. "
+                                                         f"tcp://host:8786 (docs/cluster.md)")

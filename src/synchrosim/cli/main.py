@@ -15,7 +15,7 @@ from .. import scenario
 
 __all__ = ["main", "build_parser"]
 
-from .common import EXIT_USAGE, add_friction_options, emit_result, friction_args
+from .common import EXIT_USAGE, add_cluster_options, add_friction_options, emit_result, friction_args
 from .common import Parser as _Parser
 
 
@@ -76,13 +76,6 @@ def _add_run_options(p, horizon=True):
         p.add_argument("--horizon", type=float, default=10.0, metavar="S",
                        help="longest time simulated [s] (default 10)")
     p.add_argument("--params", metavar="FILE", help="parameter file (TOML) or built-in set name")
-
-
-def _add_cluster_options(p, what):
-    p.add_argument("--dask", metavar="local:N", help=f"solve the {what} on a local Dask cluster of N worker "
-                                                     f"processes (127.0.0.1); the results are the same to the bit")
-    p.add_argument("--scheduler", metavar="ADDRESS", help=f"solve the {what} on an existing Dask cluster, e.g. "
-                                                         f"tcp://host:8786 (docs/cluster.md)")
 
 
 def _add_assist_options(p):
@@ -163,7 +156,7 @@ def build_parser() -> argparse.ArgumentParser:
                         "peak_surface_temperature_c (docs/heat.md)")
     p.add_argument("--material", metavar="NAME|FILE", help="with --cone-loads: the ring's friction material, whose "
                                                           "lining sets the heat's split and the flash temperature")
-    _add_cluster_options(p, "rows")
+    add_cluster_options(p, "rows")
     p.set_defaults(func=_cmd_batch, horizon=None)     # --horizon: 10 s for the cone phase, 1 s for engagements
 
     p = sub.add_parser("sweep", help="solve a grid of shifts over any inputs",
@@ -187,7 +180,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-progress", action="store_true", help="hide the progress bar")
     p.add_argument("--restart", action="store_true",
                    help="discard the checkpoint (OUTPUT.partial) of an earlier run and solve every point")
-    _add_cluster_options(p, "sweep's chunks")
+    add_cluster_options(p, "sweep's chunks")
     p.set_defaults(func=_cmd_sweep)
 
     p = sub.add_parser("check", help="design checks of every shift (PASS/WARN/FAIL)",

@@ -10,6 +10,8 @@ __all__ = ["add_optimize_parser"]
 
 
 def add_optimize_parser(sub) -> None:
+    from .common import add_cluster_options
+
     p = sub.add_parser("optimize", help="optimize the synchronizer over every shift: the smallest design that passes "
                                         "every check, at the worst case of the tolerances",
                        description="Search the design variables (number of cones, mean cone diameter, cone width, "
@@ -58,8 +60,7 @@ def add_optimize_parser(sub) -> None:
     p.add_argument("--plot", metavar="FILE.png", help="plot the Pareto front, or the search's history")
     p.add_argument("--json", action="store_true", help="print the result as JSON")
     p.add_argument("--no-progress", action="store_true", help="hide the progress bar")
-    p.add_argument("--dask", metavar="local:N", help="evaluate the populations on a local Dask cluster of N workers")
-    p.add_argument("--scheduler", metavar="ADDRESS", help="evaluate the populations on an existing Dask cluster")
+    add_cluster_options(p, "populations", verb="evaluate")
     p.set_defaults(func=_cmd_optimize)
 
 

@@ -9,6 +9,8 @@ __all__ = ["add_robust_parser"]
 
 
 def add_robust_parser(sub) -> None:
+    from .common import add_cluster_options
+
     p = sub.add_parser("montecarlo", help="tolerances: the distribution of a shift's results and the probability "
                                           "that each design check fails",
                        description="Draw the --vary inputs from their distributions --n times (plain or "
@@ -48,10 +50,7 @@ def add_robust_parser(sub) -> None:
                         "(cone phase)")
     p.add_argument("--material", metavar="NAME", help="with --cone-loads: the ring's friction material (a preset or "
                                                       "a file); adds the checks of its limits")
-    p.add_argument("--dask", metavar="local:N", help="solve the samples on a local Dask cluster of N workers "
-                                                     "(127.0.0.1); the results are the same to the bit")
-    p.add_argument("--scheduler", metavar="ADDRESS", help="solve the samples on an existing Dask cluster "
-                                                         "(docs/robust.md)")
+    add_cluster_options(p, "samples")
     p.set_defaults(func=_cmd_montecarlo)
 
     p = sub.add_parser("sensitivity", help="Sobol' indices of a shift's results with respect to its varied inputs",
