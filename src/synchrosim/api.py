@@ -8,9 +8,7 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
-import datetime
 import math
-import numbers
 import sys
 from collections.abc import Mapping
 
@@ -426,9 +424,8 @@ def _assisted(a: dict):
     """simulate_shift's arguments (``a``) for an assisted shift, to simulate_assisted_shift."""
     from .assist import simulate_assisted_shift
 
-    for name, default in (("force_rise_ms", None), ("material", None), ("friction_law", None),
-                          ("friction_parameters", None)):
-        if a[name] is not default and not (name == "force_rise_ms" and a[name] == 0):
+    for name in ("force_rise_ms", "material", "friction_law", "friction_parameters"):
+        if a[name] is not None and not (name == "force_rise_ms" and a[name] == 0):
             raise InputError(f"{name} does not go with assist (the assisted shift takes a constant fork force from "
                              f"the handover and the constant mu_cone)")
     if a["solver"] not in ("auto", "batched"):
@@ -1077,6 +1074,9 @@ def solve_batch(cases, *, horizon_s=None, params=None, force_table=None, force_t
                                  dict(friction_law=friction_law, friction_parameters=friction_parameters))
     if design is not None:
         raise InputError("design is the whole engagement's: give model = 'engagement' with it")
+    if material is not None and not loads:
+        raise InputError("material sets the heat of the cone loads: give loads=True (on the command line "
+                         "--cone-loads) with it")
     from .law_shift import resolve_friction
 
     law = resolve_friction(friction_law, friction_parameters, params)
@@ -1131,9 +1131,6 @@ def solve_batch(cases, *, horizon_s=None, params=None, force_table=None, force_t
         load_cols = batch_loads(cols, results, params, table=table, material=material,
                                 power_start=extra.get("_cone_power_start"),
                                 ring_temperature_end=extra.get("_ring_temperature_end"))
-    elif material is not None:
-        raise InputError("material sets the heat of the cone loads: give loads=True (on the command line "
-                         "--cone-loads) with it")
     del cols                        # the float inputs are done with: free them before the frame is built
     out = {}
     for k, v in data.items():

@@ -12,7 +12,7 @@ import contextlib
 
 from .errors import InputError
 
-__all__ = ["cluster_client", "check_client", "map_chunks", "stream_chunks", "solve_rows", "workers_of"]
+__all__ = ["cluster_client", "check_client", "map_chunks", "stream_chunks", "solve_rows", "workers_of", "piece_edges"]
 
 
 @contextlib.contextmanager
@@ -107,6 +107,15 @@ def workers_of(client) -> int:
         return 1
 
 
+def piece_edges(n, client, per_worker, pieces=None):
+    """The row edges of ``n`` rows cut into ``pieces`` consecutive pieces (default ``per_worker`` per worker
+    of ``client``'s cluster; never more pieces than rows): an int array from 0 to n."""
+    import numpy as np
+
+    k = max(1, min(int(pieces) if pieces else per_worker * workers_of(client), int(n)))
+    return np.linspace(0, int(n), k + 1).astype(int)
+
+
 class _Refused:
     """A user mistake raised on a worker (an error of synchrosim.errors): sent back, not retried."""
 
@@ -185,8 +194,7 @@ def solve_rows(fn, cases, n, client, kwargs, pieces=None):
     import numpy as np
     import pandas as pd
 
-    k = max(1, min(int(pieces) if pieces else 4 * workers_of(client), int(n)))
-    edges = np.linspace(0, int(n), k + 1).astype(int)
+    edges = piece_edges(n, client, 4, pieces)
     if isinstance(cases, pd.DataFrame):
         parts = [cases.iloc[lo:hi] for lo, hi in zip(edges[:-1], edges[1:])]
     else:

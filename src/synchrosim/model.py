@@ -22,7 +22,7 @@ import numpy as np
 from . import physics
 from .params import ParameterSet
 
-__all__ = ["ShiftCoefficients", "shift_coefficients", "sync_torque_per_force", "RPM"]
+__all__ = ["ShiftCoefficients", "shift_coefficients", "sync_torque_per_force", "per_row", "RPM"]
 
 #: rad/s per rpm.
 RPM = np.pi / 30.0
@@ -98,12 +98,13 @@ def shift_coefficients(params: ParameterSet, shift_from, shift_to, engine_speed,
         gear_drag_linear=a_g, gear_drag_constant=b_g,
         hub_inertia=j_h, hub_drag_quadratic=k2, hub_drag_linear=k1, hub_drag_constant=k0,
         sync_torque_per_force=direction * per_force,
-        fork_torque_per_force=_scalar(physics.fork_torque(1.0, syn.mu_fork, syn.sleeve_radius)),
+        fork_torque_per_force=per_row(physics.fork_torque(1.0, syn.mu_fork, syn.sleeve_radius)),
     )
 
 
-def _scalar(x):
-    """A float, or an array where the set holds per-row values (parameter tolerances)."""
+def per_row(x):
+    """A parameter's value as a model takes it: a float, or an array where the set holds a value per row
+    (parameter tolerances, :func:`synchrosim.analyses.robust.row_params`)."""
     return float(x) if np.ndim(x) == 0 else np.asarray(x, dtype=float)
 
 

@@ -103,9 +103,10 @@ def assist_map(shift_from=1, shift_to=2, *, torques_nm=None, handover_rpms=None,
     from ..api import load_params
 
     params = load_params(params)
-    up = shift_to > shift_from
     if engine_rpm is None:
-        engine_rpm = (params.design.upshift_engine_speed if up else params.design.downshift_engine_speed) / RPM
+        from .conditions import design_start
+
+        engine_rpm = design_start(params, shift_from, shift_to) / RPM
     force = params.scenario.fork_force if fork_force_n is None else float(fork_force_n)
     tq = np.linspace(25.0, 300.0, 12) if torques_nm is None else np.asarray(torques_nm, dtype=float).ravel()
     hand = np.linspace(20.0, 500.0, 13) if handover_rpms is None else np.asarray(handover_rpms, dtype=float).ravel()
@@ -220,13 +221,13 @@ def minimum_assist_torques(params=None, *, max_shift_time_s, handover_rpm=100.0,
     smallest torque limit of :func:`minimum_assist_torque`. Rows: ``shift``, ``engine_rpm``,
     ``min_torque_nm`` (None where no torque up to 2000 N m will do) and that row's results."""
     from ..api import load_params
-    from .conditions import gearbox_shifts
+    from .conditions import design_start, gearbox_shifts
 
     params = load_params(params)
     force = params.scenario.fork_force if fork_force_n is None else float(fork_force_n)
     out = []
     for a, b in (gearbox_shifts(params) if shifts is None else shifts):
-        w = params.design.upshift_engine_speed if b > a else params.design.downshift_engine_speed
+        w = design_start(params, a, b)
         tq, row = minimum_assist_torque(params, a, b, w / RPM, force, max_shift_time_s=max_shift_time_s,
                                         handover_rpm=handover_rpm, assist=assist, **options)
         out.append({"shift": f"{a}->{b}", "engine_rpm": w / RPM, "min_torque_nm": tq,

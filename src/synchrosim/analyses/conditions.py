@@ -11,7 +11,7 @@ from ..errors import check_scalar
 from ..model import RPM
 from ..params import load_params
 
-__all__ = ["check_conditions", "condition", "gearbox_shifts"]
+__all__ = ["check_conditions", "condition", "gearbox_shifts", "design_start"]
 
 
 def condition(name, value) -> float:
@@ -52,6 +52,13 @@ def check_conditions(params=None, *, fork_force_n=None, mu_cone=None, delta_rpm=
                   "mu_cone": "given" if mu_cone is not None else "synchronizer.mu_cone",
                   "delta_rpm": "given" if delta_rpm is not None else "scenario.speed_deficit"},
     }
+
+
+def design_start(params, shift_from, shift_to) -> float:
+    """The engine speed a shift starts from in the design checks [rad/s]: the design upshift speed for an
+    upshift, the downshift speed for a downshift (``design.upshift_engine_speed`` / ``downshift_...``)."""
+    des = params.design
+    return des.upshift_engine_speed if shift_to > shift_from else des.downshift_engine_speed
 
 
 def gearbox_shifts(params):

@@ -48,7 +48,7 @@ from .. import physics, scenario
 from ..errors import InputError, check_scalar
 from ..model import RPM, sync_torque_per_force
 from ..params import ParameterSet, load_params
-from .conditions import check_conditions, condition, gearbox_shifts  # noqa: F401 (part of this module's API)
+from .conditions import check_conditions, condition, design_start, gearbox_shifts  # noqa: F401 (part of this module's API)
 
 __all__ = ["Check", "design_checks", "gearbox_shifts", "checks_table", "checks_to_json", "checks_report",
            "check_conditions", "scenario_warnings", "failing_checks", "grid_warnings", "CHECK_MEANINGS", "minimum_engagement_force_at",
@@ -389,7 +389,7 @@ def design_checks(params=None, *, fork_force_n=None, mu_cone=None, delta_rpm=Non
         else math.nan
 
     # the specific power of every shift at the design conditions, in one batch
-    starts = [des.upshift_engine_speed if b > a else des.downshift_engine_speed for a, b in shifts]
+    starts = [design_start(params, a, b) for a, b in shifts]
     batch = _solve_shifts(params, shifts, starts, delta, force, mu)
     area = syn.area()
     area_mm2 = area * 1e6 if area is not None else math.nan

@@ -95,12 +95,6 @@ OBJECTIVES = {"area": ("friction area n_cones pi D_m b_w", "mm^2"),
 OBJECTIVE_COLUMNS = {"area": "friction_area_mm2", "shift_time": "shift_time_ms",
                      "specific_power": "specific_power_w_mm2", "temperature": "peak_surface_temperature_c"}
 
-#: A material's limits the batched evaluation judges (check name: the Material's field); its
-#: ``ring_temperature`` (a duty cycle) is judged by :func:`design_checks` alone, when the design is pushed
-#: to its constraints and verified.
-MATERIAL_LIMITS = {"cone_pressure": "max_pressure", "friction_energy_per_area": "max_specific_energy",
-                   "surface_temperature": "max_surface_temperature"}
-
 #: The quantities a tolerance may be put on, and their units.
 TOLERANCES = {"mu_cone": "-", "mu_flank": "-", "fork_force_n": "N", "cone_angle_deg": "deg",
               "flank_angle_deg": "deg", "cone_diameter_mm": "mm", "cone_width_mm": "mm"}
@@ -236,7 +230,7 @@ def design_problem(params=None, *, fork_force_n=None, delta_rpm=None, mu_cone=No
     ``fix``: texts as :func:`parse_tolerance`, :func:`parse_bound`, :func:`parse_fix` take them, or
     tuples already parsed."""
     from ..api import load_params
-    from .conditions import condition, gearbox_shifts
+    from .conditions import condition, design_start, gearbox_shifts
     from ..model import RPM
     from .design_checks import unavailable_checks, validate_shifts
 
@@ -312,7 +306,7 @@ def design_problem(params=None, *, fork_force_n=None, delta_rpm=None, mu_cone=No
             raise InputError(f"material {mat.name!r} gives no sliding coefficient (mu_dynamic): give --mu")
     mu = syn.mu_cone if mu_cone is None else condition("mu_cone", mu_cone)
     shifts = tuple(gearbox_shifts(params) if shifts is None else validate_shifts(shifts, params.gearbox.n_gears))
-    starts = tuple(des.upshift_engine_speed if b > a else des.downshift_engine_speed for a, b in shifts)
+    starts = tuple(design_start(params, a, b) for a, b in shifts)
 
     tol = {}
     for t in tolerances:
@@ -339,7 +333,10 @@ def design_problem(params=None, *, fork_force_n=None, delta_rpm=None, mu_cone=No
     checks = tuple(c for c in ("self_locking", "blocking_safety", "full_engagement", "engine_idle", "tire_slip",
                                "ring_yield", "specific_power") if c not in skip)
     if mat is not None:
-        checks += tuple(k for k, f in MATERIAL_LIMITS.items() if getattr(mat, f) is not None)
+        from .design_checks import unavailable_material_checks
+        from .robust import MATERIAL_CHECKS     # the limits one shift's loads judge (the duty cycle's: at the end)
+
+        checks += tuple(k for k in MATERIAL_CHECKS if k not in unavailable_material_checks(mat))
     cap_t = math.nan if max_shift_time_ms is None else \
         check_scalar("max_shift_time_ms", max_shift_time_ms, lo=0.0, lo_open=True, unit="ms") * 1e-3
     cap_p = math.nan if max_specific_power_w_mm2 is None else \
@@ -370,17 +367,11 @@ def _check_condition_ends(tol, mu, mu_flank, force):
 
 def _normal_samples(tol, n, sigmas, seed) -> list:
     """n samples of every toleranced quantity as multiples of its half-width: standard normals (scrambled
-    Sobol' points through the normal's inverse CDF, seeded) divided by ``sigmas``."""
-    import warnings
+    Sobol' points, :func:`synchrosim.analyses.robust.sample_inputs`) divided by ``sigmas``."""
+    from .robust import Distribution, sample_inputs
 
-    from scipy.stats import norm, qmc
-
-    with warnings.catch_warnings():          # n not a power of 2: fine, only less balanced
-        warnings.simplefilter("ignore", UserWarning)
-        u = qmc.Sobol(len(tol), scramble=True, seed=int(seed)).random(int(n))
-    z = norm.ppf(np.clip(u, 1e-12, 1.0 - 1e-12)) / float(sigmas)
-    names = list(tol)
-    return [{k: float(z[i, j]) for j, k in enumerate(names)} for i in range(int(n))]
+    z = sample_inputs([Distribution(k, "normal", (0.0, 1.0)) for k in tol], int(n), int(seed), "sobol")
+    return [{k: float(z[k][i]) / float(sigmas) for k in tol} for i in range(int(n))]
 
 
 def _set_values(params) -> dict:
@@ -498,10 +489,9 @@ def evaluate_designs(problem: DesignProblem, X, client=None, chunks=None) -> Des
     ``specific_power`` and ``engine_idle`` (+1)."""
     X = np.atleast_2d(np.asarray(X, dtype=float))
     if client is not None and X.shape[0] > 1:
-        from ..cluster import map_chunks
+        from ..cluster import map_chunks, piece_edges
 
-        k = int(chunks) if chunks else 2 * max(1, len(client.scheduler_info().get("workers", {})))
-        edges = np.linspace(0, X.shape[0], min(k, X.shape[0]) + 1).astype(int)
+        edges = piece_edges(X.shape[0], client, 2, chunks)
         parts = map_chunks(_evaluate_chunk, [(problem, X[lo:hi]) for lo, hi in zip(edges[:-1], edges[1:])], client)
         return DesignEvaluation(np.concatenate([p.objectives for p in parts]),
                                 {k: np.concatenate([p.constraints[k] for p in parts]) for k in parts[0].constraints},
@@ -672,11 +662,12 @@ def worst_case_checks(problem: DesignProblem, x, material=True) -> list:
     return out
 
 
-def _passes(problem, x, full=True) -> bool:
+def _passes(problem, x, full=True, checks=None) -> bool:
     """Whether design x passes every check at every corner, and the bounds on the results. ``full=False``
     (the bisection's many trials): the material's checks from the batched evaluation instead of
-    :func:`design_checks`' traced shifts, the duty cycle's ring temperature left to the final verification."""
-    for _, checks in worst_case_checks(problem, x, material=full):
+    :func:`design_checks`' traced shifts, the duty cycle's ring temperature left to the final verification.
+    ``checks``: :func:`worst_case_checks`' result for x (full), when it is made already."""
+    for _, checks in (worst_case_checks(problem, x, material=full) if checks is None else checks):
         if isinstance(checks, Exception) or any(c.status == "FAIL" for c in checks):
             return False
     if math.isfinite(problem.max_shift_time_s) or math.isfinite(problem.max_specific_power_w_mm2) or \
@@ -849,6 +840,7 @@ def _to_boundary(problem, x):
     Returns x, feasible throughout."""
     x = np.array(x, dtype=float)
     for sweep in range(2):
+        before = x.copy()
         for j, name in enumerate(problem.free):
             if VARIABLES[name].integer:
                 continue
@@ -871,6 +863,8 @@ def _to_boundary(problem, x):
                 else:
                     bad = mid
             x[j] = good
+        if np.array_equal(x, before):       # nothing moved: a second sweep would repeat the same trials
+            break
     return x
 
 
@@ -1134,7 +1128,7 @@ def optimize(params=None, *, fork_force_n=None, delta_rpm=None, mu_cone=None, ob
             initial = [worst.x]
     res, n_eval, history = _search(problem, pop_size, generations, seed, client, progress, initial)
     front = []
-    rel = None
+    rel = checks = None
     if res.X is None:
         # nothing feasible: the least infeasible of the last population, and what it fails
         pop = res.pop
@@ -1150,11 +1144,17 @@ def optimize(params=None, *, fork_force_n=None, delta_rpm=None, mu_cone=None, ob
         if len(problem.objectives) == 1:
             x = _refine(problem, x)
             n_eval += 1
-        if len(problem.objectives) == 1:
             x = _to_boundary(problem, x)
-        x, feasible = _verified(problem, x) if problem.material is not None else (x, _passes(problem, x))
+        if problem.material is not None:
+            x, feasible = _verified(problem, x)
+        else:
+            checks = worst_case_checks(problem, x)
+            feasible = _passes(problem, x, checks=checks)
         if problem.reliability is not None and feasible:
+            moved = x
             x, feasible, rel = _reliability_verified(problem, x, seed)
+            if x is not moved:
+                checks = None
         limited = _limits(problem, x) if len(problem.objectives) == 1 else {}
         message = "" if feasible else "the best design found fails a check: " + _first_failure(problem, x)
         if rel is not None and not feasible:
@@ -1172,7 +1172,8 @@ def optimize(params=None, *, fork_force_n=None, delta_rpm=None, mu_cone=None, ob
                    ("temperature", "peak_surface_temperature_c")):
         if key in ev.detail:
             objs.setdefault(k, float(ev.detail[key][0]))
-    checks = worst_case_checks(problem, x)
+    if checks is None:
+        checks = worst_case_checks(problem, x)
     if problem.reliability is not None and rel is None:
         rel = _reliability_report(problem, x, seed)
     binding = _binding(checks) if feasible else []
@@ -1280,6 +1281,7 @@ def write_design(result: OptimizationResult, path, base=None) -> None:
     from ..io import atomic_write_text, check_output_path
     from ..model import RPM
     from ..params.sets import builtin_sets
+    from ..params.toml_files import toml_string
 
     if not result.feasible:
         raise InputError(f"the design is not written: {result.message or 'it fails a check'}")
@@ -1313,9 +1315,9 @@ def write_design(result: OptimizationResult, path, base=None) -> None:
         lines.append(f"# the ring's material: {p.material.name} (a parameter set does not carry it: give --material)")
     notes = f"Written by synchrosim optimize: every design check of every shift passes {judged}."
     if base is not None:
-        lines += [f"base = {_toml_str(str(base))}", "", "[source]",
-                  f"title = {_toml_str('Optimized synchronizer over ' + str(p.params.name))}",
-                  f"notes = {_toml_str(notes)}", ""]
+        lines += [f"base = {toml_string(str(base))}", "", "[source]",
+                  f"title = {toml_string('Optimized synchronizer over ' + str(p.params.name))}",
+                  f"notes = {toml_string(notes)}", ""]
         syn = out.synchronizer
         lines += [
             "[synchronizer]",
@@ -1333,14 +1335,15 @@ def write_design(result: OptimizationResult, path, base=None) -> None:
             "",
         ]
     else:
-        lines += ["", "[source]", f"title = {_toml_str('Optimized synchronizer over ' + str(p.params.name))}",
-                  f"notes = {_toml_str(notes)}", ""] + _whole_set(out)
+        lines += ["", "[source]", f"title = {toml_string('Optimized synchronizer over ' + str(p.params.name))}",
+                  f"notes = {toml_string(notes)}", ""] + _whole_set(out)
     atomic_write_text(path, "\n".join(lines))
 
 
 def _whole_set(ps) -> list:
     """Every section of a parameter set as TOML lines, each value in its SI unit to the last digit."""
     from ..params import schema
+    from ..params.toml_files import toml_string
 
     lines = []
     for section, fields in schema.SECTIONS.items():
@@ -1355,7 +1358,7 @@ def _whole_set(ps) -> list:
             elif f.kind == "pairs":
                 text = "[" + ", ".join(f"[{int(a)}, {int(b)}]" for a, b in v) + "]"
             elif f.kind == "choice":
-                text = _toml_str(str(v))
+                text = toml_string(str(v))
             elif f.kind == "int":
                 text = str(int(v))
             else:
@@ -1365,7 +1368,3 @@ def _whole_set(ps) -> list:
             lines.append(f"{key} = {text}")
         lines.append("")
     return lines
-
-
-def _toml_str(s: str) -> str:
-    return '"' + s.replace("\\", "\\\\").replace('"', '\\"') + '"'

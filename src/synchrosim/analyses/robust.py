@@ -432,10 +432,9 @@ def monte_carlo(shift_from=None, shift_to=None, *, vary, n=10000, seed=0, method
     if client is None:
         frame = solve_batch(cases, params=rp, **options)
     else:
-        from ..cluster import map_chunks
+        from ..cluster import map_chunks, piece_edges
 
-        k = int(chunks) if chunks else 2 * max(1, len(client.scheduler_info().get("workers", {})))
-        edges = np.linspace(0, int(n), min(k, int(n)) + 1).astype(int)
+        edges = piece_edges(n, client, 2, chunks)
         rows = _parameter_rows(params, samples)
         jobs = [({c: v[lo:hi] for c, v in cases.items()},
                  row_params(params, {key: v[lo:hi] for key, v in rows.items()}), *([options] if options else []))

@@ -25,7 +25,7 @@ def robust_step(ps, out, summary):
     import pandas as pd
 
     from ..report_items import pyplot
-    from .conditions import gearbox_shifts
+    from .conditions import design_start, gearbox_shifts
     from .robust import monte_carlo, plot_tornado, sensitivity
 
     plt = pyplot()
@@ -33,7 +33,7 @@ def robust_step(ps, out, summary):
     rows, data = [], []
     checks = None
     for a, b in shifts:
-        w = (ps.design.upshift_engine_speed if b > a else ps.design.downshift_engine_speed) / RPM
+        w = design_start(ps, a, b) / RPM
         r = monte_carlo(a, b, vary=[MU_TOLERANCE], n=SAMPLES, seed=1, params=ps, engine_rpm=w,
                         delta_rpm=ps.scenario.speed_deficit / RPM, fork_force_n=ps.scenario.fork_force)
         fp = r.failure_probability()

@@ -25,6 +25,7 @@ import numpy as np
 from .. import scenario
 from ..errors import InputError, ParameterError, SynchrosimError
 from ..params import ParameterSet, builtin_sets, load_params, load_params_text, schema
+from ..params.toml_files import toml_string
 from ..params.units import factor as _factor, from_si
 from ..params.friction_laws import BUILTIN_LAWS as _BUILTIN_LAWS, LAW_DEFAULTS as _LAW_DEFAULTS, \
     LAW_FIELDS as _LAW_FIELDS
@@ -2384,7 +2385,7 @@ def _toml_value(v) -> str:
     if isinstance(v, bool):
         return "true" if v else "false"
     if isinstance(v, str):
-        return json.dumps(v)
+        return toml_string(v)
     if isinstance(v, (int, float)):
         return repr(v) if math.isfinite(v) or isinstance(v, int) else ("nan" if v != v else ("inf" if v > 0 else "-inf"))
     if isinstance(v, list):
@@ -2399,7 +2400,7 @@ def _toml_value(v) -> str:
 def _toml_key(k: str) -> str:
     """A key bare when TOML allows it (letters, digits, _ and -), quoted otherwise."""
     k = str(k)
-    return k if k and all(ch.isascii() and (ch.isalnum() or ch in "_-") for ch in k) else json.dumps(k)
+    return k if k and all(ch.isascii() and (ch.isalnum() or ch in "_-") for ch in k) else toml_string(k)
 
 
 def _toml_text(raw: dict, prefix: str = "") -> str:

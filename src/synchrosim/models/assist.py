@@ -266,7 +266,7 @@ def o_car_kinetic_change(t, y, p, force):
 def o_energy_residual(t, y, p, force):
     """The source's work less the kinetic energy changes, the drags, the cone heat and the fork loss
     (0 to rounding: the balance closes). [J]"""
-    ek = 0.5 * p[JG] * y[DG] * (2.0 * (p[WH0] + p[G0]) + y[DG]) + 0.5 * p[JH] * y[DH] * (2.0 * p[WH0] + y[DH])
+    ek = o_engine_kinetic_change(t, y, p, force) + o_car_kinetic_change(t, y, p, force)
     return y[EAS] - ek - y[EDG] - y[EDH] - y[ECONE] - y[EFORK]
 
 

@@ -1072,6 +1072,7 @@ class Engagement(Model):
                                     n_cones)
         own = set(self.parameter_names)
         cols = {name: P2[:, k] for k, name in enumerate(ti.parameter_names) if name in own}
+        from ..model import per_row
         from ..physics import index_torque
 
         rs = syn.sleeve_radius
@@ -1080,8 +1081,8 @@ class Engagement(Model):
         cols.update(
             sleeve_mass=d["sleeve_mass"], axial_loss=d["axial_loss"], detent_peak_force=d["detent_peak_force"],
             detent_width=d["detent_width"], ring_clearance=d["ring_clearance"], ring_angle0=d["ring_angle0"],
-            index_torque_per_force=_per_row(index_torque(1.0, rs, syn.flank_angle, syn.mu_flank)),
-            chamfer_tan=_per_row(np.tan(syn.flank_angle)) if np.ndim(syn.flank_angle) else math.tan(syn.flank_angle),
+            index_torque_per_force=per_row(index_torque(1.0, rs, syn.flank_angle, syn.mu_flank)),
+            chamfer_tan=math.tan(syn.flank_angle) if np.ndim(syn.flank_angle) == 0 else np.tan(syn.flank_angle),
             chamfer_radius=rs, chamfer_mu=syn.mu_flank,
             free_travel=d["free_travel"], ring_chamfer_depth=d["ring_chamfer_depth"],
             free_fly_travel=d["free_fly_travel"], dog_radius=rs, dog_half_width=half, dog_chamfer_angle=theta,
@@ -1111,11 +1112,6 @@ class Engagement(Model):
                                  f"{', '.join(self.parameter_names)}")
             cols[k] = v
         return self.parameter_array(**cols)
-
-
-def _per_row(x):
-    """A float, or an array where the set holds a value per row (parameter tolerances)."""
-    return float(x) if np.ndim(x) == 0 else np.asarray(x, dtype=np.float64)
 
 
 def _each(fn, column):

@@ -9,7 +9,7 @@ from typing import Optional
 
 from ..errors import ParameterError
 
-__all__ = ["read_toml"]
+__all__ = ["read_toml", "toml_string"]
 
 
 def read_toml(path, what: str, text: Optional[str] = None) -> dict:
@@ -30,3 +30,12 @@ def read_toml(path, what: str, text: Optional[str] = None) -> dict:
         raise ParameterError(f"{what} '{path}' is not UTF-8 text") from None
     except tomllib.TOMLDecodeError as e:
         raise ParameterError(f"{what} '{path}' is not valid TOML: {e}") from None
+
+
+def toml_string(text) -> str:
+    """``text`` as a TOML basic string: JSON's escapes (quotes, backslashes, control characters as \\n or
+    \\uXXXX) are TOML's, with every other character written as it is (a surrogate pair, which JSON writes
+    for characters beyond the Basic Multilingual Plane, is not valid TOML) and DEL escaped."""
+    import json
+
+    return json.dumps(str(text), ensure_ascii=False).replace("\x7f", "\\u007f")
