@@ -386,3 +386,37 @@ def test_users_law_mistakes_are_clear(tmp_path, monkeypatch):
     with pytest.raises(InputError, match="synchronizer.cone_width"):
         ss.simulate_shift(1, 2, **FIG54, params=no_width, friction_law="fitted",
                           friction_parameters={"pressure_slope": -1e-9})
+
+
+def test_a_law_batch_does_not_report_a_lowest_engine_speed_it_does_not_know():
+    """Under a friction law the gear speed is not the solution of its own one-way equation (mu follows the gap):
+    on this downshift below its threshold force it dips inside the run, for a step as for a ramp
+    (simulate_shift's traces show it). The batch does not trace the run: its engine_rpm_min is NaN, not the
+    end speed it used to report."""
+    import math
+
+    from synchrosim import simulate_shift, solve_batch
+
+    law = dict(friction_law="stribeck", friction_parameters={"mu_static": 0.13, "stribeck_speed": 0.5})
+    df = solve_batch({"shift_from": [3, 3], "shift_to": [2, 2], "engine_rpm": 2500.0, "delta_rpm": 500.0,
+                      "fork_force_n": 800.0, "force_rise_ms": [0.0, 300.0]}, **law)
+    for k, rise in enumerate((0.0, 300.0)):
+        one = simulate_shift(3, 2, engine_rpm=2500, delta_rpm=500, fork_force_n=800, force_rise_ms=rise, **law)
+        assert one.engine_rpm_min < df["engine_rpm_end"][k] - 1.0      # the dip the end speed would hide
+        assert math.isnan(df["engine_rpm_min"][k])
+    # the constant law keeps its exact lowest speed (its gear speed moves one way)
+    const = solve_batch({"shift_from": [3], "shift_to": [2], "engine_rpm": 2500.0, "delta_rpm": 500.0,
+                         "fork_force_n": 800.0})
+    assert const["engine_rpm_min"][0] == pytest.approx(
+        simulate_shift(3, 2, engine_rpm=2500, delta_rpm=500, fork_force_n=800).engine_rpm_min, rel=1e-9)
+
+
+def test_batch_material_without_cone_loads_exits_2(tmp_path, capsys):
+    from cli_helpers import assert_user_error, call
+
+    cases = tmp_path / "c.csv"
+    cases.write_text("shift_from,shift_to\n1,2\n")
+    rc, out, err = call(capsys, "batch", cases, "-o", tmp_path / "o.csv", "--material", "brass")
+    assert_user_error(rc, err, "--material", "--cone-loads")
+    rc, out, err = call(capsys, "batch", cases, "-o", tmp_path / "o.csv", "--cone-loads", "--model", "engagement")
+    assert_user_error(rc, err, "--cone-loads", "--model cone")

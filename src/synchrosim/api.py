@@ -85,8 +85,10 @@ def _solve_law_columns(law, c, safe, horizon_s, params, invalid, table):
     for k in ("engine_kinetic_change", "engine_drag_energy", "car_kinetic_change", "car_drag_energy",
               "cone_friction_energy", "fork_loss_energy"):
         raw[k] = f[k]
-    # under constant force the gear side's speed moves one way: its lowest is at the start or the end
-    raw["omega_gear_min"] = np.minimum(f["omega_gear"], c.omega_gear0)
+    # under a law the gear side's speed is not the solution of its own one-way equation (mu follows the
+    # gap): it can dip inside the run, which the run's end values do not show, and the batch does not trace
+    # it. Not known (NaN) rather than a wrong number; simulate_shift's traces give it
+    raw["omega_gear_min"] = np.full(n, np.nan)
     if invalid.any():
         raw["status"][invalid] = INVALID
         raw["reason"][invalid] = INVALID_INPUT

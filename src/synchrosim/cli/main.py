@@ -330,6 +330,7 @@ def _cmd_shift(args) -> int:
 
 def _cmd_batch(args) -> int:
     from ..api import solve_batch
+    from ..errors import InputError
     from ..io import atomic_to_csv
     from ..tables import read_csv_strict
 
@@ -343,8 +344,6 @@ def _cmd_batch(args) -> int:
 
     table = _shared_table(args)
     if args.design is not None and args.model != "engagement":
-        from ..errors import InputError
-
         raise InputError("--design is the whole engagement's: give --model engagement with it")
     extra = friction_args(args)
     if (args.cone_loads or args.material) and args.model != "cone":
