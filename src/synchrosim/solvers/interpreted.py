@@ -96,7 +96,7 @@ def _njit(*args, **options):
     return lambda f: f
 
 
-_NUMBA_STUB = types.SimpleNamespace(njit=_njit, prange=range)
+_NUMBA_STUB = types.SimpleNamespace(njit=_njit, prange=range, carray=None)
 
 
 #: What the interpreted lanes of :mod:`synchrosim.solvers.vector` see as ``math``: functions that

@@ -37,10 +37,20 @@ degenerate coefficient, an iteration that leaves (0, inf), a tie, an outcome
 the shapes do not decide) is returned as a *fallback* row for the exact
 kernel. The statuses are the kernel's; the numbers agree with it to rounding.
 
-Chunks keep the working set near the core's cache; a batch of several chunks
-runs on one thread per core (the compiled passes release the GIL, and so do
-numpy's ufuncs). The same source runs interpreted for a few rows before numba
-is loaded (:func:`synchrosim.solvers.interpreted.vector`), with the same bits.
+A chunk is one compiled call (``_chunk``) with the GIL released throughout: it
+reads the chunk's inputs from the caller's columns (any of the usual dtypes,
+through typed pointers), makes the result's copies of them, runs every pass,
+calls numpy's own SIMD loops for the transcendental functions through their C
+function pointers (:mod:`synchrosim.solvers.native`, checked bit for bit
+against the ufuncs), and writes the results. Calling the ufuncs from Python
+between compiled passes instead made two threads wait for each other's GIL
+some 40 times a chunk (measured: 30 us a wait, a third more time per chunk on
+2 cores). The chunk's work buffer (:data:`CHUNK` lanes, 1.6 MB) stays in the
+core's L2 cache; a batch of several chunks runs on one thread per core, each
+taking the next chunk. The same :func:`_passes` run interpreted, calling the
+ufuncs from Python, for a few rows before numba is loaded
+(:func:`synchrosim.solvers.interpreted.vector`), and where numpy's loops
+cannot be found; both give the same bits.
 """
 
 from __future__ import annotations
@@ -48,10 +58,11 @@ from __future__ import annotations
 import math
 import os
 import threading
+import types
 from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
-from numba import njit
+from numba import carray, njit
 
 from ..status import NEVER, NOT_WITHIN_HORIZON, SYNCED
 from . import pool
@@ -72,7 +83,7 @@ _PAD = 40
 #: Lanes per chunk, and the distance between two rows of the work buffer [float64 elements]. Every
 #: pass addresses one flat buffer at compile-time offsets, so the compiler sees that its rows never
 #: overlap and vectorizes the passes (with rows at run-time offsets it gives up on the alias checks).
-CHUNK = 16384
+CHUNK = 4096
 _M = CHUNK + _PAD
 # rows of the work buffer: lane fields, the chunk's nine inputs, ufunc arguments and results
 _FIELDS = ("T", "G0", "WG0", "WH0", "BG", "CG", "QG", "CH", "QH", "PH", "S2H", "SGH", "TS", "TF", "JG", "RTO", "AREA",
@@ -662,6 +673,7 @@ class _Work:
         skip = (-raw.ctypes.data % 64) // 8
         self.b = raw[skip:skip + _ROWS * _M]
         self.rows = np.empty(CHUNK, dtype=np.int64)
+        self.iw = np.zeros(8, dtype=np.int64)       # numpy's loop arguments (``_ufunc``)
 
     def row(self, r, m):
         """Row ``r`` (an offset such as _X0) of the buffer, its first m lanes: a contiguous view."""
@@ -679,7 +691,143 @@ def _work():
     return wk
 
 
-def _solve_chunk(columns, lo, hi, ratios, rng, k, out, status, reason, copies=()):
+#: numpy's ufuncs the passes call, by index (``_ufunc``'s ``which``).
+UFUNCS = ("tanh", "tan", "arctanh", "arctan", "expm1", "log1p")
+_TANH, _TAN, _ATANH, _ATAN, _EXPM1, _LOG1P = range(len(UFUNCS))
+
+
+def _ufunc_numpy(b, m, src, dst, which, lp, iw):
+    """numpy's ufunc ``UFUNCS[which]`` on the first m lanes of row ``src`` into row ``dst``, from Python
+    (the interpreted lanes, or where :func:`synchrosim.solvers.native.loop_table` found no loops)."""
+    getattr(np, UFUNCS[which])(b[src:src + m], out=b[dst:dst + m])
+
+
+@njit(**_inl)
+def _ufunc(b, m, src, dst, which, lp, iw):
+    """The same numpy loop called from compiled code (:mod:`synchrosim.solvers.native`): ``lp`` holds the
+    loops' addresses, ``iw`` is scratch for numpy's args, dimensions and steps."""
+    base = address(b)
+    iw[0] = base + 8 * src
+    iw[1] = base + 8 * dst
+    iw[2] = m
+    iw[3] = 8
+    iw[4] = 8
+    w = address(iw)
+    call_loop(lp[2 * which], w, w + 16, w + 24, lp[2 * which + 1])
+
+
+@njit(**_jit)
+def _passes(m, b, ratios, rng, k, lp, iw):
+    """Every pass of one chunk whose nine inputs are in the rows at ``_COLS``: the screen and
+    coefficients, the zero-speed times, the Halley steps, the end state and the energies (into the rows
+    at ``_OUT``, ``_TP`` and ``_QP``). Returns the count of lanes left to the exact kernel."""
+    ah = k[5] / k[4]
+    bh = k[6] / k[4]
+    j_h = k[4]
+    _prepare(m, b, ratios, rng, k)
+    _ufunc(b, m, _X0, _Y0, _ATANH, lp, iw)
+    _ufunc(b, m, _X1, _Y1, _ATANH, lp, iw)
+    _ufunc(b, m, _X1, _Y2, _ATAN, lp, iw)
+    _zero_times(m, b, k[13])
+    steps = 0
+    left = 0
+    for _ in range(VECTOR_STEPS):
+        _ufunc(b, m, _X2, _Y3, _TANH, lp, iw)
+        _ufunc(b, m, _X3, _Y4, _TANH, lp, iw)
+        _ufunc(b, m, _X3, _Y5, _TAN, lp, iw)
+        left = _halley(m, b, ah, bh)
+        steps += 1
+        if left <= SCALAR_SHARE * m:
+            break                   # a few lanes: scalar libm costs less than another ufunc pass
+    if left:
+        _halley_scalar(m, b, ah, bh, MAX_STEPS - steps)
+    _end_arguments(m, b)
+    _ufunc(b, m, _X1, _Y2, _TAN, lp, iw)
+    _ufunc(b, m, _X2, _Y3, _EXPM1, lp, iw)
+    _ufunc(b, m, _X3, _Y4, _EXPM1, lp, iw)
+    _ufunc(b, m, _X4, _Y5, _TAN, lp, iw)
+    _log_arguments(m, b, ah)
+    _ufunc(b, m, _X0, _L1P, _LOG1P, lp, iw)
+    return _finish(m, b, ah, bh, j_h, 1.0 / ah)
+
+
+@njit(**_inl)
+def _gather(b, off, kind, addr, value, lo, m):
+    """Row ``off`` of the buffer from rows lo..lo+m of an input column: an array of kind ``kind``
+    (:data:`synchrosim.solvers.native.DTYPE_KINDS`) at address ``addr``, or (kind 0) the number
+    ``value``. numpy's own conversions: every integer and float32 to float64."""
+    n = lo + m
+    if kind == 0:
+        for j in range(m):
+            b[off + j] = value
+    elif kind == 1:
+        s1 = carray(pointer_f8(addr), (n,))
+        for j in range(m):
+            b[off + j] = s1[lo + j]
+    elif kind == 2:
+        s2 = carray(pointer_f4(addr), (n,))
+        for j in range(m):
+            b[off + j] = np.float64(s2[lo + j])
+    elif kind == 3:
+        s3 = carray(pointer_i8(addr), (n,))
+        for j in range(m):
+            b[off + j] = np.float64(s3[lo + j])
+    elif kind == 4:
+        s4 = carray(pointer_i4(addr), (n,))
+        for j in range(m):
+            b[off + j] = np.float64(s4[lo + j])
+    elif kind == 5:
+        s5 = carray(pointer_i2(addr), (n,))
+        for j in range(m):
+            b[off + j] = np.float64(s5[lo + j])
+    elif kind == 6:
+        s6 = carray(pointer_i1(addr), (n,))
+        for j in range(m):
+            b[off + j] = np.float64(s6[lo + j])
+    elif kind == 7:
+        s7 = carray(pointer_u8(addr), (n,))
+        for j in range(m):
+            b[off + j] = np.float64(s7[lo + j])
+    elif kind == 8:
+        s8 = carray(pointer_u4(addr), (n,))
+        for j in range(m):
+            b[off + j] = np.float64(s8[lo + j])
+    elif kind == 9:
+        s9 = carray(pointer_u2(addr), (n,))
+        for j in range(m):
+            b[off + j] = np.float64(s9[lo + j])
+    else:
+        s10 = carray(pointer_u1(addr), (n,))
+        for j in range(m):
+            b[off + j] = np.float64(s10[lo + j])
+
+
+@njit(**_jit)
+def _chunk(lo, hi, b, iw, kinds, addrs, values, ratios, rng, k, lp, out, status, reason, cp, rows):
+    """One chunk, rows lo..hi, in one compiled call (the GIL released throughout): its inputs gathered
+    into the buffer, the copies of ``cp`` (source address, destination address, item size; contiguous
+    columns) made, :func:`_passes`, the results written to ``out``, ``status`` and ``reason``, and the rows
+    left to the exact kernel listed in ``rows``. Returns their count."""
+    m = hi - lo
+    for c in range(kinds.shape[0]):
+        _gather(b, _COLS + c * _M, kinds[c], addrs[c], values[c], lo, m)
+    for c in range(cp.shape[0]):
+        size = cp[c, 2]
+        copy_bytes(cp[c, 1] + lo * size, cp[c, 0] + lo * size, m * size)
+    nf = _passes(m, b, ratios, rng, k, lp, iw)
+    for r in range(len(OUTPUTS)):
+        o = _OUT + r * _M
+        for j in range(m):
+            out[r, lo + j] = b[o + j]
+    for j in range(m):
+        status[lo + j] = np.int8(b[_TP + j])
+        reason[lo + j] = np.int8(b[_QP + j])
+    return _fallback_rows(m, b, lo, rows) if nf else 0
+
+
+def _solve_chunk(columns, lo, hi, ratios, rng, k, out, status, reason, copies=(), passes=None):
+    """One chunk from Python (the interpreted lanes, or no native loops): numpy copies the inputs in and
+    the results out, and ``passes`` (:func:`_passes` run by the interpreter, calling the ufuncs) solves."""
     m = hi - lo
     for src, dst in copies:
         dst[lo:hi] = src[lo:hi]
@@ -688,38 +836,62 @@ def _solve_chunk(columns, lo, hi, ratios, rng, k, out, status, reason, copies=()
     for c, v in enumerate(columns):
         # integer columns become float64 here, in cache; a number fills the row
         b[_COLS + c * _M:_COLS + c * _M + m] = v if isinstance(v, float) else v[lo:hi]
-    r = wk.row
-    ah, bh, j_h = k[5] / k[4], k[6] / k[4], float(k[4])
     with np.errstate(all="ignore"):
-        _prepare(m, b, ratios, rng, k)
-        np.arctanh(r(_X0, m), out=r(_Y0, m))
-        np.arctanh(r(_X1, m), out=r(_Y1, m))
-        np.arctan(r(_X1, m), out=r(_Y2, m))
-        _zero_times(m, b, k[13])
-        for step in range(VECTOR_STEPS):
-            np.tanh(r(_X2, m), out=r(_Y3, m))
-            np.tanh(r(_X3, m), out=r(_Y4, m))
-            np.tan(r(_X3, m), out=r(_Y5, m))
-            left = _halley(m, b, ah, bh)
-            if left <= SCALAR_SHARE * m:
-                break                   # a few lanes: scalar libm costs less than another ufunc pass
-        if left:
-            _halley_scalar(m, b, ah, bh, MAX_STEPS - step - 1)
-        _end_arguments(m, b)
-        np.tan(r(_X1, m), out=r(_Y2, m))
-        np.expm1(r(_X2, m), out=r(_Y3, m))
-        np.expm1(r(_X3, m), out=r(_Y4, m))
-        np.tan(r(_X4, m), out=r(_Y5, m))
-        _log_arguments(m, b, ah)
-        np.log1p(r(_X0, m), out=r(_L1P, m))
-        nf = _finish(m, b, ah, bh, j_h, 1.0 / ah)
+        nf = (passes or _passes)(m, b, ratios, rng, k, None, None)
     out[:, lo:hi] = b[_OUT:_OUT + len(OUTPUTS) * _M].reshape(len(OUTPUTS), _M)[:, :m]
-    status[lo:hi] = r(_TP, m)
-    reason[lo:hi] = r(_QP, m)
+    status[lo:hi] = wk.row(_TP, m)
+    reason[lo:hi] = wk.row(_QP, m)
     if nf == 0:
         return None
     n = _fallback_rows(m, b, lo, wk.rows)
     return wk.rows[:n].copy()
+
+
+def _native_plan(columns, copies):
+    """The arguments :func:`_chunk` reads the inputs and makes the copies from: (kinds, addresses,
+    values) of the nine columns, the (source, destination, item size) rows of the copies it can make, the
+    copies left to numpy, and the arrays whose memory those addresses point into (kept alive)."""
+    kinds = np.zeros(len(columns), dtype=np.int64)
+    addrs = np.zeros(len(columns), dtype=np.int64)
+    values = np.zeros(len(columns), dtype=np.float64)
+    keep = []
+    for c, v in enumerate(columns):
+        if isinstance(v, float):
+            values[c] = v
+            continue
+        kind = DTYPE_KINDS.get(v.dtype)
+        if kind is None or v.strides[0] != v.itemsize:
+            v = np.ascontiguousarray(v, dtype=np.float64)       # another dtype or a strided view: one copy
+            kind = 1
+        kinds[c] = kind
+        addrs[c] = v.ctypes.data
+        keep.append(v)
+    native, left = [], []
+    for src, dst in copies:
+        plain = src.dtype == dst.dtype and not src.dtype.hasobject
+        if plain and src.flags.c_contiguous and dst.flags.c_contiguous and src.ndim == 1:
+            native.append((src.ctypes.data, dst.ctypes.data, src.itemsize))
+            keep += [src, dst]
+        else:
+            left.append((src, dst))
+    cp = np.array(native, dtype=np.int64).reshape(len(native), 3)
+    return kinds, addrs, values, cp, left, keep
+
+
+def _loops():
+    """numpy's inner loops of :data:`UFUNCS` for the compiled chunks, or None (the interpreted lanes, or
+    loops that :func:`synchrosim.solvers.native.loop_table` could not find or check)."""
+    return loop_table(UFUNCS) if _COMPILED else None
+
+
+def _python_passes():
+    """:func:`_passes` run by the interpreter, calling the ufuncs from Python (the compiled passes it calls
+    stay compiled)."""
+    if not _COMPILED:
+        return _passes
+    g = dict(globals())
+    g["_ufunc"] = _ufunc_numpy
+    return types.FunctionType(_passes.py_func.__code__, g, "_passes")
 
 
 _pool = None
@@ -774,11 +946,43 @@ def solve_chunked(columns, n, params, horizon_s, ranges, copies=()):
     status = np.empty(n, dtype=np.int8)
     reason = np.empty(n, dtype=np.int8)
     bounds = [(lo, min(n, lo + CHUNK)) for lo in range(0, n, CHUNK)]
-    if len(bounds) <= 1:
-        parts = [_solve_chunk(columns, lo, hi, ratios, ranges, k, out, status, reason, copies) for lo, hi in bounds]
+    lp = _loops()
+    if lp is not None:
+        kinds, addrs, values, cp, left, keep = _native_plan(columns, copies)
+
+        def task(lo, hi):
+            for src, dst in left:
+                dst[lo:hi] = src[lo:hi]
+            wk = _work()
+            nf = _chunk(lo, hi, wk.b, wk.iw, kinds, addrs, values, ratios, ranges, k, lp, out, status, reason, cp,
+                        wk.rows)
+            return wk.rows[:nf].copy() if nf else None
     else:
-        parts = list(_executor().map(
-            lambda b: _solve_chunk(columns, b[0], b[1], ratios, ranges, k, out, status, reason, copies), bounds))
+        passes = _python_passes()
+
+        def task(lo, hi):
+            return _solve_chunk(columns, lo, hi, ratios, ranges, k, out, status, reason, copies, passes)
+    if len(bounds) <= 1:
+        parts = [task(lo, hi) for lo, hi in bounds]
+    else:
+        # one task per thread, each taking the next chunk until none is left (next() on one iterator is
+        # atomic under the GIL): the threads meet the GIL once a chunk
+        queue = iter(bounds)
+
+        def drain():
+            return [task(lo, hi) for lo, hi in queue]
+
+        ex = _executor()
+        futures = [ex.submit(drain) for _ in range(min(_threads(), len(bounds)))]
+        parts = [q for f in futures for q in f.result()]
     parts = [q for q in parts if q is not None]
-    fallback = np.concatenate(parts) if parts else np.empty(0, dtype=np.int64)
+    fallback = np.sort(np.concatenate(parts)) if parts else np.empty(0, dtype=np.int64)
     return status, reason, out, fallback
+
+
+_COMPILED = hasattr(_prepare, "py_func")      # False: this source run by the interpreter (.interpreted)
+if _COMPILED:
+    from .native import (DTYPE_KINDS, address, call_loop, copy_bytes, loop_table, pointer_f4, pointer_f8, pointer_i1,  # noqa: F401,E402
+                         pointer_i2, pointer_i4, pointer_i8, pointer_u1, pointer_u2, pointer_u4, pointer_u8)
+else:
+    _ufunc = _ufunc_numpy
