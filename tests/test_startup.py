@@ -40,13 +40,13 @@ cases = {"shift_from": pairs[k, 0], "shift_to": pairs[k, 1], "engine_rpm": rng.u
 first = synchrosim.solve_batch(cases)
 loaded_first = "numba" in sys.modules
 calls = 0
-while "numba" not in sys.modules and calls < 50:     # the budget runs out: numba loads
+while "numba" not in sys.modules and calls < 500:    # the budget runs out: numba loads
     later = synchrosim.solve_batch(cases)
     calls += 1
 later = synchrosim.solve_batch(cases)
 same = all(np.array_equal(first[c].to_numpy(), later[c].to_numpy(), equal_nan=True)
            for c in first.columns if first[c].dtype.kind == "f")
-print(loaded_first, "numba" in sys.modules, 0 < calls < 50, same, interpreted.BUDGET_S)
+print(loaded_first, "numba" in sys.modules, 0 < calls < 500, same, interpreted.BUDGET_S)
 """
 
 

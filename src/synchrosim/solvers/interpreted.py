@@ -39,8 +39,9 @@ MAX_CALLS = 40
 #: before it loads numba: about what loading numba and the cached kernels costs (measured 0.25-0.4 s).
 #: Renting before buying: a process never pays more than about twice the better of the two choices.
 BUDGET_S = 0.3
-#: Estimated cost of an interpreted batch: a fixed part and a part per row [s] (measured 4 ms + 53 us).
-BATCH_COST_S = (5e-3, 60e-6)
+#: Estimated cost of an interpreted batch: a fixed part and a part per row [s] (the lanes on arrays,
+#: :mod:`.array_lanes`: measured 3-4 ms + 3-4 us a row on the 2-core machine).
+BATCH_COST_S = (5e-3, 5e-6)
 
 _calls = 0
 _spent = 0.0
@@ -112,20 +113,31 @@ _LANE_MATH.copysign = np.copysign
 def load(name: str) -> types.ModuleType:
     """A module object holding the solver module ``name`` as plain Python functions."""
     spec = importlib.util.find_spec(name)
-    code = spec.loader.get_code(name)      # the module's own bytecode (its .pyc when there is one)
     real_import = builtins.__import__
     lanes = name.endswith(".vector")
+    extra = {}
+    lane_math = _LANE_MATH
+    if lanes:
+        # the lanes' passes on arrays of every lane at once (:mod:`.array_lanes`)
+        from . import array_lanes
+
+        code = array_lanes.code_for(spec.loader.get_source(name), spec.origin)
+        extra = array_lanes.HELPERS
+        lane_math = types.SimpleNamespace(**{**vars(_LANE_MATH), **array_lanes.LIBM})
+    else:
+        code = spec.loader.get_code(name)      # the module's own bytecode (its .pyc when there is one)
 
     def _import(what, globals=None, locals=None, fromlist=(), level=0):
         if what == "numba" and level == 0:
             return _NUMBA_STUB
         if what == "math" and level == 0 and lanes:
-            return _LANE_MATH
+            return lane_math
         return real_import(what, globals, locals, fromlist, level)
 
     module = types.ModuleType(name + " (interpreted)")
     module.__dict__.update({"__package__": "synchrosim.solvers", "__file__": spec.origin,
                             "__builtins__": {**vars(builtins), "__import__": _import}})
+    module.__dict__.update(extra)
     exec(code, module.__dict__)
     return module
 

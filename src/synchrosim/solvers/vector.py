@@ -153,6 +153,12 @@ def applies(params) -> bool:
 
 # ------------------------------------------------------------------ compiled passes (straight-line lanes)
 
+#: The passes and their helpers that run the same operations in every lane: run interpreted, they run on
+#: arrays of all the lanes at once (:mod:`synchrosim.solvers.array_lanes`).
+ARRAY_LANES = ("_phi", "_psi2", "_m_log", "_x_minus_sin_over_x3", "_zero_phi", "_outside", "_prepare", "_zero_time",
+               "_zero_times", "_gap_step", "_next_state", "_advance", "_halley", "_halley_scalar", "_end_arguments",
+               "_log_arguments", "_finish")
+
 _jit = dict(cache=True, nogil=True, error_model="numpy")
 _inl = dict(cache=True, nogil=True, error_model="numpy", inline="always")
 
