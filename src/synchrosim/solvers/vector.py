@@ -758,54 +758,41 @@ def _passes(m, b, ratios, rng, k, lp, iw):
 
 
 @njit(**_inl)
+def _convert(b, off, s, lo, m):
+    """Row ``off`` of the buffer from s[lo:lo+m], each converted to float64 (numpy's conversions)."""
+    for j in range(m):
+        b[off + j] = np.float64(s[lo + j])
+
+
+@njit(**_inl)
 def _gather(b, off, kind, addr, value, lo, m):
     """Row ``off`` of the buffer from rows lo..lo+m of an input column: an array of kind ``kind``
     (:data:`synchrosim.solvers.native.DTYPE_KINDS`) at address ``addr``, or (kind 0) the number
-    ``value``. numpy's own conversions: every integer and float32 to float64."""
-    n = lo + m
+    ``value``."""
+    n = (lo + m,)
     if kind == 0:
         for j in range(m):
             b[off + j] = value
     elif kind == 1:
-        s1 = carray(pointer_f8(addr), (n,))
-        for j in range(m):
-            b[off + j] = s1[lo + j]
+        _convert(b, off, carray(pointer_f8(addr), n), lo, m)
     elif kind == 2:
-        s2 = carray(pointer_f4(addr), (n,))
-        for j in range(m):
-            b[off + j] = np.float64(s2[lo + j])
+        _convert(b, off, carray(pointer_f4(addr), n), lo, m)
     elif kind == 3:
-        s3 = carray(pointer_i8(addr), (n,))
-        for j in range(m):
-            b[off + j] = np.float64(s3[lo + j])
+        _convert(b, off, carray(pointer_i8(addr), n), lo, m)
     elif kind == 4:
-        s4 = carray(pointer_i4(addr), (n,))
-        for j in range(m):
-            b[off + j] = np.float64(s4[lo + j])
+        _convert(b, off, carray(pointer_i4(addr), n), lo, m)
     elif kind == 5:
-        s5 = carray(pointer_i2(addr), (n,))
-        for j in range(m):
-            b[off + j] = np.float64(s5[lo + j])
+        _convert(b, off, carray(pointer_i2(addr), n), lo, m)
     elif kind == 6:
-        s6 = carray(pointer_i1(addr), (n,))
-        for j in range(m):
-            b[off + j] = np.float64(s6[lo + j])
+        _convert(b, off, carray(pointer_i1(addr), n), lo, m)
     elif kind == 7:
-        s7 = carray(pointer_u8(addr), (n,))
-        for j in range(m):
-            b[off + j] = np.float64(s7[lo + j])
+        _convert(b, off, carray(pointer_u8(addr), n), lo, m)
     elif kind == 8:
-        s8 = carray(pointer_u4(addr), (n,))
-        for j in range(m):
-            b[off + j] = np.float64(s8[lo + j])
+        _convert(b, off, carray(pointer_u4(addr), n), lo, m)
     elif kind == 9:
-        s9 = carray(pointer_u2(addr), (n,))
-        for j in range(m):
-            b[off + j] = np.float64(s9[lo + j])
+        _convert(b, off, carray(pointer_u2(addr), n), lo, m)
     else:
-        s10 = carray(pointer_u1(addr), (n,))
-        for j in range(m):
-            b[off + j] = np.float64(s10[lo + j])
+        _convert(b, off, carray(pointer_u1(addr), n), lo, m)
 
 
 @njit(**_jit)
