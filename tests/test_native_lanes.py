@@ -252,3 +252,22 @@ def test_the_translated_module_is_kept_on_disk(tmp_path, monkeypatch):
     # another source: another file (a stale translation is never used)
     with pytest.raises(AssertionError, match="translated again"):
         array_lanes.code_for(source + "\n# changed\n", vector.__file__)
+
+
+def test_native_loops_can_be_turned_off_with_the_same_results(monkeypatch):
+    """``SYNCHROSIM_NATIVE_LOOPS=0`` (and a numpy whose ufunc struct is not known) keeps the ufuncs called
+    from Python: the same bits."""
+    cols = _cases(vector.CHUNK + 11, seed=12)
+    n = len(cols["shift_from"])
+    on = _solve(vector, cols, n)
+    native.loop_table.cache_clear()
+    monkeypatch.setenv("SYNCHROSIM_NATIVE_LOOPS", "0")
+    try:
+        assert native.loop_table(vector.UFUNCS) is None
+        _same_bits(_solve(vector, cols, n)[:3], on[:3])
+        monkeypatch.delenv("SYNCHROSIM_NATIVE_LOOPS")
+        native.loop_table.cache_clear()
+        monkeypatch.setattr(native.np, "__version__", "3.0.0")
+        assert native.loop_table(vector.UFUNCS) is None
+    finally:
+        native.loop_table.cache_clear()

@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import ctypes
 import functools
+import os
 
 import numpy as np
 from llvmlite import ir
@@ -125,6 +126,9 @@ _NTYPES = _DATA + _PTR
 _NAME = _NTYPES + 2 * _INT
 _TYPES = _NAME + _PTR
 
+#: numpy major versions whose ``PyUFuncObject`` starts with the fields above (1.x and 2.x).
+_KNOWN_MAJORS = ("1", "2")
+
 _LOOP = ctypes.CFUNCTYPE(None, ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p)
 
 
@@ -164,7 +168,13 @@ def _probe_values(uf) -> np.ndarray:
 @functools.lru_cache(maxsize=None)
 def loop_table(names: tuple) -> np.ndarray | None:
     """The float64 inner loops of the numpy ufuncs ``names`` as an int64 array (function, data) per
-    ufunc, each checked bit for bit against the ufunc itself; None if one cannot be found or differs."""
+    ufunc, each checked bit for bit against the ufunc itself; None if one cannot be found or differs, under
+    a numpy major version other than 1 and 2, or with ``SYNCHROSIM_NATIVE_LOOPS=0`` in the environment
+    (the passes then call the ufuncs from Python, with the same results)."""
+    if os.environ.get("SYNCHROSIM_NATIVE_LOOPS", "").strip().lower() in ("0", "off", "no"):
+        return None
+    if np.__version__.split(".")[0] not in _KNOWN_MAJORS:
+        return None                            # a numpy whose PyUFuncObject this module has not read
     out = np.zeros(2 * len(names), dtype=np.int64)
     for i, name in enumerate(names):
         uf = getattr(np, name)
