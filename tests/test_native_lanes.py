@@ -271,3 +271,76 @@ def test_native_loops_can_be_turned_off_with_the_same_results(monkeypatch):
         assert native.loop_table(vector.UFUNCS) is None
     finally:
         native.loop_table.cache_clear()
+
+
+def test_an_error_in_one_thread_stops_the_others_before_the_call_returns(monkeypatch):
+    """The compiled chunks hold the columns' addresses, not the arrays: when one chunk fails (or the caller
+    is interrupted), no chunk may still run once solve_chunked has raised, or it would read freed memory."""
+    import threading
+    import time
+
+    if vector._threads() < 2:
+        pytest.skip("one core: the chunks run on one thread")
+    real = vector._chunk
+    starts, ends = [], []
+
+    def chunk(lo, *args):
+        starts.append(time.perf_counter())
+        if lo == vector.CHUNK:                     # the second chunk fails
+            raise MemoryError("chunk failed")
+        time.sleep(0.002)
+        try:
+            return real(lo, *args)
+        finally:
+            ends.append(time.perf_counter())
+
+    monkeypatch.setattr(vector, "_chunk", chunk)
+    cols = _cases(60 * vector.CHUNK, seed=13)
+    cols["engine_rpm"] = np.repeat(cols["engine_rpm"], 2)[::2]          # strided: converted, held by the call
+    n = len(cols["shift_from"])
+    with pytest.raises(MemoryError, match="chunk failed"):
+        _solve(vector, cols, n)
+    raised = time.perf_counter()
+    time.sleep(0.05)
+    assert len(starts) < 60 and max(ends) <= raised and threading.active_count() >= 1
+
+
+def test_a_column_of_another_length_is_refused_not_read_past_its_end():
+    cols = _cases(5000, seed=14)
+    cols["engine_rpm"] = cols["engine_rpm"][:10]
+    with pytest.raises(ValueError, match="has shape"):
+        _solve(vector, cols, 5000)
+
+
+@pytest.mark.parametrize("body, what", [
+    ("    for j in range(m):\n        x = b[j]\n        x += 0.5\n        b[j] = x", "augmented assignment"),
+    ("    for j in range(m):\n        b[j] = b[j] or 7.0", "and/or of a value"),
+    ("    for j in range(m):\n        b[j] = 1.0\n    else:\n        pass", "with else"),
+])
+def test_a_construct_that_would_change_meaning_on_arrays_is_refused(body, what):
+    with pytest.raises(array_lanes.LaneSourceError, match=what):
+        array_lanes.transform(f"def f(m, b):\n{body}\n", "<test>", ("f",))
+
+
+def test_a_lane_loop_inside_a_loop_over_steps_translates():
+    src = "def f(m, b, steps):\n    for _ in range(steps):\n        for j in range(m):\n            b[j] = b[j] * 0.5\n"
+    ns = dict(array_lanes.HELPERS)
+    exec(compile(array_lanes.transform(src, "<test>", ("f",)), "<test>", "exec"), ns)
+    b = np.arange(8.0)
+    ns["f"](8, b, 3)
+    assert np.array_equal(b, np.arange(8.0) / 8.0)
+
+
+def test_a_damaged_cache_file_is_made_again(tmp_path, monkeypatch):
+    import marshal
+
+    monkeypatch.setenv("SYNCHROSIM_KERNEL_CACHE", str(tmp_path))
+    with open(vector.__file__) as f:
+        source = f.read()
+    first = array_lanes.code_for(source, vector.__file__)
+    (path,) = tmp_path.glob("array_lanes_*.marshal")
+    for damage in (marshal.dumps(None), path.read_bytes()[:-7], b"", marshal.dumps(compile("x = 1", "x", "exec"))):
+        path.write_bytes(damage)
+        assert array_lanes.code_for(source, vector.__file__) == first
+        assert array_lanes.code_for(source, vector.__file__) == first        # and the file is whole again
+    assert not list(tmp_path.glob(".array_lanes_*"))                        # no temporary file left

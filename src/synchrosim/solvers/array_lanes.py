@@ -25,7 +25,9 @@ Every elementwise operation is the IEEE operation the compiled lanes make
 (numpy's +, -, *, /, sqrt, floor, copysign and abs are exact or correctly
 rounded, like the scalar ones), and the scalar libm functions of
 ``_halley_scalar`` stay the C library's, called per element; so the arrays
-give the compiled passes' results to the last bit (tests/test_vector.py).
+give the compiled passes' results to the last bit (tests/test_vector.py,
+tests/test_native_lanes.py), but for the sign of a NaN in the rows left to the
+exact kernel, which it overwrites (LLVM does not keep NaN signs).
 Any other construct in a listed function is refused when the module is
 loaded, so a change to the passes cannot silently run differently here.
 
@@ -42,6 +44,7 @@ import marshal
 import math
 import os
 import sys
+import types
 
 import numpy as np
 
@@ -122,6 +125,9 @@ class _Lanes(ast.NodeTransformer):
         return ast.copy_location(_call("_lw_where", node.test, node.body, node.orelse), node)
 
     def visit_BoolOp(self, node):
+        for v in node.values:      # `x or 7.0` gives a value, not a truth: no elementwise logical form
+            if isinstance(v, (ast.Subscript, ast.BinOp)) or (isinstance(v, ast.Constant) and not isinstance(v.value, bool)):
+                self._refuse(node, "and/or of a value that is not a truth")
         self.generic_visit(node)
         fn = "_lw_and" if isinstance(node.op, ast.And) else "_lw_or"
         out = node.values[0]
@@ -163,21 +169,31 @@ class _Lanes(ast.NodeTransformer):
     def visit_For(self, node):
         lane = (isinstance(node.target, ast.Name) and node.target.id == "j" and isinstance(node.iter, ast.Call)
                 and isinstance(node.iter.func, ast.Name) and node.iter.func.id == "range" and len(node.iter.args) == 1)
-        if not lane:
-            node.body = [self.visit(s) for s in node.body]
-            return node
         if node.orelse:
-            self._refuse(node, "a lane loop with else")
+            self._refuse(node, "a for loop with else")
+        if not lane:
+            node.iter = self.visit(node.iter)
+            node.body = [s for stmt in node.body for s in _as_list(self.visit(stmt))]
+            return node
         self.lane_depth += 1
-        body = [self.visit(s) for s in node.body]
+        body = [s for stmt in node.body for s in _as_list(self.visit(stmt))]
         self.lane_depth -= 1
         head = ast.Assign(targets=[ast.Name(id="j", ctx=ast.Store())], value=_call("_lw_lanes", node.iter.args[0]))
         return [ast.copy_location(head, node)] + body
 
     def visit_AugAssign(self, node):
+        if self.lane_depth:
+            # in a lane loop only a count: n += (1 if c else 0), the sum over the lanes
+            count = (isinstance(node.target, ast.Name) and isinstance(node.op, ast.Add)
+                     and isinstance(node.value, ast.IfExp)
+                     and all(isinstance(a, ast.Constant) and type(a.value) is int
+                             for a in (node.value.body, node.value.orelse)))
+            if not count:
+                self._refuse(node, "an augmented assignment in a lane loop other than a count n += 1 if c else 0")
+            self.generic_visit(node)
+            node.value = _call("_lw_sum", node.value)
+            return node
         self.generic_visit(node)
-        if self.lane_depth and isinstance(node.target, ast.Name):
-            node.value = _call("_lw_sum", node.value)         # a count over the lanes
         return node
 
     def visit_If(self, node):
@@ -224,9 +240,10 @@ def _return_chain(fn: ast.FunctionDef) -> None:
     fn.body = body[:start] + [ast.copy_location(ast.Return(value=ast.Tuple(elts=elts, ctx=ast.Load())), body[start])]
 
 
-def transform(source: str, filename: str, names) -> ast.Module:
-    """The module ``source`` with the functions ``names`` translated to run on arrays of lanes."""
-    tree = ast.parse(source, filename)
+def transform(source, filename: str, names) -> ast.Module:
+    """The module ``source`` (text, or its parsed tree) with the functions ``names`` translated to run on
+    arrays of lanes."""
+    tree = ast.parse(source, filename) if isinstance(source, str) else source
     names = set(names)
     found = set()
     for node in tree.body:
@@ -252,9 +269,65 @@ def _lane_names(tree: ast.Module) -> tuple:
     raise LaneSourceError("the module does not list its ARRAY_LANES")
 
 
+_MAGIC = b"synchrosim-array-lanes\0"
+
+
+def _read_cached(path):
+    """The code object in a cache file, or None if it is missing, damaged or not a code object."""
+    try:
+        with open(path, "rb") as f:
+            blob = f.read()
+    except OSError:
+        return None
+    head, digest, payload = blob[:len(_MAGIC)], blob[len(_MAGIC):len(_MAGIC) + 32], blob[len(_MAGIC) + 32:]
+    if head != _MAGIC or hashlib.sha256(payload).digest() != digest:
+        return None
+    try:
+        code = marshal.loads(payload)
+    except (EOFError, ValueError, TypeError):
+        return None
+    return code if isinstance(code, types.CodeType) else None
+
+
+def _write_cached(where, path, code) -> None:
+    """Write ``code`` to ``path`` whole or not at all (a temporary file renamed), readable as the umask
+    allows, and drop the older translations beside it."""
+    import tempfile
+
+    payload = marshal.dumps(code)
+    tmp = None
+    try:
+        os.makedirs(where, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=where, prefix=".array_lanes_", suffix=".tmp")
+        with os.fdopen(fd, "wb") as f:
+            f.write(_MAGIC + hashlib.sha256(payload).digest() + payload)
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o644 & ~umask)
+        os.replace(tmp, path)
+        tmp = None
+        mine = os.path.basename(path)
+        for old in os.listdir(where):
+            if old.startswith("array_lanes_") and old.endswith(".marshal") and old != mine:
+                try:
+                    if os.path.getmtime(os.path.join(where, old)) < os.path.getmtime(path) - 7 * 86400:
+                        os.remove(os.path.join(where, old))        # a week older than this one
+                except OSError:
+                    pass
+    except OSError:
+        pass
+    finally:
+        if tmp is not None:
+            try:
+                os.remove(tmp)
+            except OSError:
+                pass
+
+
 def code_for(source: str, filename: str):
     """The compiled code of ``source`` with its ``ARRAY_LANES`` functions translated, from the disk cache
-    when it holds it (keyed by the source, this module and the Python version)."""
+    when it holds it (keyed by the source, this module and the Python version; a damaged file is made
+    again)."""
     from .kernel_cache import cache_dir
 
     with open(__file__, "rb") as f:
@@ -263,22 +336,11 @@ def code_for(source: str, filename: str):
     where = cache_dir()
     path = os.path.join(where, f"array_lanes_{key}.marshal") if where else None
     if path and os.path.exists(path):
-        try:
-            with open(path, "rb") as f:
-                return marshal.load(f)
-        except (OSError, EOFError, ValueError, TypeError):
-            pass
-    tree = transform(source, filename, _lane_names(ast.parse(source, filename)))  # parsed twice: a cache miss
-    code = compile(tree, filename, "exec")
+        code = _read_cached(path)
+        if code is not None:
+            return code
+    tree = ast.parse(source, filename)
+    code = compile(transform(tree, filename, _lane_names(tree)), filename, "exec")
     if path:
-        try:
-            import tempfile
-
-            os.makedirs(where, exist_ok=True)
-            fd, tmp = tempfile.mkstemp(dir=where, prefix=".array_lanes_")
-            with os.fdopen(fd, "wb") as f:
-                marshal.dump(code, f)
-            os.replace(tmp, path)
-        except OSError:
-            pass
+        _write_cached(where, path, code)
     return code

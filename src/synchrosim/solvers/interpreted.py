@@ -26,7 +26,7 @@ import types
 
 import numpy as np
 
-__all__ = ["MAX_ROWS", "MAX_CALLS", "BUDGET_S", "use_interpreted", "preferred", "batch_budget", "charge", "load", "closed_form",
+__all__ = ["MAX_ROWS", "MAX_CALLS", "BUDGET_S", "MAX_BATCH_ROWS", "use_interpreted", "preferred", "batch_budget", "charge", "load", "closed_form",
            "vector", "solve_constant_force", "speed_traces"]
 
 #: Batches of at most this many rows are solved here; larger ones by the compiled kernels.
@@ -42,6 +42,10 @@ BUDGET_S = 0.3
 #: Estimated cost of an interpreted batch: a fixed part and a part per row [s] (the lanes on arrays,
 #: :mod:`.array_lanes`: measured 3-4 ms + 3-4 us a row on the 2-core machine).
 BATCH_COST_S = (5e-3, 5e-6)
+#: Rows of the largest batch run interpreted: eight chunks of the lanes. A lane that takes many scalar Halley
+#: steps makes its whole chunk take them on arrays (libm per element), up to some 70 ms a chunk; the cap
+#: keeps such a batch near the budget.
+MAX_BATCH_ROWS = 32768
 
 _calls = 0
 _spent = 0.0
@@ -78,10 +82,12 @@ def use_interpreted(rows: int = 1) -> bool:
 
 def batch_budget(rows: int) -> bool:
     """True if a batch of ``rows`` rows is best solved by the interpreted lanes: numba is not loaded
-    yet and the batch's estimated cost fits in what is left of :data:`BUDGET_S`."""
+    yet, the batch has at most :data:`MAX_BATCH_ROWS` rows and its estimated cost fits in what is left of
+    :data:`BUDGET_S`."""
     import sys
 
-    return "numba" not in sys.modules and _spent + BATCH_COST_S[0] + rows * BATCH_COST_S[1] <= BUDGET_S
+    return ("numba" not in sys.modules and rows <= MAX_BATCH_ROWS
+            and _spent + BATCH_COST_S[0] + rows * BATCH_COST_S[1] <= BUDGET_S)
 
 
 def charge(seconds: float) -> None:

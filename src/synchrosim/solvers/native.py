@@ -171,7 +171,7 @@ def loop_table(names: tuple) -> np.ndarray | None:
     ufunc, each checked bit for bit against the ufunc itself; None if one cannot be found or differs, under
     a numpy major version other than 1 and 2, or with ``SYNCHROSIM_NATIVE_LOOPS=0`` in the environment
     (the passes then call the ufuncs from Python, with the same results)."""
-    if os.environ.get("SYNCHROSIM_NATIVE_LOOPS", "").strip().lower() in ("0", "off", "no"):
+    if os.environ.get("SYNCHROSIM_NATIVE_LOOPS", "").strip().lower() in ("0", "off", "no", "false"):
         return None
     if np.__version__.split(".")[0] not in _KNOWN_MAJORS:
         return None                            # a numpy whose PyUFuncObject this module has not read

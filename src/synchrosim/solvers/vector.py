@@ -57,6 +57,7 @@ from __future__ import annotations
 
 import math
 import os
+import concurrent.futures
 import threading
 import types
 from concurrent.futures import ThreadPoolExecutor
@@ -840,7 +841,7 @@ def _solve_chunk(columns, lo, hi, ratios, rng, k, out, status, reason, copies=()
     return wk.rows[:n].copy()
 
 
-def _native_plan(columns, copies):
+def _native_plan(columns, copies, n):
     """The arguments :func:`_chunk` reads the inputs and makes the copies from: (kinds, addresses,
     values) of the nine columns, the (source, destination, item size) rows of the copies it can make, the
     copies left to numpy, and the arrays whose memory those addresses point into (kept alive)."""
@@ -852,8 +853,10 @@ def _native_plan(columns, copies):
         if isinstance(v, float):
             values[c] = v
             continue
+        if v.ndim != 1 or v.shape[0] != n:
+            raise ValueError(f"input column {c} has shape {v.shape}; the batch has {n} rows")
         kind = DTYPE_KINDS.get(v.dtype)
-        if kind is None or v.strides[0] != v.itemsize:
+        if kind is None or v.strides[0] != v.itemsize or not v.flags.aligned:
             v = np.ascontiguousarray(v, dtype=np.float64)       # another dtype or a strided view: one copy
             kind = 1
         kinds[c] = kind
@@ -861,8 +864,8 @@ def _native_plan(columns, copies):
         keep.append(v)
     native, left = [], []
     for src, dst in copies:
-        plain = src.dtype == dst.dtype and not src.dtype.hasobject
-        if plain and src.flags.c_contiguous and dst.flags.c_contiguous and src.ndim == 1:
+        plain = src.dtype == dst.dtype and not src.dtype.hasobject and src.shape == dst.shape == (n,)
+        if plain and src.flags.c_contiguous and dst.flags.c_contiguous:
             native.append((src.ctypes.data, dst.ctypes.data, src.itemsize))
             keep += [src, dst]
         else:
@@ -941,9 +944,9 @@ def solve_chunked(columns, n, params, horizon_s, ranges, copies=()):
     bounds = [(lo, min(n, lo + CHUNK)) for lo in range(0, n, CHUNK)]
     lp = _loops()
     if lp is not None:
-        kinds, addrs, values, cp, left, keep = _native_plan(columns, copies)
+        kinds, addrs, values, cp, left, keep = _native_plan(columns, copies, n)
 
-        def task(lo, hi):
+        def task(lo, hi, _held=(keep, columns, copies)):     # the arrays behind the addresses
             for src, dst in left:
                 dst[lo:hi] = src[lo:hi]
             wk = _work()
@@ -958,16 +961,37 @@ def solve_chunked(columns, n, params, horizon_s, ranges, copies=()):
     if len(bounds) <= 1:
         parts = [task(lo, hi) for lo, hi in bounds]
     else:
-        # one task per thread, each taking the next chunk until none is left (next() on one iterator is
-        # atomic under the GIL): the threads meet the GIL once a chunk
+        # one task per thread, each taking the next chunk until none is left: the threads meet the GIL
+        # once a chunk
         queue = iter(bounds)
+        lock = threading.Lock()
+        stop = threading.Event()
 
         def drain():
-            return [task(lo, hi) for lo, hi in queue]
+            done = []
+            try:
+                while not stop.is_set():
+                    with lock:
+                        b = next(queue, None)
+                    if b is None:
+                        break
+                    done.append(task(*b))
+            except BaseException:
+                stop.set()                  # the other threads stop after their chunk
+                raise
+            return done
 
         ex = _executor()
         futures = [ex.submit(drain) for _ in range(min(_threads(), len(bounds)))]
-        parts = [q for f in futures for q in f.result()]
+        try:
+            parts = [q for f in futures for q in f.result()]
+        except BaseException:
+            # an error in one thread, or an interrupt here: the others stop after their chunk, and this
+            # call returns only once none of them reads the columns or writes the results any more (the
+            # compiled chunks hold the arrays' addresses, not the arrays)
+            stop.set()
+            concurrent.futures.wait(futures)
+            raise
     parts = [q for q in parts if q is not None]
     fallback = np.sort(np.concatenate(parts)) if parts else np.empty(0, dtype=np.int64)
     return status, reason, out, fallback
