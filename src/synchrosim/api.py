@@ -691,7 +691,7 @@ def _vector_columns(cols, n):
 
 
 #: Rows left by the vector lanes up to which the exact path runs interpreted while its compiled kernel
-#: is not loaded (about 60 us a row, against seconds to compile the kernel into a cold cache).
+#: is not loaded (the scalar kernel's source, about 60 us a row, against seconds to compile it into a cold cache).
 FALLBACK_INTERPRETED = 512
 
 
