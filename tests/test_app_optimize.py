@@ -217,6 +217,18 @@ def test_frames_have_units_and_the_librarys_numbers(direct):
 
 # --------------------------------------------------------------------------- the page (AppTest)
 
+def _page_conditions(at, narrow=False):
+    """The issue's conditions on the page (fork force 3000 N fixed, deficit 100 rpm); ``narrow``: the
+    diameter bounded to 60-110 mm and the number of cones fixed, as PAGE_ISSUE has them."""
+    at.checkbox(key="op_force_free").uncheck().run()
+    at.number_input(key="op_force").set_value(3000.0).run()
+    at.number_input(key="op_delta").set_value(100.0).run()
+    if narrow:
+        at.number_input(key="op_lo_cone_diameter_mm").set_value(60.0).run()
+        at.number_input(key="op_hi_cone_diameter_mm").set_value(110.0).run()
+        at.checkbox(key="op_fix_n_cones").check().run()
+
+
 def test_the_page_shows_the_librarys_optimum(direct):
     at = optimize_app()
     assert len(at.table) == 0                                    # it runs on request
@@ -225,12 +237,7 @@ def test_the_page_shows_the_librarys_optimum(direct):
     assert labels["op_lo_cone_diameter_mm"] == "Low [mm]" and labels["op_hi_flank_angle_deg"] == "High [deg]"
     assert at.number_input(key="op_lo_cone_diameter_mm").value == VARIABLES["cone_diameter_mm"].lo
     assert at.number_input(key="op_fixv_cone_diameter_mm").value == 84.1          # the set's, Table 4
-    at.checkbox(key="op_force_free").uncheck().run()
-    at.number_input(key="op_force").set_value(3000.0).run()
-    at.number_input(key="op_delta").set_value(100.0).run()
-    at.number_input(key="op_lo_cone_diameter_mm").set_value(60.0).run()
-    at.number_input(key="op_hi_cone_diameter_mm").set_value(110.0).run()
-    at.checkbox(key="op_fix_n_cones").check().run()
+    _page_conditions(at, narrow=True)
     assert "op_lo_fork_force_n" not in {n.key for n in at.number_input}   # the force is a condition
     run_small(at)
     design = at.table[0].value.set_index("variable")
@@ -267,9 +274,7 @@ def test_a_bad_bound_shows_the_librarys_message():
 
 def test_the_optimum_goes_to_the_compare_page(direct):
     at = optimize_app()
-    at.checkbox(key="op_force_free").uncheck().run()
-    at.number_input(key="op_force").set_value(3000.0).run()
-    at.number_input(key="op_delta").set_value(100.0).run()
+    _page_conditions(at)
     run_small(at)
     at.button(key="op_compare").click().run()
     assert not at.exception, [e.value for e in at.exception]
@@ -302,12 +307,7 @@ def test_the_page_judges_with_a_probability():
     direct = optimize(None, **rel)
     assert direct.feasible
     at = optimize_app()
-    at.checkbox(key="op_force_free").uncheck().run()
-    at.number_input(key="op_force").set_value(3000.0).run()
-    at.number_input(key="op_delta").set_value(100.0).run()
-    at.number_input(key="op_lo_cone_diameter_mm").set_value(60.0).run()
-    at.number_input(key="op_hi_cone_diameter_mm").set_value(110.0).run()
-    at.checkbox(key="op_fix_n_cones").check().run()
+    _page_conditions(at, narrow=True)
     at.radio(key="op_mode").set_value("reliability").run()
     assert at.number_input(key="op_p").value == 0.99 and at.number_input(key="op_sigmas").value == 3.0
     run_small(at, op_samples=64)

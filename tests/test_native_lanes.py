@@ -205,7 +205,7 @@ def test_a_translated_function_on_arrays_gives_pythons_values_for_every_element(
     out_a, out_r = np.zeros(300), np.zeros(300)
     assert arr["count"](300, b, out_a) == ref["count"](300, b, out_r) == int((b > 0.5).sum())
     assert np.array_equal(out_a, out_r)
-    c_a, c_r = rng.uniform(0, 40, 200), None
+    c_a = rng.uniform(0, 40, 200)
     c_r = c_a.copy()
     arr["clamp"](200, c_a, 3)
     ref["clamp"](200, c_r, 3)
@@ -217,10 +217,14 @@ def test_a_translated_function_on_arrays_gives_pythons_values_for_every_element(
     ("    if x > 0:\n        x = 1\n    else:\n        x = 2\n    return x", "else"),
     ("    return min(x, 1.0, 2.0)", "min"),
     ("    if x > 0:\n        y = 1\n    return x", "if statement"),
+    # constructs whose meaning would change on arrays
+    ("    for j in range(m):\n        x = b[j]\n        x += 0.5\n        b[j] = x", "augmented assignment"),
+    ("    for j in range(m):\n        b[j] = b[j] or 7.0", "and/or of a value"),
+    ("    for j in range(m):\n        b[j] = 1.0\n    else:\n        pass", "with else"),
 ])
 def test_a_construct_without_an_elementwise_translation_is_refused(body, what):
     with pytest.raises(array_lanes.LaneSourceError, match=what):
-        array_lanes.transform(f"def f(x):\n{body}\n", "<test>", ("f",))
+        array_lanes.transform(f"def f(x, m, b):\n{body}\n", "<test>", ("f",))
 
 
 def test_a_listed_function_that_is_missing_is_refused():
@@ -310,16 +314,6 @@ def test_a_column_of_another_length_is_refused_not_read_past_its_end():
     cols["engine_rpm"] = cols["engine_rpm"][:10]
     with pytest.raises(ValueError, match="has shape"):
         _solve(vector, cols, 5000)
-
-
-@pytest.mark.parametrize("body, what", [
-    ("    for j in range(m):\n        x = b[j]\n        x += 0.5\n        b[j] = x", "augmented assignment"),
-    ("    for j in range(m):\n        b[j] = b[j] or 7.0", "and/or of a value"),
-    ("    for j in range(m):\n        b[j] = 1.0\n    else:\n        pass", "with else"),
-])
-def test_a_construct_that_would_change_meaning_on_arrays_is_refused(body, what):
-    with pytest.raises(array_lanes.LaneSourceError, match=what):
-        array_lanes.transform(f"def f(m, b):\n{body}\n", "<test>", ("f",))
 
 
 def test_a_lane_loop_inside_a_loop_over_steps_translates():

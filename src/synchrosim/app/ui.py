@@ -1209,15 +1209,16 @@ def _robust_png(ps, items, tolerances, n, seed, method):
     return logic.robust_png(out.result) if out.result is not None else None
 
 
-def _add_tolerance() -> None:
+def _add_tolerance(prefix: str) -> None:
+    """A new tolerance row on the page whose widget keys start with ``prefix`` (``rb``, ``op``)."""
     ss = st.session_state
-    ss["rb_rows"] = ss.get("rb_rows", [0]) + [ss.get("rb_next", 1)]
-    ss["rb_next"] = ss.get("rb_next", 1) + 1
+    ss[f"{prefix}_rows"] = ss.get(f"{prefix}_rows", [0]) + [ss.get(f"{prefix}_next", 1)]
+    ss[f"{prefix}_next"] = ss.get(f"{prefix}_next", 1) + 1
 
 
-def _remove_tolerance(row: int) -> None:
+def _remove_tolerance(prefix: str, row: int) -> None:
     ss = st.session_state
-    ss["rb_rows"] = [r for r in ss.get("rb_rows", [0]) if r != row]
+    ss[f"{prefix}_rows"] = [r for r in ss.get(f"{prefix}_rows", [0]) if r != row]
 
 
 def _tolerance_row(row: int, values: dict, variables: dict, taken: list):
@@ -1243,7 +1244,7 @@ def _tolerance_row(row: int, values: dict, variables: dict, taken: list):
                                           fmt="%g", rule=rule)))
         with cols[-1]:
             st.write("")
-            st.button("Remove", key=f"rb_{row}_remove", on_click=_remove_tolerance, args=(row,),
+            st.button("Remove", key=f"rb_{row}_remove", on_click=_remove_tolerance, args=("rb", row),
                       icon=":material/delete:", help="Drop this tolerance.")
     return (name, kind, tuple(args))
 
@@ -1275,7 +1276,7 @@ def robust_page() -> None:
     tolerances = []
     for row in ss.setdefault("rb_rows", [0]):
         tolerances.append(_tolerance_row(row, values, variables, [t[0] for t in tolerances]))
-    st.button("Add a tolerance", key="rb_add", on_click=_add_tolerance, icon=":material/add:",
+    st.button("Add a tolerance", key="rb_add", on_click=_add_tolerance, args=("rb",), icon=":material/add:",
               help="Another input with its distribution (each input at most once).")
     c1, c2, c3, c4 = st.columns([1, 1, 1, 1.2])
     with c1:
@@ -1333,17 +1334,6 @@ def robust_page() -> None:
 
 # --------------------------------------------------------------------------- optimize page
 
-def _op_add_tolerance() -> None:
-    ss = st.session_state
-    ss["op_rows"] = ss.get("op_rows", [0]) + [ss.get("op_next", 1)]
-    ss["op_next"] = ss.get("op_next", 1) + 1
-
-
-def _op_remove_tolerance(row: int) -> None:
-    ss = st.session_state
-    ss["op_rows"] = [r for r in ss.get("op_rows", [0]) if r != row]
-
-
 def _op_tolerance_row(row: int, quantities: dict, taken: list) -> tuple:
     """One tolerance: the quantity, its half-width and whether that is in the quantity's unit or in %."""
     names = list(quantities)
@@ -1366,7 +1356,7 @@ def _op_tolerance_row(row: int, quantities: dict, taken: list) -> tuple:
                                 key=f"op_{row}_{name}_{'pct' if rel else 'abs'}", persist_state=_KEEP)
     with c4:
         st.write("")
-        st.button("Remove", key=f"op_{row}_remove", on_click=_op_remove_tolerance, args=(row,),
+        st.button("Remove", key=f"op_{row}_remove", on_click=_remove_tolerance, args=("op", row),
                   icon=":material/delete:", help="Drop this tolerance.")
     return (name, width, rel)
 
@@ -1496,7 +1486,7 @@ def optimize_page() -> None:
     tolerances = []
     for row in ss.setdefault("op_rows", [0]):
         tolerances.append(_op_tolerance_row(row, quantities, [t[0] for t in tolerances]))
-    st.button("Add a tolerance", key="op_add", on_click=_op_add_tolerance, icon=":material/add:",
+    st.button("Add a tolerance", key="op_add", on_click=_add_tolerance, args=("op",), icon=":material/add:",
               help="Another quantity with its half-width (each quantity at most once).")
     mode = st.radio("Judge the checks", ["worst", "reliability"], horizontal=True, key="op_mode",
                     persist_state=_KEEP,

@@ -290,38 +290,22 @@ def _read_cached(path):
 
 
 def _write_cached(where, path, code) -> None:
-    """Write ``code`` to ``path`` whole or not at all (a temporary file renamed), readable as the umask
-    allows, and drop the older translations beside it."""
-    import tempfile
+    """Write ``code`` to ``path`` whole or not at all (:func:`synchrosim.io.atomic_path`), and drop the
+    translations beside it that are a week older (the cache is best effort: a failure is ignored)."""
+    from ..errors import InputError
+    from ..io import atomic_path
 
     payload = marshal.dumps(code)
-    tmp = None
     try:
-        os.makedirs(where, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(dir=where, prefix=".array_lanes_", suffix=".tmp")
-        with os.fdopen(fd, "wb") as f:
-            f.write(_MAGIC + hashlib.sha256(payload).digest() + payload)
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o644 & ~umask)
-        os.replace(tmp, path)
-        tmp = None
-        mine = os.path.basename(path)
+        with atomic_path(path) as tmp:
+            tmp.write_bytes(_MAGIC + hashlib.sha256(payload).digest() + payload)
+        newest = os.path.getmtime(path) - 7 * 86400
         for old in os.listdir(where):
-            if old.startswith("array_lanes_") and old.endswith(".marshal") and old != mine:
-                try:
-                    if os.path.getmtime(os.path.join(where, old)) < os.path.getmtime(path) - 7 * 86400:
-                        os.remove(os.path.join(where, old))        # a week older than this one
-                except OSError:
-                    pass
-    except OSError:
+            full = os.path.join(where, old)
+            if old.startswith("array_lanes_") and old.endswith(".marshal") and os.path.getmtime(full) < newest:
+                os.remove(full)
+    except (InputError, OSError):
         pass
-    finally:
-        if tmp is not None:
-            try:
-                os.remove(tmp)
-            except OSError:
-                pass
 
 
 def code_for(source: str, filename: str):

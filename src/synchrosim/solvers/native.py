@@ -17,7 +17,7 @@ This module lets a compiled function call the very same numpy loops:
   ufunc's results to the last bit. If anything differs (another numpy, another
   layout), it returns None and the caller keeps calling the ufuncs from Python.
 - :func:`call_loop` (a numba intrinsic) calls such a loop from compiled code;
-  :func:`address` gives an array's data address; :data:`POINTERS` view an
+  :func:`address` gives an array's data address; ``pointer_f8`` and its kin view an
   address as a typed pointer (for ``numba.carray``), so that compiled code can
   read an input column of any of the usual dtypes without a copy.
 
@@ -37,7 +37,8 @@ from numba import types
 from numba.core import cgutils
 from numba.extending import intrinsic
 
-__all__ = ["address", "call_loop", "copy_bytes", "POINTERS", "DTYPE_KINDS", "loop_table"]
+__all__ = ["address", "call_loop", "copy_bytes", "DTYPE_KINDS", "loop_table", "pointer_f8", "pointer_f4",
+           "pointer_i8", "pointer_i4", "pointer_i2", "pointer_i1", "pointer_u8", "pointer_u4", "pointer_u2", "pointer_u1"]
 
 
 @intrinsic
@@ -108,10 +109,9 @@ def _pointer(dtype):
 DTYPE_KINDS = {np.dtype(np.float64): 1, np.dtype(np.float32): 2, np.dtype(np.int64): 3, np.dtype(np.int32): 4,
                np.dtype(np.int16): 5, np.dtype(np.int8): 6, np.dtype(np.uint64): 7, np.dtype(np.uint32): 8,
                np.dtype(np.uint16): 9, np.dtype(np.uint8): 10}
-#: One pointer intrinsic per kind of :data:`DTYPE_KINDS` (and bytes, for copies).
-POINTERS = {kind: _pointer(getattr(types, np.dtype(dt).name)) for dt, kind in DTYPE_KINDS.items()}
-pointer_f8, pointer_f4, pointer_i8, pointer_i4, pointer_i2, pointer_i1 = (POINTERS[k] for k in range(1, 7))
-pointer_u8, pointer_u4, pointer_u2, pointer_u1 = (POINTERS[k] for k in range(7, 11))
+# one pointer intrinsic per kind of DTYPE_KINDS, in its order
+pointer_f8, pointer_f4, pointer_i8, pointer_i4, pointer_i2, pointer_i1, pointer_u8, pointer_u4, pointer_u2, pointer_u1 = (
+    _pointer(getattr(types, dt.name)) for dt in DTYPE_KINDS)
 
 # numpy's PyUFuncObject (numpy/_core/include/numpy/ufuncobject.h): PyObject_HEAD, int nin, nout, nargs,
 # identity; PyUFuncGenericFunction *functions; void *const *data; int ntypes, reserved1; const char *name,

@@ -55,9 +55,10 @@ cannot be found; both give the same bits.
 
 from __future__ import annotations
 
+import concurrent.futures
+import functools
 import math
 import os
-import concurrent.futures
 import threading
 import types
 from concurrent.futures import ThreadPoolExecutor
@@ -880,6 +881,7 @@ def _loops():
     return loop_table(UFUNCS) if _COMPILED else None
 
 
+@functools.lru_cache(maxsize=None)
 def _python_passes():
     """:func:`_passes` run by the interpreter, calling the ufuncs from Python (the compiled passes it calls
     stay compiled)."""
